@@ -1,0 +1,175 @@
+//! The `swarmform` command.
+
+mod bench;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use swarmform_core::shape::BUILTINS;
+use swarmform_core::{Shape, Vec2};
+use swarmform_sim::run::{run_to_dir, RunError};
+use swarmform_sim::Scenario;
+
+/// Plan and simulate shape reconfiguration of differential-drive swarms.
+#[derive(Parser)]
+#[command(name = "swarmform", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario; writes metrics.json, trajectories.csv and events.jsonl.
+    Run {
+        /// Scenario TOML file.
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override any scenario key, e.g. --set sensors.estimator=ekf.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List the built-in shapes, or print one.
+    Shapes {
+        /// Print this shape as ASCII with its cell count.
+        #[arg(long)]
+        show: Option<String>,
+        /// Width in cells, for sized shapes.
+        #[arg(long)]
+        width: Option<u32>,
+        /// Height in cells, for sized shapes.
+        #[arg(long)]
+        height: Option<u32>,
+    },
+    /// Measure the simulator's step time.
+    Bench(bench::BenchArgs),
+}
+
+/// Bad input (a scenario, a flag): exit status 2.
+#[derive(Debug)]
+struct BadInput(String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<BadInput>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.cmd {
+        Cmd::Run {
+            file,
+            out,
+            seed,
+            set,
+        } => run(file, out, seed, set),
+        Cmd::Shapes {
+            show,
+            width,
+            height,
+        } => shapes(show, width, height),
+        Cmd::Bench(args) => bench::bench(args),
+    }
+}
+
+fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>) -> anyhow::Result<()> {
+    let mut scenario = Scenario::load(&file, &set).map_err(|e| BadInput(e.to_string()))?;
+    if let Some(s) = seed {
+        scenario.seed = s;
+    }
+    let max_time = scenario.max_time;
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new((max_time * 10.0).round() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} simulated {msg} [{bar:30}] {elapsed_precise}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let mut progress = |t: f64| {
+        if let Some(b) = &bar {
+            b.set_position((t * 10.0) as u64);
+            b.set_message(format!("{t:.1} s of at most {max_time:.0} s"));
+        }
+    };
+    let name = file.display().to_string();
+    let m = run_to_dir(scenario, &name, &out, &mut progress).map_err(|e| match e {
+        RunError::Setup { .. } => anyhow::Error::new(BadInput(e.to_string())),
+        other => anyhow::Error::new(other),
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let makespan = m
+        .makespan_s
+        .map_or("not completed".to_string(), |t| format!("{t:.2} s"));
+    println!(
+        "{}: {} robots, {} ({}), makespan {makespan} (lower bound {:.2} s), {} collisions, min separation {:.3} m, final error mean {:.3} m max {:.3} m, {} messages; wrote {}",
+        m.name,
+        m.robots,
+        if m.completed { "completed" } else { "INCOMPLETE" },
+        m.planner,
+        m.lower_bound_s,
+        m.collisions,
+        m.min_separation_m,
+        m.final_error_m.mean,
+        m.final_error_m.max,
+        m.messages.sent,
+        out.join("metrics.json").display()
+    );
+    Ok(())
+}
+
+fn shapes(show: Option<String>, width: Option<u32>, height: Option<u32>) -> anyhow::Result<()> {
+    match show {
+        None => {
+            for b in BUILTINS {
+                println!("{:<10} {}", b.name, b.about);
+            }
+        }
+        Some(name) => {
+            let size = match (width, height) {
+                (Some(w), Some(h)) => Some((w, h)),
+                (None, None) => None,
+                _ => return Err(BadInput("give both --width and --height".into()).into()),
+            };
+            let s = Shape::builtin(&name, size, 0.25, Vec2::ZERO)
+                .map_err(|e| BadInput(e.to_string()))
+                .with_context(|| format!("shape {name:?}"))?;
+            print!("{}", s.to_ascii());
+            println!(
+                "{} cells{}",
+                s.len(),
+                if s.has_hole() { ", with a hole" } else { "" }
+            );
+        }
+    }
+    Ok(())
+}

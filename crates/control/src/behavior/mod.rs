@@ -1,0 +1,132 @@
+//! Swarm behaviours: what a robot decides to do each step.
+//!
+//! Every behaviour owns a [`Localizer`] (odometry + estimator) and a drive
+//! controller, and talks to other robots only through its outbox.
+
+mod direct;
+
+pub use direct::Direct;
+
+use crate::drive::{AxisAligned, AxisOrder, PdGains, PdGoto};
+use crate::estimation::{ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, Odometry};
+use crate::{Inputs, Twist};
+use swarmform_core::{Pose, RobotId, RobotParams, Vec2};
+
+/// Which drive controller moves the robot to a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DriveKind {
+    /// The paper's axis-aligned controller, Y first.
+    Axis,
+    /// The paper's PD law with these gains.
+    Pd(PdGains),
+}
+
+/// What every robot's controller is configured with, whatever its behaviour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotConfig {
+    /// The robot's id.
+    pub id: RobotId,
+    /// Kinematic parameters of the base.
+    pub params: RobotParams,
+    /// Pose the robot was deployed at (known to it).
+    pub initial: Pose,
+    /// Which estimator it runs.
+    pub estimator: EstimatorKind,
+    /// Complementary filter weight on GPS.
+    pub alpha: f64,
+    /// Noise model the EKF assumes.
+    pub noise: EkfNoise,
+    /// Standard deviation of the deployment position, m (the EKF's prior).
+    pub initial_sigma: f64,
+    /// Goal tolerance epsilon, m.
+    pub epsilon: f64,
+    /// Drive controller.
+    pub drive: DriveKind,
+}
+
+/// Odometry plus the chosen estimator: turns [`Inputs`] into a pose estimate.
+#[derive(Debug, Clone)]
+pub struct Localizer {
+    odometry: Odometry,
+    estimator: Estimator,
+}
+
+impl Localizer {
+    /// A localizer starting at the configured deployment pose.
+    pub fn new(cfg: &RobotConfig) -> Self {
+        let estimator = match cfg.estimator {
+            EstimatorKind::Odometry => Estimator::DeadReckoning(cfg.initial),
+            EstimatorKind::Complementary => {
+                Estimator::Complementary(ComplementaryFilter::new(cfg.initial, cfg.alpha))
+            }
+            EstimatorKind::Ekf => Estimator::Ekf(Ekf::new(
+                cfg.initial,
+                cfg.initial_sigma.max(1e-3),
+                0.02,
+                cfg.noise,
+            )),
+        };
+        Localizer {
+            odometry: Odometry::new(&cfg.params),
+            estimator,
+        }
+    }
+
+    /// Folds in one step's sensors and returns the new estimate.
+    pub fn update(&mut self, inputs: &Inputs<'_>) -> Pose {
+        let step = self.odometry.update(inputs.sensors.ticks);
+        self.estimator.predict(step);
+        if let Some(z) = inputs.sensors.gps {
+            self.estimator.correct(z);
+        }
+        self.estimator.pose()
+    }
+
+    /// The current estimate.
+    pub fn pose(&self) -> Pose {
+        self.estimator.pose()
+    }
+}
+
+/// A go-to-point driver of either kind.
+#[derive(Debug, Clone)]
+pub enum Driver {
+    /// Axis-aligned, Y first.
+    Axis(AxisAligned),
+    /// PD law.
+    Pd(PdGoto),
+}
+
+impl Driver {
+    /// The configured driver.
+    pub fn new(cfg: &RobotConfig) -> Self {
+        match cfg.drive {
+            DriveKind::Axis => Driver::Axis(AxisAligned::new(
+                &cfg.params,
+                cfg.epsilon,
+                AxisOrder::YThenX,
+            )),
+            DriveKind::Pd(g) => Driver::Pd(PdGoto::new(
+                g,
+                cfg.params.v_max,
+                cfg.params.w_max,
+                cfg.epsilon,
+            )),
+        }
+    }
+
+    /// One step toward `goal`; returns the command and whether it arrived.
+    pub fn command(&mut self, pose: Pose, goal: Vec2, dt: f64) -> (Twist, bool) {
+        match self {
+            Driver::Axis(a) => a.command(pose, goal),
+            Driver::Pd(p) => p.command(pose, goal, dt),
+        }
+    }
+
+    /// Forgets the current route.
+    pub fn reset(&mut self) {
+        if let Driver::Axis(a) = self {
+            a.reset();
+        }
+    }
+}

@@ -1,0 +1,190 @@
+//! The paper's axis-aligned go-to-point controller.
+
+use crate::Twist;
+use swarmform_core::{wrap_angle, Pose, RobotParams, Vec2};
+
+/// Which axis a leg of the route runs along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Leg {
+    /// Along y.
+    Y,
+    /// Along x.
+    X,
+}
+
+/// Which axis to drive first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AxisOrder {
+    /// The paper's order: Y first, then X.
+    YThenX,
+    /// X first, then Y.
+    XThenY,
+}
+
+/// Turn to the axis, drive along it; Y first, then X (the paper's
+/// "axis-aligned controller"). Arrives when the estimate is within
+/// `epsilon` of the goal.
+///
+/// Choices of ours where the paper is silent: a leg ends when its own axis
+/// error is under half of epsilon, and the robot arrives when both are, so
+/// it stops within `epsilon / sqrt(2)` of the goal's centre; the robot faces whichever of the two headings
+/// along the axis is closer and drives forward or backward, so a small
+/// correction never costs a half turn; speed follows
+/// `min(v_max, k_v d, sqrt(a d))` to stop without overshoot; heading is held
+/// by a proportional turn rate, and a heading error over `turn_in_place`
+/// stops the robot to turn on the spot.
+#[derive(Debug, Clone)]
+pub struct AxisAligned {
+    leg: Leg,
+    order: AxisOrder,
+    /// Goal tolerance, m.
+    pub epsilon: f64,
+    /// Max linear speed, m/s.
+    pub v_max: f64,
+    /// Max angular speed, rad/s.
+    pub w_max: f64,
+    /// Deceleration used for the stopping profile, m/s^2.
+    pub a_stop: f64,
+    /// Proportional gain on distance, 1/s.
+    pub k_v: f64,
+    /// Proportional gain on heading error, 1/s.
+    pub k_w: f64,
+    /// Heading error above which the robot turns in place, rad.
+    pub turn_in_place: f64,
+}
+
+impl AxisAligned {
+    /// A controller within the robot's limits, with tolerance `epsilon` (m).
+    pub fn new(params: &RobotParams, epsilon: f64, order: AxisOrder) -> Self {
+        AxisAligned {
+            leg: first_leg(order),
+            order,
+            epsilon,
+            v_max: params.v_max,
+            w_max: params.w_max,
+            a_stop: 0.5 * params.a_max,
+            k_v: 1.5,
+            k_w: 4.0,
+            turn_in_place: 0.15,
+        }
+    }
+
+    /// Starts a new route (the next call drives the first leg again).
+    pub fn reset(&mut self) {
+        self.leg = first_leg(self.order);
+    }
+
+    /// The leg being driven.
+    pub fn leg(&self) -> Leg {
+        self.leg
+    }
+
+    /// One control step toward `goal` from the estimate `pose`. Returns the
+    /// command and whether the robot has arrived (then the command is zero).
+    pub fn command(&mut self, pose: Pose, goal: Vec2) -> (Twist, bool) {
+        let err = goal - pose.p;
+        let tol = 0.5 * self.epsilon;
+        // Aim for the centre: arrival needs both axes within half of epsilon
+        // (so within epsilon / sqrt 2 overall), not merely entering the
+        // epsilon disk, which would park every robot on the disk's rim.
+        if err.x.abs() <= tol && err.y.abs() <= tol {
+            self.reset();
+            return (Twist::default(), true);
+        }
+        // At most two leg switches: from a finished leg to the other one, and
+        // back when noise has pushed the first axis out of tolerance.
+        for _ in 0..2 {
+            let along = match self.leg {
+                Leg::Y => err.y,
+                Leg::X => err.x,
+            };
+            if along.abs() > tol {
+                return (self.drive_leg(pose, along), false);
+            }
+            self.leg = match self.leg {
+                Leg::Y => Leg::X,
+                Leg::X => Leg::Y,
+            };
+        }
+        (Twist::default(), true)
+    }
+
+    fn drive_leg(&self, pose: Pose, along: f64) -> Twist {
+        let axis = match self.leg {
+            Leg::Y => std::f64::consts::FRAC_PI_2,
+            Leg::X => 0.0,
+        };
+        // Face whichever direction along the axis is closer.
+        let e_fwd = wrap_angle(axis - pose.theta);
+        let e_back = wrap_angle(axis + std::f64::consts::PI - pose.theta);
+        let (heading_err, facing_positive) = if e_fwd.abs() <= e_back.abs() {
+            (e_fwd, true)
+        } else {
+            (e_back, false)
+        };
+        let w = (self.k_w * heading_err).clamp(-self.w_max, self.w_max);
+        if heading_err.abs() > self.turn_in_place {
+            return Twist { v: 0.0, w };
+        }
+        let d = along.abs();
+        let speed = self
+            .v_max
+            .min(self.k_v * d)
+            .min((2.0 * self.a_stop * d).sqrt());
+        let sign = if (along > 0.0) == facing_positive {
+            1.0
+        } else {
+            -1.0
+        };
+        Twist { v: sign * speed, w }
+    }
+}
+
+fn first_leg(order: AxisOrder) -> Leg {
+    match order {
+        AxisOrder::YThenX => Leg::Y,
+        AxisOrder::XThenY => Leg::X,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Drives a perfect unicycle (no noise, no acceleration limit) with the
+    /// controller; returns the final pose and the path's points.
+    fn drive(start: Pose, goal: Vec2) -> (Pose, Vec<Vec2>) {
+        let p = RobotParams::turtlebot3_burger();
+        let mut c = AxisAligned::new(&p, 0.05, AxisOrder::YThenX);
+        let mut pose = start;
+        let mut path = vec![pose.p];
+        for _ in 0..20_000 {
+            let (t, done) = c.command(pose, goal);
+            if done {
+                return (pose, path);
+            }
+            assert!(t.v.abs() <= p.v_max + 1e-12 && t.w.abs() <= p.w_max + 1e-12);
+            pose = pose.advanced(t.v * 0.02, t.w * 0.02);
+            path.push(pose.p);
+        }
+        panic!("did not arrive: {pose:?}");
+    }
+
+    #[test]
+    fn arrives_within_epsilon_y_first() {
+        let goal = Vec2::new(1.0, 2.0);
+        let (pose, path) = drive(Pose::new(0.0, 0.0, 0.3), goal);
+        assert!(pose.p.dist(goal) <= 0.05);
+        // Y first: x stays near 0 until y is near 2.
+        let turn = path.iter().position(|q| q.x > 0.1).unwrap();
+        assert!(path[turn].y > 1.95, "{:?}", path[turn]);
+    }
+
+    #[test]
+    fn small_correction_drives_backward_without_half_turn() {
+        let (pose, path) = drive(Pose::new(0.0, 0.0, 0.0), Vec2::new(-0.3, 0.0));
+        assert!(pose.p.dist(Vec2::new(-0.3, 0.0)) <= 0.05);
+        assert!(pose.theta.abs() < 0.2, "turned around: {}", pose.theta);
+        assert!(path.iter().all(|q| q.y.abs() < 0.01));
+    }
+}

@@ -1,0 +1,10 @@
+//! Drive controllers: from a pose estimate and a goal to a velocity command.
+//!
+//! [`AxisAligned`] is the paper's go-to-point controller (Y first, then X);
+//! [`PdGains`] and [`PdGoto`] are the paper's PD formation control law.
+
+mod axis;
+mod pd;
+
+pub use axis::{AxisAligned, AxisOrder, Leg};
+pub use pd::{PdGains, PdGainsError, PdGoto};

@@ -1,0 +1,98 @@
+//! Everything that runs on a robot: state estimation, drive controllers and
+//! the swarm behaviours (the paper's row protocol and its baselines).
+//!
+//! The boundary that matters most in swarmform: **a controller never sees the
+//! world.** Each step it is handed [`Inputs`] (the time, its own sensor
+//! readings and the messages it received) and returns [`Outputs`] (a velocity
+//! command and messages to send). The simulator builds `Inputs` from true
+//! state plus modelled noise; a real robot builds them from its devices. This
+//! crate therefore depends on `swarmform-core` only, has no I/O, no clock and
+//! no randomness of its own.
+#![deny(missing_docs)]
+
+pub mod behavior;
+pub mod consensus;
+pub mod drive;
+pub mod estimation;
+
+use serde::{Deserialize, Serialize};
+use swarmform_core::{Channel, Envelope, Message, Pose, RobotId, Vec2};
+
+/// A velocity command for a differential-drive base.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Twist {
+    /// Linear speed, m/s (positive forward).
+    pub v: f64,
+    /// Angular speed, rad/s (positive counter-clockwise).
+    pub w: f64,
+}
+
+/// One step's sensor readings, as the robot's own devices report them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors {
+    /// Cumulative encoder counts of the left and right wheels, ticks.
+    pub ticks: [i64; 2],
+    /// A GPS fix, m, when one arrived this step.
+    pub gps: Option<Vec2>,
+}
+
+/// Everything a controller gets in one step.
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs<'a> {
+    /// Time since the run started, s.
+    pub now: f64,
+    /// Length of this step, s.
+    pub dt: f64,
+    /// This step's sensor readings.
+    pub sensors: Sensors,
+    /// Messages received since the last step, in arrival order.
+    pub inbox: &'a [Envelope],
+}
+
+/// Everything a controller returns from one step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Outputs {
+    /// Velocity command for the base.
+    pub cmd: Twist,
+    /// Messages to send, with the channel for each.
+    pub outbox: Vec<(Channel, Message)>,
+}
+
+/// Where a robot is in its behaviour, for telemetry and plots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Waiting for permission to move (row n waits for row n - 2).
+    Waiting,
+    /// Phase 1: driving to the starting point.
+    ToStart,
+    /// Phase 2: at the starting line, in the staggered delay.
+    AtStart,
+    /// Phase 2: driving to the target.
+    ToTarget,
+    /// Holding its target; finished.
+    Done,
+}
+
+/// What a controller reports about itself (telemetry, never used by the world).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// The robot's id.
+    pub id: RobotId,
+    /// Current phase.
+    pub phase: Phase,
+    /// Current pose estimate.
+    pub estimate: Pose,
+    /// The target it is assigned, if any.
+    pub target: Option<Vec2>,
+    /// Its row (1-based), if the behaviour has rows.
+    pub row: Option<u32>,
+}
+
+/// A robot's controller: called once per fixed step.
+pub trait Controller: Send {
+    /// Advances one step.
+    fn step(&mut self, inputs: &Inputs<'_>) -> Outputs;
+    /// Telemetry about the controller's state after the last step.
+    fn status(&self) -> Status;
+}

@@ -1,0 +1,19 @@
+//! Shared vocabulary of swarmform: plane geometry, lattice shapes, robot
+//! parameters, the paper's constants and the swarm's messages.
+//!
+//! This crate sits at the bottom of the workspace. It depends on nothing of
+//! ours and does no I/O beyond parsing text it is handed, so the on-robot
+//! `control` crate, the centralised `plan` crate and the simulator can all
+//! speak the same types.
+#![deny(missing_docs)]
+
+pub mod geom;
+pub mod message;
+pub mod paper;
+pub mod robot;
+pub mod shape;
+
+pub use geom::{wrap_angle, Pose, Vec2};
+pub use message::{Channel, Envelope, Message, RobotId, Side};
+pub use robot::{Footprint, RobotParams};
+pub use shape::{Shape, ShapeError};

@@ -1,0 +1,232 @@
+//! The messages robots exchange, and their one codec.
+//!
+//! The names are the paper's (ROW_ROBOT_DONE, ROW_MOVING, CLAIM, OCCUPIED).
+//! Every message crosses the radio inside an [`Envelope`]; [`Envelope::encode`]
+//! and [`Envelope::decode`] are the only wire format, versioned by
+//! [`PROTOCOL_VERSION`], and decoding is strict (unknown fields are errors).
+
+use crate::geom::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Version of the wire format written by [`Envelope::encode`].
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// A robot's id: its index in reading order of the start grid.
+pub type RobotId = u32;
+
+/// Which side of the target area a row fills from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    /// Rows with an odd number fill from the right (+x).
+    Right,
+    /// Rows with an even number fill from the left (-x).
+    Left,
+}
+
+impl Side {
+    /// The paper's rule: odd rows RIGHT, even rows LEFT (rows are 1-based).
+    pub fn of_row(row: u32) -> Side {
+        if row % 2 == 1 {
+            Side::Right
+        } else {
+            Side::Left
+        }
+    }
+
+    /// +1 for RIGHT, -1 for LEFT: the direction of "outward" along x.
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Right => 1.0,
+            Side::Left => -1.0,
+        }
+    }
+}
+
+/// A radio channel (the paper: a global channel of unlimited range and a
+/// local channel of limited range).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Channel {
+    /// Reaches every robot.
+    Global,
+    /// Reaches robots within the local range.
+    Local,
+}
+
+/// A protocol message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "SCREAMING_SNAKE_CASE", deny_unknown_fields)]
+pub enum Message {
+    /// Robot `robot` of row `row` has reached its target.
+    RowRobotDone {
+        /// 1-based row number.
+        row: u32,
+        /// The robot's id ("name" in the paper).
+        robot: RobotId,
+    },
+    /// Every robot of row `row` is done: row `row + 2` may start.
+    RowMoving {
+        /// 1-based row number.
+        row: u32,
+    },
+    /// `robot` reserves target `target` (an index into the target list).
+    Claim {
+        /// Claiming robot.
+        robot: RobotId,
+        /// Target index.
+        target: u32,
+    },
+    /// `robot` holds target `target`, standing at `pos`.
+    Occupied {
+        /// Holding robot.
+        robot: RobotId,
+        /// Target index.
+        target: u32,
+        /// The robot's estimate of where it stands, m.
+        pos: Vec2,
+    },
+}
+
+impl Message {
+    /// The paper's name of the message kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Message::RowRobotDone { .. } => "ROW_ROBOT_DONE",
+            Message::RowMoving { .. } => "ROW_MOVING",
+            Message::Claim { .. } => "CLAIM",
+            Message::Occupied { .. } => "OCCUPIED",
+        }
+    }
+}
+
+/// A message with its sender and channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Envelope {
+    /// Sender.
+    pub from: RobotId,
+    /// Channel it was sent on.
+    pub channel: Channel,
+    /// The message.
+    pub msg: Message,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Wire {
+    v: u32,
+    #[serde(flatten)]
+    env: WireEnv,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WireEnv {
+    from: RobotId,
+    channel: Channel,
+    msg: Message,
+}
+
+/// Why bytes could not be decoded into an [`Envelope`].
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    /// Not a well-formed envelope.
+    #[error("malformed envelope: {0}")]
+    Malformed(String),
+    /// Written by another protocol version.
+    #[error("protocol version {got}, expected {PROTOCOL_VERSION}")]
+    Version {
+        /// Version found.
+        got: u32,
+    },
+}
+
+impl Envelope {
+    /// Encodes as versioned JSON bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let w = Wire {
+            v: PROTOCOL_VERSION,
+            env: WireEnv {
+                from: self.from,
+                channel: self.channel,
+                msg: self.msg.clone(),
+            },
+        };
+        // Serialising plain data with no maps keyed by non-strings cannot fail.
+        serde_json::to_vec(&w).unwrap_or_default()
+    }
+
+    /// Decodes bytes written by [`Envelope::encode`], rejecting anything else.
+    pub fn decode(bytes: &[u8]) -> Result<Envelope, DecodeError> {
+        #[derive(Deserialize)]
+        struct Version {
+            v: u32,
+        }
+        let v: Version =
+            serde_json::from_slice(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))?;
+        if v.v != PROTOCOL_VERSION {
+            return Err(DecodeError::Version { got: v.v });
+        }
+        let w: Wire =
+            serde_json::from_slice(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))?;
+        Ok(Envelope {
+            from: w.env.from,
+            channel: w.env.channel,
+            msg: w.env.msg,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_every_kind() {
+        let msgs = [
+            Message::RowRobotDone { row: 3, robot: 7 },
+            Message::RowMoving { row: 1 },
+            Message::Claim {
+                robot: 2,
+                target: 9,
+            },
+            Message::Occupied {
+                robot: 2,
+                target: 9,
+                pos: Vec2::new(0.5, -1.25),
+            },
+        ];
+        for m in msgs {
+            let e = Envelope {
+                from: 4,
+                channel: Channel::Global,
+                msg: m,
+            };
+            assert_eq!(Envelope::decode(&e.encode()).unwrap(), e);
+        }
+    }
+
+    #[test]
+    fn strict_decode() {
+        assert!(Envelope::decode(b"not json").is_err());
+        assert!(matches!(
+            Envelope::decode(
+                br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
+            ),
+            Err(DecodeError::Version { got: 2 })
+        ));
+        assert!(Envelope::decode(
+            br#"{"v":1,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
+        )
+        .is_err());
+        assert!(
+            Envelope::decode(br#"{"v":1,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
+                .is_err()
+        );
+        assert!(Envelope::decode(
+            br#"{"v":1,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
+        )
+        .is_ok());
+    }
+}

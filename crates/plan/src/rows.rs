@@ -1,0 +1,1 @@
+//! The paper row partition (filled in by the rows planner).

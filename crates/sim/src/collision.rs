@@ -1,0 +1,116 @@
+//! Exact contact between oriented rectangular footprints, with a uniform
+//! grid as the broad phase.
+
+use swarmform_core::{Footprint, Pose, Vec2};
+
+/// Whether two footprints (rectangles centred on the poses, length along
+/// the heading) overlap or touch. Separating-axis test on the four edge
+/// normals, exact for rectangles.
+pub fn footprints_touch(a: Pose, b: Pose, f: Footprint) -> bool {
+    let (hl, hw) = (0.5 * f.length, 0.5 * f.width);
+    let ua = Vec2::from_angle(a.theta);
+    let ub = Vec2::from_angle(b.theta);
+    let d = b.p - a.p;
+    for n in [ua, ua.perp(), ub, ub.perp()] {
+        let ra = hl * ua.dot(n).abs() + hw * ua.perp().dot(n).abs();
+        let rb = hl * ub.dot(n).abs() + hw * ub.perp().dot(n).abs();
+        if d.dot(n).abs() > ra + rb {
+            return false;
+        }
+    }
+    true
+}
+
+/// Pairs of robots whose centres are within `reach` of each other, found
+/// through a uniform grid of cell `reach`. Pairs are `(i, j)` with `i < j`,
+/// sorted. `cells` is scratch space.
+pub fn near_pairs(
+    positions: &[Vec2],
+    reach: f64,
+    cells: &mut Vec<((i64, i64), u32)>,
+    out: &mut Vec<(u32, u32)>,
+) {
+    out.clear();
+    cells.clear();
+    let key = |p: Vec2| ((p.x / reach).floor() as i64, (p.y / reach).floor() as i64);
+    cells.extend(
+        positions
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (key(p), i as u32)),
+    );
+    cells.sort_unstable();
+    let reach_sq = reach * reach;
+    for (i, &p) in positions.iter().enumerate() {
+        let (cx, cy) = key(p);
+        for gx in cx - 1..=cx + 1 {
+            for gy in cy - 1..=cy + 1 {
+                let lo = cells.partition_point(|&(k, _)| k < (gx, gy));
+                for &(k, j) in &cells[lo..] {
+                    if k != (gx, gy) {
+                        break;
+                    }
+                    if (j as usize) > i && (positions[j as usize] - p).norm_sq() <= reach_sq {
+                        out.push((i as u32, j));
+                    }
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    const F: Footprint = Footprint {
+        length: 0.138,
+        width: 0.178,
+    };
+
+    #[test]
+    fn side_by_side_and_nose_to_tail() {
+        let a = Pose::new(0.0, 0.0, 0.0);
+        // Side by side (across the width): contact below 0.178 m.
+        assert!(footprints_touch(a, Pose::new(0.0, 0.177, 0.0), F));
+        assert!(!footprints_touch(a, Pose::new(0.0, 0.179, 0.0), F));
+        // Nose to tail (along the length): contact below 0.138 m.
+        assert!(footprints_touch(a, Pose::new(0.137, 0.0, 0.0), F));
+        assert!(!footprints_touch(a, Pose::new(0.139, 0.0, 0.0), F));
+        // One turned 90 degrees: 0.069 + 0.089 = 0.158 m along x.
+        assert!(footprints_touch(a, Pose::new(0.157, 0.0, FRAC_PI_2), F));
+        assert!(!footprints_touch(a, Pose::new(0.159, 0.0, FRAC_PI_2), F));
+    }
+
+    #[test]
+    fn diagonal_corner_gap_is_found() {
+        // Both turned 45 degrees, offset along x: the separating axis is a
+        // rotated edge normal, which an axis-aligned test would miss.
+        let a = Pose::new(0.0, 0.0, std::f64::consts::FRAC_PI_4);
+        let b = Pose::new(0.2, 0.0, std::f64::consts::FRAC_PI_4);
+        // Distance along the normals is 0.2 / sqrt 2 = 0.1414 > 0.138.
+        assert!(!footprints_touch(a, b, F));
+        let b = Pose::new(0.19, 0.0, std::f64::consts::FRAC_PI_4);
+        assert!(footprints_touch(a, b, F));
+    }
+
+    #[test]
+    fn grid_finds_every_near_pair() {
+        let pts: Vec<Vec2> = (0..60)
+            .map(|i| Vec2::new((i * 37 % 23) as f64 * 0.11, (i * 13 % 17) as f64 * 0.13))
+            .collect();
+        let (mut cells, mut out) = (Vec::new(), Vec::new());
+        near_pairs(&pts, 0.3, &mut cells, &mut out);
+        let mut brute = Vec::new();
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                if pts[i].dist(pts[j]) <= 0.3 {
+                    brute.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(out, brute);
+    }
+}

@@ -1,0 +1,69 @@
+//! Events of a run, as written to `events.jsonl`.
+
+use serde::Serialize;
+use swarmform_control::Phase;
+use swarmform_core::{Channel, Message, RobotId};
+
+/// One thing that happened, at simulated time `t` (s).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Event {
+    /// A robot sent a message.
+    Sent {
+        /// Time, s.
+        t: f64,
+        /// Message number.
+        id: u64,
+        /// Sender.
+        from: RobotId,
+        /// Channel.
+        channel: Channel,
+        /// The message.
+        msg: Message,
+        /// Receivers it will reach.
+        receivers: usize,
+    },
+    /// A message reached receivers.
+    Delivered {
+        /// Time, s.
+        t: f64,
+        /// Message number.
+        id: u64,
+        /// Receivers.
+        to: Vec<RobotId>,
+    },
+    /// A message was lost on its way to receivers.
+    Dropped {
+        /// Time, s.
+        t: f64,
+        /// Message number.
+        id: u64,
+        /// Receivers that lost it.
+        to: Vec<RobotId>,
+    },
+    /// Two footprints came into contact.
+    Collision {
+        /// Time, s.
+        t: f64,
+        /// Lower robot id.
+        a: RobotId,
+        /// Higher robot id.
+        b: RobotId,
+    },
+    /// A robot's controller changed phase (`to = done` is an arrival).
+    Phase {
+        /// Time, s.
+        t: f64,
+        /// Robot.
+        robot: RobotId,
+        /// Previous phase.
+        from: Phase,
+        /// New phase.
+        to: Phase,
+    },
+    /// Every target is held and every robot has stopped.
+    Completed {
+        /// Time, s.
+        t: f64,
+    },
+}

@@ -1,0 +1,29 @@
+//! The simulated world of swarmform.
+//!
+//! It owns what no controller may see: every robot's true pose, its devices
+//! (encoders with slip, GPS with noise), the radio medium, collisions and
+//! the recorder. Each step runs the fixed pipeline in [`stage`]; controllers
+//! get only `Inputs` and give back `Outputs` (see `swarmform-control`).
+//!
+//! Determinism: one ChaCha8 stream per (seed, robot, purpose), a fixed step,
+//! robots visited in id order, no hash-map iteration, no wall clock in the
+//! simulation. The same scenario and seed give the same bytes.
+#![deny(missing_docs)]
+
+pub mod body;
+pub mod collision;
+pub mod event;
+pub mod metrics;
+pub mod radio;
+pub mod recorder;
+pub mod rng;
+mod rows_setup;
+pub mod run;
+pub mod scenario;
+pub mod setup;
+pub mod stage;
+pub mod world;
+
+pub use metrics::Metrics;
+pub use scenario::{Scenario, ScenarioError};
+pub use world::World;

@@ -1,0 +1,92 @@
+//! The metrics of one run, as written to `metrics.json` (DESIGN.md's
+//! contract).
+
+use serde::Serialize;
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every target held by exactly one robot, every robot stopped.
+    Completed,
+    /// `max_time` passed first.
+    Timeout,
+}
+
+/// Mean and max of a set of distances, m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Mean, m.
+    pub mean: f64,
+    /// Max, m.
+    pub max: f64,
+}
+
+impl ErrorStats {
+    /// Of these values (zeros if there are none).
+    pub fn of(v: &[f64]) -> Self {
+        if v.is_empty() {
+            return ErrorStats {
+                mean: 0.0,
+                max: 0.0,
+            };
+        }
+        ErrorStats {
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+            max: v.iter().cloned().fold(0.0, f64::max),
+        }
+    }
+}
+
+/// Radio counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Messages {
+    /// Messages sent (a broadcast counts once).
+    pub sent: u64,
+    /// Deliveries (one message to one receiver).
+    pub delivered: u64,
+    /// Deliveries lost.
+    pub dropped: u64,
+}
+
+/// Everything `metrics.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Scenario name.
+    pub name: String,
+    /// Seed used.
+    pub seed: u64,
+    /// Planner kind.
+    pub planner: String,
+    /// Estimator kind.
+    pub estimator: String,
+    /// Number of robots.
+    pub robots: usize,
+    /// Number of target cells.
+    pub targets: usize,
+    /// Every target held by exactly one robot within half a cell, all robots stopped.
+    pub completed: bool,
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// Simulated time to completion, s; null if not completed.
+    pub makespan_s: Option<f64>,
+    /// Simulated time when the run stopped, s.
+    pub end_time_s: f64,
+    /// Distinct footprint-contact events.
+    pub collisions: u64,
+    /// Closest centre distance of any pair at any step, m.
+    pub min_separation_m: f64,
+    /// True position against the nearest target cell, m.
+    pub final_error_m: ErrorStats,
+    /// Targets with at least one robot within half a cell at the end.
+    pub targets_filled: usize,
+    /// Radio counters.
+    pub messages: Messages,
+    /// Bottleneck-assignment distance over v_max, s.
+    pub lower_bound_s: f64,
+    /// Steps simulated.
+    pub sim_steps: u64,
+    /// Wall-clock time of the simulation, s (the only field that varies
+    /// between identical runs).
+    pub wall_s: f64,
+}

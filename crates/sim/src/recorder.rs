@@ -1,0 +1,91 @@
+//! Writes `trajectories.csv` and `events.jsonl` as the run goes.
+
+use crate::body::Body;
+use crate::event::Event;
+use std::io::{self, Write};
+use swarmform_control::Controller;
+
+/// Header of `trajectories.csv`.
+pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w,phase";
+
+/// Streams records to two writers.
+pub struct Recorder {
+    traj: Box<dyn Write + Send>,
+    events: Box<dyn Write + Send>,
+    every: u64,
+    error: Option<io::Error>,
+}
+
+impl Recorder {
+    /// A recorder writing a trajectory row for every robot each `every`
+    /// steps (and at the first step), and every event.
+    pub fn new(mut traj: Box<dyn Write + Send>, events: Box<dyn Write + Send>, every: u64) -> Self {
+        let error = writeln!(traj, "{TRAJECTORY_HEADER}").err();
+        Recorder {
+            traj,
+            events,
+            every: every.max(1),
+            error,
+        }
+    }
+
+    pub(crate) fn step(
+        &mut self,
+        step: u64,
+        t: f64,
+        bodies: &[Body],
+        ctrls: &[Box<dyn Controller>],
+        events: &[Event],
+    ) {
+        if self.error.is_some() {
+            return;
+        }
+        let mut go = || -> io::Result<()> {
+            for e in events {
+                serde_json::to_writer(&mut self.events, e)?;
+                self.events.write_all(b"\n")?;
+            }
+            if step % self.every == 1 || self.every == 1 {
+                for (i, (b, c)) in bodies.iter().zip(ctrls).enumerate() {
+                    let s = c.status();
+                    writeln!(
+                        self.traj,
+                        "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
+                        b.pose.p.x,
+                        b.pose.p.y,
+                        b.pose.theta,
+                        s.estimate.p.x,
+                        s.estimate.p.y,
+                        s.estimate.theta,
+                        b.v,
+                        b.w,
+                        phase_name(s.phase)
+                    )?;
+                }
+            }
+            Ok(())
+        };
+        self.error = go().err();
+    }
+
+    /// Flushes both files; reports the first write error of the run.
+    pub fn finish(mut self) -> io::Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.traj.flush()?;
+        self.events.flush()
+    }
+}
+
+/// The snake_case name of a phase.
+pub fn phase_name(p: swarmform_control::Phase) -> &'static str {
+    use swarmform_control::Phase::*;
+    match p {
+        Waiting => "waiting",
+        ToStart => "to_start",
+        AtStart => "at_start",
+        ToTarget => "to_target",
+        Done => "done",
+    }
+}

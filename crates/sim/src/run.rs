@@ -1,0 +1,92 @@
+//! Running a scenario to an output directory.
+
+use crate::recorder::Recorder;
+use crate::scenario::Scenario;
+use crate::setup::{controllers, lower_bound_s, SetupError};
+use crate::world::World;
+use crate::Metrics;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why a run did not produce outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario cannot be planned.
+    #[error("{file}: key `{}`: {}", .err.key, .err.message)]
+    Setup {
+        /// Scenario file.
+        file: String,
+        /// The planning error.
+        err: SetupError,
+    },
+    /// An output could not be written.
+    #[error("cannot write {path}: {err}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        err: std::io::Error,
+    },
+}
+
+/// Plans and simulates `scenario`, writing `trajectories.csv`,
+/// `events.jsonl` and, last, `metrics.json` into `out` (created if needed).
+/// `file` names the scenario in errors.
+pub fn run_to_dir(
+    scenario: Scenario,
+    file: &str,
+    out: &Path,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Metrics, RunError> {
+    let ctrls = controllers(&scenario).map_err(|err| RunError::Setup {
+        file: file.to_string(),
+        err,
+    })?;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |err| RunError::Io { path, err }
+    };
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let metrics_path = out.join("metrics.json");
+    // A stale metrics.json must not pass for this run's result.
+    if metrics_path.exists() {
+        std::fs::remove_file(&metrics_path).map_err(io(&metrics_path))?;
+    }
+    let traj_path = out.join("trajectories.csv");
+    let events_path = out.join("events.jsonl");
+    let traj = File::create(&traj_path).map_err(io(&traj_path))?;
+    let events = File::create(&events_path).map_err(io(&events_path))?;
+    let every = (scenario.output.trajectory_dt / scenario.dt)
+        .round()
+        .max(1.0) as u64;
+    let lower = lower_bound_s(&scenario);
+    let mut world = World::new(scenario, ctrls);
+    world.recorder = Some(Recorder::new(
+        Box::new(BufWriter::new(traj)),
+        Box::new(BufWriter::new(events)),
+        every,
+    ));
+    let t0 = Instant::now();
+    world.run(progress);
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(rec) = world.recorder.take() {
+        rec.finish().map_err(io(out))?;
+    }
+    let metrics = world.metrics(lower, wall);
+    let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
+    std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
+    Ok(metrics)
+}
+
+/// Plans and simulates without writing anything; for tests and sweeps.
+pub fn run_in_memory(scenario: Scenario) -> Result<(Metrics, World), SetupError> {
+    let ctrls = controllers(&scenario)?;
+    let lower = lower_bound_s(&scenario);
+    let mut world = World::new(scenario, ctrls);
+    let t0 = Instant::now();
+    world.run(&mut |_| {});
+    let m = world.metrics(lower, t0.elapsed().as_secs_f64());
+    Ok((m, world))
+}

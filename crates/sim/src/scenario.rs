@@ -1,0 +1,648 @@
+//! Scenario files: raw TOML in, a validated [`Scenario`] out.
+//!
+//! Two layers, as in ripgrep's flags: serde structs that mirror the file
+//! (`deny_unknown_fields`, every value optional but the shapes) and a
+//! validation pass that checks units and ranges. Every error names the file,
+//! the key and, where the key is in the file, its line.
+
+use serde::Deserialize;
+use std::collections::BTreeSet;
+use std::fmt;
+use std::path::Path;
+use swarmform_control::behavior::DriveKind;
+use swarmform_control::drive::PdGains;
+use swarmform_control::estimation::EstimatorKind;
+use swarmform_core::{paper, Footprint, Pose, RobotParams, Shape, Vec2};
+
+/// A scenario error: what is wrong, where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// The scenario file.
+    pub file: String,
+    /// Dotted key, if the error is about one.
+    pub key: Option<String>,
+    /// 1-based line of the key in the file, if it is there.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, ": key `{k}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Which planner drives the swarm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerKind {
+    /// Each robot drives to its min-sum target, no coordination.
+    Direct,
+    /// The paper's row-based protocol.
+    Rows,
+}
+
+impl PlannerKind {
+    /// Name as written in scenario files and metrics.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Direct => "direct",
+            PlannerKind::Rows => "rows",
+        }
+    }
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerConfig {
+    /// Which planner.
+    pub kind: PlannerKind,
+    /// Go-to-point controller.
+    pub drive: DriveKind,
+    /// Robots per row (the paper's k).
+    pub row_size: usize,
+}
+
+/// Sensor models and estimator choice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorConfig {
+    /// GPS noise per axis, m.
+    pub gps_sigma: f64,
+    /// GPS fix rate, Hz.
+    pub gps_rate: f64,
+    /// Complementary filter weight on GPS.
+    pub alpha: f64,
+    /// Estimator each robot runs.
+    pub estimator: EstimatorKind,
+    /// Slip: position variance per metre driven, m^2/m.
+    pub k1: f64,
+    /// Slip: heading variance per radian turned, rad^2/rad.
+    pub k2: f64,
+}
+
+/// Radio medium.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadioConfig {
+    /// Range of the local channel, m.
+    pub local_range: f64,
+    /// Probability that one delivery (one message to one receiver) is lost.
+    pub loss: f64,
+    /// Delivery delay, s (rounded up to whole steps, at least one step).
+    pub latency: f64,
+}
+
+/// What is written besides metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputConfig {
+    /// Interval between trajectory rows, s (0 writes every step).
+    pub trajectory_dt: f64,
+}
+
+/// A validated scenario, ready to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Human-readable name.
+    pub name: String,
+    /// Master seed of every random stream.
+    pub seed: u64,
+    /// Fixed step, s.
+    pub dt: f64,
+    /// Simulated time after which the run stops as incomplete, s.
+    pub max_time: f64,
+    /// The robot model.
+    pub robot: RobotParams,
+    /// Start poses in reading order of the start grid (robot id = index).
+    pub start: Vec<Pose>,
+    /// The start formation as a shape.
+    pub start_shape: Shape,
+    /// The shape to form.
+    pub target: Shape,
+    /// Tolerance epsilon, m.
+    pub epsilon: f64,
+    /// Planner.
+    pub planner: PlannerConfig,
+    /// Sensors.
+    pub sensors: SensorConfig,
+    /// Radio.
+    pub radio: RadioConfig,
+    /// Outputs.
+    pub output: OutputConfig,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: Option<String>,
+    seed: Option<u64>,
+    dt: Option<f64>,
+    max_time: Option<f64>,
+    epsilon: Option<f64>,
+    #[serde(default)]
+    robot: RawRobot,
+    start: Option<RawShape>,
+    target: Option<RawShape>,
+    #[serde(default)]
+    planner: RawPlanner,
+    #[serde(default)]
+    sensors: RawSensors,
+    #[serde(default)]
+    radio: RawRadio,
+    #[serde(default)]
+    output: RawOutput,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    model: Option<String>,
+    v_max: Option<f64>,
+    w_max: Option<f64>,
+    a_max: Option<f64>,
+    alpha_max: Option<f64>,
+    wheel_radius: Option<f64>,
+    wheelbase: Option<f64>,
+    ticks_per_rev: Option<u32>,
+    length: Option<f64>,
+    width: Option<f64>,
+    radius: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawShape {
+    cell: Option<f64>,
+    origin: Option<[f64; 2]>,
+    centroid: Option<[f64; 2]>,
+    grid: Option<String>,
+    shape: Option<String>,
+    width: Option<u32>,
+    height: Option<u32>,
+    heading: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawPlanner {
+    kind: Option<PlannerKind>,
+    drive: Option<String>,
+    kp: Option<f64>,
+    kd: Option<f64>,
+    row_size: Option<usize>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawSensors {
+    gps_sigma: Option<f64>,
+    gps_rate: Option<f64>,
+    alpha: Option<f64>,
+    estimator: Option<EstimatorKind>,
+    k1: Option<f64>,
+    k2: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawRadio {
+    local_range: Option<f64>,
+    loss: Option<f64>,
+    latency: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawOutput {
+    trajectory_dt: Option<f64>,
+}
+
+/// Where the raw text came from, to put lines on errors.
+struct Source<'a> {
+    file: String,
+    text: &'a str,
+    doc: Option<toml_edit::ImDocument<&'a str>>,
+    overridden: BTreeSet<String>,
+}
+
+impl Source<'_> {
+    fn line_of_offset(&self, off: usize) -> usize {
+        self.text[..off.min(self.text.len())].matches('\n').count() + 1
+    }
+
+    fn line_of_key(&self, key: &str) -> Option<usize> {
+        let doc = self.doc.as_ref()?;
+        let mut item = doc.as_item();
+        for part in key.split('.') {
+            item = item.get(part)?;
+        }
+        let span = item
+            .span()
+            .or_else(|| item.as_table().and_then(|t| t.span()))?;
+        Some(self.line_of_offset(span.start))
+    }
+
+    fn err(&self, key: &str, message: impl Into<String>) -> ScenarioError {
+        let mut message = message.into();
+        let line = if self.overridden.contains(key) {
+            message.push_str(" (value from --set)");
+            None
+        } else {
+            self.line_of_key(key)
+        };
+        ScenarioError {
+            file: self.file.clone(),
+            key: Some(key.to_string()),
+            line,
+            message,
+        }
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file, applying `key=value` overrides.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: file.clone(),
+            key: None,
+            line: None,
+            message: format!("cannot read the scenario: {e}"),
+        })?;
+        Scenario::from_toml(&file, &text, overrides)
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn from_toml(
+        file: &str,
+        text: &str,
+        overrides: &[String],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut src = Source {
+            file: file.to_string(),
+            text,
+            doc: None,
+            overridden: BTreeSet::new(),
+        };
+        // First the file as written, so its own errors carry lines.
+        let raw: RawScenario = toml::from_str(text).map_err(|e| ScenarioError {
+            file: file.to_string(),
+            key: None,
+            line: e.span().map(|s| src.line_of_offset(s.start)),
+            message: e.message().trim().to_string(),
+        })?;
+        src.doc = toml_edit::ImDocument::parse(text).ok();
+        let raw = if overrides.is_empty() {
+            raw
+        } else {
+            apply_overrides(&mut src, overrides)?
+        };
+        validate(&src, raw)
+    }
+}
+
+fn apply_overrides(
+    src: &mut Source<'_>,
+    overrides: &[String],
+) -> Result<RawScenario, ScenarioError> {
+    let mut doc: toml_edit::DocumentMut =
+        src.text
+            .parse()
+            .map_err(|e: toml_edit::TomlError| ScenarioError {
+                file: src.file.clone(),
+                key: None,
+                line: None,
+                message: e.to_string(),
+            })?;
+    for o in overrides {
+        let set_err = |m: String| ScenarioError {
+            file: src.file.clone(),
+            key: None,
+            line: None,
+            message: format!("--set {o}: {m}"),
+        };
+        let (key, value) = o
+            .split_once('=')
+            .ok_or_else(|| set_err("expected key=value".into()))?;
+        let key = key.trim();
+        let parts: Vec<&str> = key.split('.').collect();
+        if key.is_empty() || parts.iter().any(|p| p.is_empty()) {
+            return Err(set_err("empty key".into()));
+        }
+        // A TOML value if it parses as one, otherwise a bare string.
+        let value: toml_edit::Value = value
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| toml_edit::Value::from(value.trim()));
+        let mut table = doc.as_table_mut();
+        for p in &parts[..parts.len() - 1] {
+            if !table.contains_key(p) {
+                let mut t = toml_edit::Table::new();
+                t.set_implicit(true);
+                table.insert(p, toml_edit::Item::Table(t));
+            }
+            table = table
+                .get_mut(p)
+                .and_then(|i| i.as_table_mut())
+                .ok_or_else(|| set_err(format!("`{p}` is not a table")))?;
+        }
+        table.insert(parts[parts.len() - 1], toml_edit::Item::Value(value));
+        src.overridden.insert(key.to_string());
+    }
+    toml::from_str(&doc.to_string()).map_err(|e| ScenarioError {
+        file: src.file.clone(),
+        key: None,
+        line: None,
+        message: format!("after --set: {}", e.message().trim()),
+    })
+}
+
+fn check(src: &Source<'_>, key: &str, v: f64, ok: bool, want: &str) -> Result<f64, ScenarioError> {
+    if ok && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(src.err(key, format!("{v} is out of range: must be {want}")))
+    }
+}
+
+fn positive(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, v > 0.0, "> 0")
+}
+
+fn non_negative(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, v >= 0.0, ">= 0")
+}
+
+fn unit(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, (0.0..=1.0).contains(&v), "in [0, 1]")
+}
+
+fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+    let dt = positive(src, "dt", raw.dt.unwrap_or(0.02))?;
+    let max_time = positive(src, "max_time", raw.max_time.unwrap_or(900.0))?;
+    if max_time < dt {
+        return Err(src.err(
+            "max_time",
+            format!("{max_time} s is shorter than one step dt = {dt} s"),
+        ));
+    }
+    let epsilon = positive(src, "epsilon", raw.epsilon.unwrap_or(paper::EPSILON))?;
+
+    let r = &raw.robot;
+    let mut robot = match r.model.as_deref().unwrap_or("turtlebot3-burger") {
+        "turtlebot3-burger" => RobotParams::turtlebot3_burger(),
+        other => {
+            return Err(src.err(
+                "robot.model",
+                format!("unknown robot model {other:?}; known: turtlebot3-burger"),
+            ))
+        }
+    };
+    let set = |key: &str, slot: &mut f64, v: Option<f64>| -> Result<(), ScenarioError> {
+        if let Some(v) = v {
+            *slot = positive(src, key, v)?;
+        }
+        Ok(())
+    };
+    set("robot.v_max", &mut robot.v_max, r.v_max)?;
+    set("robot.w_max", &mut robot.w_max, r.w_max)?;
+    set("robot.a_max", &mut robot.a_max, r.a_max)?;
+    set("robot.alpha_max", &mut robot.alpha_max, r.alpha_max)?;
+    set(
+        "robot.wheel_radius",
+        &mut robot.wheel_radius,
+        r.wheel_radius,
+    )?;
+    set("robot.wheelbase", &mut robot.wheelbase, r.wheelbase)?;
+    set("robot.length", &mut robot.footprint.length, r.length)?;
+    set("robot.width", &mut robot.footprint.width, r.width)?;
+    set("robot.radius", &mut robot.radius, r.radius)?;
+    if let Some(t) = r.ticks_per_rev {
+        if t == 0 {
+            return Err(src.err("robot.ticks_per_rev", "0 is out of range: must be >= 1"));
+        }
+        robot.ticks_per_rev = t;
+    }
+    let _: Footprint = robot.footprint;
+
+    let start_raw = raw.start.as_ref().ok_or_else(|| {
+        src.err(
+            "start",
+            "missing: the scenario needs a [start] table with a grid or shape",
+        )
+    })?;
+    let target_raw = raw.target.as_ref().ok_or_else(|| {
+        src.err(
+            "target",
+            "missing: the scenario needs a [target] table with a shape or grid",
+        )
+    })?;
+    let start_shape = shape_of(src, "start", start_raw)?;
+    let target = shape_of(src, "target", target_raw)?;
+    if target_raw.heading.is_some() {
+        return Err(src.err("target.heading", "only [start] takes a heading"));
+    }
+    let heading = start_raw.heading.unwrap_or(0.0);
+    if !heading.is_finite() {
+        return Err(src.err("start.heading", "must be a finite angle in radians"));
+    }
+    let start: Vec<Pose> = start_shape
+        .positions_reading_order()
+        .into_iter()
+        .map(|p| Pose::new(p.x, p.y, heading))
+        .collect();
+    if start.len() != target.len() {
+        return Err(src.err(
+            "target",
+            format!(
+                "{} robots in [start] but {} cells in [target]: every target needs exactly one robot, so the counts must be equal",
+                start.len(),
+                target.len()
+            ),
+        ));
+    }
+
+    let p = &raw.planner;
+    let drive = match p.drive.as_deref().unwrap_or("axis") {
+        "axis" => {
+            if p.kp.is_some() || p.kd.is_some() {
+                return Err(src.err("planner.kp", "kp and kd are for drive = \"pd\""));
+            }
+            DriveKind::Axis
+        }
+        "pd" => {
+            let kp = p.kp.unwrap_or(1.0);
+            let kd = p.kd.unwrap_or(2.2);
+            DriveKind::Pd(PdGains::new(kp, kd).map_err(|e| src.err("planner.kd", e.to_string()))?)
+        }
+        other => {
+            return Err(src.err(
+                "planner.drive",
+                format!("unknown drive {other:?}; known: axis, pd"),
+            ))
+        }
+    };
+    let row_size = p.row_size.unwrap_or(paper::ROW_SIZE);
+    if row_size == 0 {
+        return Err(src.err("planner.row_size", "0 is out of range: must be >= 1"));
+    }
+    let planner = PlannerConfig {
+        kind: p.kind.unwrap_or(PlannerKind::Rows),
+        drive,
+        row_size,
+    };
+
+    let s = &raw.sensors;
+    let sensors = SensorConfig {
+        gps_sigma: non_negative(
+            src,
+            "sensors.gps_sigma",
+            s.gps_sigma.unwrap_or(paper::GPS_SIGMA),
+        )?,
+        gps_rate: positive(src, "sensors.gps_rate", s.gps_rate.unwrap_or(10.0))?,
+        alpha: unit(src, "sensors.alpha", s.alpha.unwrap_or(paper::ALPHA))?,
+        estimator: s.estimator.unwrap_or(EstimatorKind::Complementary),
+        k1: non_negative(src, "sensors.k1", s.k1.unwrap_or(1e-4))?,
+        k2: non_negative(src, "sensors.k2", s.k2.unwrap_or(1e-4))?,
+    };
+    let radio = RadioConfig {
+        local_range: non_negative(
+            src,
+            "radio.local_range",
+            raw.radio.local_range.unwrap_or(paper::LOCAL_RANGE),
+        )?,
+        loss: unit(src, "radio.loss", raw.radio.loss.unwrap_or(0.0))?,
+        latency: non_negative(src, "radio.latency", raw.radio.latency.unwrap_or(0.0))?,
+    };
+    let output = OutputConfig {
+        trajectory_dt: non_negative(
+            src,
+            "output.trajectory_dt",
+            raw.output.trajectory_dt.unwrap_or(0.1),
+        )?,
+    };
+    Ok(Scenario {
+        name: raw.name.clone().unwrap_or_else(|| src.file.clone()),
+        seed: raw.seed.unwrap_or(1),
+        dt,
+        max_time,
+        robot,
+        start,
+        start_shape,
+        target,
+        epsilon,
+        planner,
+        sensors,
+        radio,
+        output,
+    })
+}
+
+fn shape_of(src: &Source<'_>, table: &str, r: &RawShape) -> Result<Shape, ScenarioError> {
+    let key = |k: &str| format!("{table}.{k}");
+    let cell = positive(src, &key("cell"), r.cell.unwrap_or(paper::CELL))?;
+    let origin = r.origin.map(|[x, y]| Vec2::new(x, y)).unwrap_or(Vec2::ZERO);
+    if r.origin.is_some_and(|o| !o.iter().all(|v| v.is_finite())) {
+        return Err(src.err(&key("origin"), "must be two finite numbers [x, y]"));
+    }
+    let shape = match (&r.grid, &r.shape) {
+        (Some(_), Some(_)) => {
+            return Err(src.err(&key("grid"), "give either `grid` or `shape`, not both"))
+        }
+        (None, None) => {
+            return Err(src.err(
+                table,
+                "needs `grid` (an ASCII grid) or `shape` (a built-in name)",
+            ))
+        }
+        (Some(g), None) => {
+            if r.width.is_some() || r.height.is_some() {
+                return Err(src.err(&key("width"), "width and height are for built-in shapes"));
+            }
+            Shape::parse_grid(g, cell, origin).map_err(|e| src.err(&key("grid"), e.to_string()))?
+        }
+        (None, Some(name)) => {
+            let size = match (r.width, r.height) {
+                (None, None) => None,
+                (Some(w), Some(h)) => Some((w, h)),
+                _ => return Err(src.err(&key("width"), "give both width and height")),
+            };
+            Shape::builtin(name, size, cell, origin)
+                .map_err(|e| src.err(&key("shape"), e.to_string()))?
+        }
+    };
+    match r.centroid {
+        None => Ok(shape),
+        Some(_) if r.origin.is_some() => Err(src.err(
+            &key("centroid"),
+            "give either `origin` or `centroid`, not both",
+        )),
+        Some([x, y]) if x.is_finite() && y.is_finite() => Ok(shape.centred_at(Vec2::new(x, y))),
+        Some(_) => Err(src.err(&key("centroid"), "must be two finite numbers [x, y]")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OK: &str = r#"
+seed = 3
+[start]
+grid = """
+##
+##
+"""
+[target]
+shape = "rectangle"
+width = 4
+height = 1
+"#;
+
+    #[test]
+    fn defaults_fill_in() {
+        let s = Scenario::from_toml("t.toml", OK, &[]).unwrap();
+        assert_eq!(s.seed, 3);
+        assert_eq!(s.dt, 0.02);
+        assert_eq!(s.start.len(), 4);
+        assert_eq!(s.sensors.alpha, 0.7);
+        // Reading order: top-left robot first.
+        assert_eq!(s.start[0].p, Vec2::new(0.0, 0.25));
+    }
+
+    #[test]
+    fn errors_name_file_key_and_line() {
+        let bad = OK.replace("seed = 3", "seed = 3\ndt = -1.0");
+        let e = Scenario::from_toml("t.toml", &bad, &[]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("dt"));
+        assert_eq!(e.line, Some(3));
+        assert!(e.to_string().starts_with("t.toml:3: key `dt`"), "{e}");
+
+        let unknown = OK.replace("[target]", "[target]\ncolour = 1");
+        let e = Scenario::from_toml("t.toml", &unknown, &[]).unwrap_err();
+        assert!(e.message.contains("unknown field `colour`"), "{e}");
+        assert_eq!(e.line, Some(9));
+    }
+
+    #[test]
+    fn set_overrides_and_reports_set() {
+        let s = Scenario::from_toml(
+            "t.toml",
+            OK,
+            &["sensors.estimator=ekf".into(), "radio.loss=0.5".into()],
+        )
+        .unwrap();
+        assert_eq!(s.sensors.estimator, EstimatorKind::Ekf);
+        assert_eq!(s.radio.loss, 0.5);
+        let e = Scenario::from_toml("t.toml", OK, &["sensors.alpha=2".into()]).unwrap_err();
+        assert!(e.to_string().contains("--set"), "{e}");
+    }
+}

@@ -1,0 +1,253 @@
+//! The world: true state of every robot, their devices, the radio, and the
+//! step that runs the pipeline.
+
+use crate::body::Body;
+use crate::event::Event;
+use crate::metrics::{ErrorStats, Messages, Metrics, Outcome};
+use crate::radio::Radio;
+use crate::recorder::Recorder;
+use crate::rng::{stream, Purpose};
+use crate::scenario::Scenario;
+use crate::stage;
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+use swarmform_control::{Controller, Outputs, Phase, Sensors};
+use swarmform_core::{Envelope, Vec2};
+
+/// Wall time spent in each stage, for `swarmform bench`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimers {
+    /// sense
+    pub sense: Duration,
+    /// deliver
+    pub deliver: Duration,
+    /// control
+    pub control: Duration,
+    /// transmit
+    pub transmit: Duration,
+    /// integrate
+    pub integrate: Duration,
+    /// collide
+    pub collide: Duration,
+    /// record
+    pub record: Duration,
+}
+
+/// Everything the simulator owns. Fields are public to the stages of this
+/// crate; other crates use the methods.
+pub struct World {
+    /// The scenario being run.
+    pub scenario: Scenario,
+    /// True state of every robot.
+    pub bodies: Vec<Body>,
+    /// Every robot's controller.
+    pub controllers: Vec<Box<dyn Controller>>,
+    /// The radio medium.
+    pub radio: Radio,
+    /// Steps taken so far.
+    pub step_index: u64,
+    /// Steps between GPS fixes.
+    pub gps_period: u64,
+    /// Contacts counted so far.
+    pub collisions: u64,
+    /// Closest centre distance of any pair so far, m.
+    pub min_separation: f64,
+    /// When the formation was completed, s.
+    pub completed_at: Option<f64>,
+    /// Per-stage wall time.
+    pub timers: StageTimers,
+    /// The recorder, if outputs are written.
+    pub recorder: Option<Recorder>,
+    pub(crate) sensors: Vec<Sensors>,
+    pub(crate) inboxes: Vec<Vec<Envelope>>,
+    pub(crate) outputs: Vec<Outputs>,
+    pub(crate) phases: Vec<Phase>,
+    pub(crate) events: Vec<Event>,
+    pub(crate) positions: Vec<Vec2>,
+    pub(crate) slip_rng: Vec<ChaCha8Rng>,
+    pub(crate) gps_rng: Vec<ChaCha8Rng>,
+    pub(crate) radio_rng: Vec<ChaCha8Rng>,
+    pub(crate) touching: Vec<(u32, u32)>,
+    pub(crate) touching_next: Vec<(u32, u32)>,
+    pub(crate) scratch_cells: Vec<((i64, i64), u32)>,
+    pub(crate) scratch_pairs: Vec<(u32, u32)>,
+    target_index: BTreeMap<(i32, i32), usize>,
+    held: Vec<u32>,
+}
+
+impl World {
+    /// A world at time zero with these controllers (one per start pose).
+    pub fn new(scenario: Scenario, controllers: Vec<Box<dyn Controller>>) -> World {
+        let n = scenario.start.len();
+        assert_eq!(controllers.len(), n, "one controller per robot");
+        let seed = scenario.seed;
+        let per = |p: Purpose| {
+            (0..n as u32)
+                .map(|i| stream(seed, i, p))
+                .collect::<Vec<_>>()
+        };
+        let gps_period = ((1.0 / (scenario.sensors.gps_rate * scenario.dt)).round() as u64).max(1);
+        let latency_steps = (scenario.radio.latency / scenario.dt - 1e-9)
+            .ceil()
+            .max(1.0) as u64;
+        let target_index = scenario
+            .target
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| (c, i))
+            .collect();
+        let phases = controllers.iter().map(|c| c.status().phase).collect();
+        World {
+            bodies: scenario.start.iter().map(|&p| Body::at(p)).collect(),
+            radio: Radio::new(
+                scenario.radio.local_range,
+                scenario.radio.loss,
+                latency_steps,
+            ),
+            step_index: 0,
+            gps_period,
+            collisions: 0,
+            min_separation: f64::INFINITY,
+            completed_at: None,
+            timers: StageTimers::default(),
+            recorder: None,
+            sensors: vec![Sensors::default(); n],
+            inboxes: vec![Vec::new(); n],
+            outputs: vec![Outputs::default(); n],
+            phases,
+            events: Vec::new(),
+            positions: Vec::with_capacity(n),
+            slip_rng: per(Purpose::Slip),
+            gps_rng: per(Purpose::Gps),
+            radio_rng: per(Purpose::Radio),
+            touching: Vec::new(),
+            touching_next: Vec::new(),
+            scratch_cells: Vec::new(),
+            scratch_pairs: Vec::new(),
+            target_index,
+            held: vec![0; scenario.target.len()],
+            controllers,
+            scenario,
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn now(&self) -> f64 {
+        // Rounded to the microsecond so logs read 6.64, not 6.640000000000001.
+        (self.step_index as f64 * self.scenario.dt * 1e6).round() / 1e6
+    }
+
+    /// Advances one fixed step through the pipeline.
+    pub fn step(&mut self) {
+        macro_rules! timed {
+            ($field:ident, $f:expr) => {{
+                let t0 = Instant::now();
+                $f(self);
+                self.timers.$field += t0.elapsed();
+            }};
+        }
+        timed!(sense, stage::sense::sense);
+        timed!(deliver, stage::deliver::deliver);
+        timed!(control, stage::control::control);
+        timed!(transmit, stage::transmit::transmit);
+        timed!(integrate, stage::integrate::integrate);
+        timed!(collide, stage::collide::collide);
+        timed!(record, stage::record::record);
+    }
+
+    /// Runs until the formation is complete or `max_time` passes; calls
+    /// `progress` with the simulated time now and then.
+    pub fn run(&mut self, progress: &mut dyn FnMut(f64)) {
+        let max_steps = (self.scenario.max_time / self.scenario.dt).round() as u64;
+        let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
+        while self.completed_at.is_none() && self.step_index < max_steps {
+            self.step();
+            if self.step_index % every == 0 {
+                progress(self.now());
+            }
+        }
+        progress(self.now());
+    }
+
+    /// For each robot, the target index of the lattice cell it stands within
+    /// half a cell of, if any.
+    pub fn holding(&self) -> Vec<Option<usize>> {
+        let t = &self.scenario.target;
+        self.bodies
+            .iter()
+            .map(|b| {
+                let rel = (b.pose.p - t.origin) * (1.0 / t.cell);
+                let cell = (rel.x.round() as i32, rel.y.round() as i32);
+                let idx = *self.target_index.get(&cell)?;
+                (b.pose.p.dist(t.cell_pos(cell)) <= 0.5 * t.cell).then_some(idx)
+            })
+            .collect()
+    }
+
+    /// Every target held by exactly one robot and every robot stopped.
+    pub fn formation_complete(&mut self) -> bool {
+        if !self.bodies.iter().all(Body::stopped) {
+            return false;
+        }
+        self.held.iter_mut().for_each(|h| *h = 0);
+        for idx in self.holding().into_iter().flatten() {
+            self.held[idx] += 1;
+        }
+        self.held.iter().all(|&h| h == 1)
+    }
+
+    /// The run's metrics; `lower_bound_s` and `wall_s` come from the caller.
+    pub fn metrics(&self, lower_bound_s: f64, wall_s: f64) -> Metrics {
+        let t = &self.scenario.target;
+        let errors: Vec<f64> = self
+            .bodies
+            .iter()
+            .map(|b| {
+                t.cells
+                    .iter()
+                    .map(|&c| b.pose.p.dist(t.cell_pos(c)))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let holding = self.holding();
+        let mut held = vec![0u32; t.len()];
+        for idx in holding.into_iter().flatten() {
+            held[idx] += 1;
+        }
+        let completed = self.completed_at.is_some();
+        Metrics {
+            name: self.scenario.name.clone(),
+            seed: self.scenario.seed,
+            planner: self.scenario.planner.kind.name().to_string(),
+            estimator: format!("{:?}", self.scenario.sensors.estimator).to_lowercase(),
+            robots: self.bodies.len(),
+            targets: t.len(),
+            completed,
+            outcome: if completed {
+                Outcome::Completed
+            } else {
+                Outcome::Timeout
+            },
+            makespan_s: self.completed_at,
+            end_time_s: self.now(),
+            collisions: self.collisions,
+            min_separation_m: if self.min_separation.is_finite() {
+                self.min_separation
+            } else {
+                crate::stage::collide::REACH
+            },
+            final_error_m: ErrorStats::of(&errors),
+            targets_filled: held.iter().filter(|&&h| h >= 1).count(),
+            messages: Messages {
+                sent: self.radio.stats.sent,
+                delivered: self.radio.stats.delivered,
+                dropped: self.radio.stats.dropped,
+            },
+            lower_bound_s,
+            sim_steps: self.step_index,
+            wall_s,
+        }
+    }
+}
