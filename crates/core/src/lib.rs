@@ -11,9 +11,11 @@ pub mod geom;
 pub mod message;
 pub mod paper;
 pub mod robot;
+pub mod rows;
 pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};
 pub use message::{Channel, Envelope, Message, RobotId, Side};
 pub use robot::{Footprint, RobotParams};
+pub use rows::RowAssignment;
 pub use shape::{Shape, ShapeError};

@@ -77,6 +77,15 @@ pub enum Message {
         /// Target index.
         target: u32,
     },
+    /// `robot` of row `row` has reached its starting point (ours: the paper
+    /// orders Phase 2 by arrival at the starting line but names no message
+    /// for it; each robot counts these to learn its arrival order `o`).
+    AtStart {
+        /// 1-based row number.
+        row: u32,
+        /// The arriving robot.
+        robot: RobotId,
+    },
     /// `robot` holds target `target`, standing at `pos`.
     Occupied {
         /// Holding robot.
@@ -95,6 +104,7 @@ impl Message {
             Message::RowRobotDone { .. } => "ROW_ROBOT_DONE",
             Message::RowMoving { .. } => "ROW_MOVING",
             Message::Claim { .. } => "CLAIM",
+            Message::AtStart { .. } => "AT_START",
             Message::Occupied { .. } => "OCCUPIED",
         }
     }

@@ -17,7 +17,7 @@ pub mod metrics;
 pub mod radio;
 pub mod recorder;
 pub mod rng;
-mod rows_setup;
+pub mod rows_setup;
 pub mod run;
 pub mod scenario;
 pub mod setup;

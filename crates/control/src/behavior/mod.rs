@@ -4,8 +4,10 @@
 //! controller, and talks to other robots only through its outbox.
 
 mod direct;
+pub mod rows;
 
 pub use direct::Direct;
+pub use rows::RowRobot;
 
 use crate::drive::{AxisAligned, AxisOrder, PdGains, PdGoto};
 use crate::estimation::{ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, Odometry};

@@ -1,0 +1,268 @@
+//! The paper's distributed part of "Row-Based Formation with Distributed
+//! Completion Tracking", run by each robot on its own.
+//!
+//! A robot knows only its [`RowAssignment`] (from the centralised plan), what
+//! its own sensors say and what it has received. Everything it learns of the
+//! others comes through messages: ROW_ROBOT_DONE fills
+//! `completed_robots[n]`, ROW_MOVING(n - 2) sets `can_my_row_move`, the last
+//! robot of a row re-checks completion every second and sends ROW_MOVING once
+//! (`row_start_broadcast`), CLAIM reserves a target and OCCUPIED announces a
+//! parked robot. See `docs/protocol.md` for the mapping to the paper.
+
+use super::{Localizer, RobotConfig};
+use crate::drive::{AxisAligned, AxisOrder};
+use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
+use std::collections::{BTreeMap, BTreeSet};
+use swarmform_core::paper::{COMPLETION_CHECK_PERIOD_S, DELAY_BASE_S, DELAY_STEP_S};
+use swarmform_core::{Channel, Message, Pose, RobotId, RowAssignment};
+
+/// Seconds between departures of consecutive robots of one row (ours). The
+/// paper staggers only the final approach (Phase 2); robots that leave the
+/// start formation together along one line and turn the same corner need the
+/// same: at 0.25 m spacing the next robot reaches the corner while the one
+/// ahead is still turning. We reuse the paper's 3 s.
+pub const DEPART_STAGGER_S: f64 = DELAY_STEP_S;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    /// Waiting for `can_my_row_move`, then for the departure slot.
+    Waiting { depart_at: Option<f64> },
+    /// Phase 1, driving leg `leg` of the route.
+    ToStart { leg: usize },
+    /// Phase 2, at the starting point with arrival order `order`.
+    AtStart { release_at: f64 },
+    /// Phase 2, driving to the target.
+    ToTarget,
+    /// Parked on the target.
+    Done,
+}
+
+/// One robot running the row protocol.
+#[derive(Debug, Clone)]
+pub struct RowRobot {
+    cfg: RobotConfig,
+    plan: RowAssignment,
+    loc: Localizer,
+    axis: AxisAligned,
+    estimate: Pose,
+    state: State,
+    started: bool,
+    /// `completed_robots[n]`: robots known to have finished, by row.
+    completed_robots: BTreeMap<u32, BTreeSet<RobotId>>,
+    /// `can_my_row_move`.
+    can_my_row_move: bool,
+    /// `row_start_broadcast`.
+    row_start_broadcast: bool,
+    next_check: f64,
+    /// Row-mates heard to have reached their starting points.
+    arrived_before: BTreeSet<RobotId>,
+    claimed: BTreeSet<u32>,
+    occupied: BTreeSet<u32>,
+}
+
+impl RowRobot {
+    /// A robot with its share of the plan.
+    pub fn new(cfg: RobotConfig, plan: RowAssignment) -> Self {
+        RowRobot {
+            loc: Localizer::new(&cfg),
+            axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
+            estimate: cfg.initial,
+            // Rows 1 and 2 have no row n - 2 to wait for.
+            can_my_row_move: plan.row <= 2,
+            cfg,
+            plan,
+            state: State::Waiting { depart_at: None },
+            started: false,
+            completed_robots: BTreeMap::new(),
+            row_start_broadcast: false,
+            next_check: 0.0,
+            arrived_before: BTreeSet::new(),
+            claimed: BTreeSet::new(),
+            occupied: BTreeSet::new(),
+        }
+    }
+
+    fn hear(&mut self, inputs: &Inputs<'_>) {
+        for env in inputs.inbox {
+            match env.msg {
+                Message::RowRobotDone { row, robot } => {
+                    self.completed_robots.entry(row).or_default().insert(robot);
+                }
+                Message::RowMoving { row } => {
+                    if row + 2 == self.plan.row {
+                        self.can_my_row_move = true;
+                    }
+                }
+                Message::AtStart { row, robot } => {
+                    if row == self.plan.row && !matches!(self.state, State::AtStart { .. }) {
+                        self.arrived_before.insert(robot);
+                    }
+                }
+                Message::Claim { target, .. } => {
+                    self.claimed.insert(target);
+                }
+                Message::Occupied { target, .. } => {
+                    self.occupied.insert(target);
+                }
+            }
+        }
+    }
+
+    /// Phase 0: within epsilon of the assigned target already.
+    fn on_target(&self) -> bool {
+        self.estimate.p.dist(self.plan.target_pos) <= self.cfg.epsilon
+    }
+
+    fn finish(&mut self, out: &mut Vec<(Channel, Message)>) {
+        let id = self.cfg.id;
+        out.push((
+            Channel::Global,
+            Message::Occupied {
+                robot: id,
+                target: self.plan.target,
+                pos: self.estimate.p,
+            },
+        ));
+        out.push((
+            Channel::Global,
+            Message::RowRobotDone {
+                row: self.plan.row,
+                robot: id,
+            },
+        ));
+        self.completed_robots
+            .entry(self.plan.row)
+            .or_default()
+            .insert(id);
+        self.occupied.insert(self.plan.target);
+        self.state = State::Done;
+    }
+
+    /// The last robot's periodic verification: every second after it is
+    /// done, ROW_MOVING once the whole row is known to be done.
+    fn verify_row(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) {
+        if !self.plan.is_last || self.row_start_broadcast || now + 1e-9 < self.next_check {
+            return;
+        }
+        self.next_check = now + COMPLETION_CHECK_PERIOD_S;
+        let done = self
+            .completed_robots
+            .get(&self.plan.row)
+            .map_or(0, BTreeSet::len);
+        if done >= self.plan.row_size {
+            out.push((Channel::Global, Message::RowMoving { row: self.plan.row }));
+            self.row_start_broadcast = true;
+        }
+    }
+}
+
+impl Controller for RowRobot {
+    fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
+        self.estimate = self.loc.update(inputs);
+        self.hear(inputs);
+        let now = inputs.now;
+        let mut out = Vec::new();
+        if !self.started {
+            self.started = true;
+            // Phase 0, early check.
+            if self.on_target() {
+                self.finish(&mut out);
+            }
+        }
+        let mut cmd = Twist::default();
+        loop {
+            match self.state {
+                State::Waiting { depart_at: None } => {
+                    if self.can_my_row_move {
+                        self.state = State::Waiting {
+                            depart_at: Some(now + self.plan.slot as f64 * DEPART_STAGGER_S),
+                        };
+                        continue;
+                    }
+                }
+                State::Waiting { depart_at: Some(t) } => {
+                    if now + 1e-9 >= t {
+                        self.axis.reset();
+                        self.state = State::ToStart { leg: 0 };
+                        continue;
+                    }
+                }
+                State::ToStart { leg } => {
+                    let Some(&goal) = self.plan.route.get(leg) else {
+                        // Reached the starting point: arrival order is the
+                        // number of row-mates heard arriving before.
+                        let order = self.arrived_before.len();
+                        out.push((
+                            Channel::Global,
+                            Message::AtStart {
+                                row: self.plan.row,
+                                robot: self.cfg.id,
+                            },
+                        ));
+                        self.state = State::AtStart {
+                            release_at: now + DELAY_BASE_S + DELAY_STEP_S * order as f64,
+                        };
+                        continue;
+                    };
+                    let (c, arrived) = self.axis.command(self.estimate, goal);
+                    if arrived {
+                        self.state = State::ToStart { leg: leg + 1 };
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::AtStart { release_at } => {
+                    let leader_gone = self
+                        .plan
+                        .leader_target
+                        .is_none_or(|t| self.claimed.contains(&t));
+                    if now + 1e-9 >= release_at && leader_gone {
+                        // Phase 0, late check.
+                        if self.on_target() {
+                            self.finish(&mut out);
+                            continue;
+                        }
+                        out.push((
+                            Channel::Global,
+                            Message::Claim {
+                                robot: self.cfg.id,
+                                target: self.plan.target,
+                            },
+                        ));
+                        self.claimed.insert(self.plan.target);
+                        self.axis.reset();
+                        self.state = State::ToTarget;
+                        continue;
+                    }
+                }
+                State::ToTarget => {
+                    let (c, arrived) = self.axis.command(self.estimate, self.plan.target_pos);
+                    if arrived {
+                        self.finish(&mut out);
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::Done => self.verify_row(now, &mut out),
+            }
+            break;
+        }
+        Outputs { cmd, outbox: out }
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            id: self.cfg.id,
+            phase: match self.state {
+                State::Waiting { .. } => Phase::Waiting,
+                State::ToStart { .. } => Phase::ToStart,
+                State::AtStart { .. } => Phase::AtStart,
+                State::ToTarget => Phase::ToTarget,
+                State::Done => Phase::Done,
+            },
+            estimate: self.estimate,
+            target: Some(self.plan.target_pos),
+            row: Some(self.plan.row),
+        }
+    }
+}

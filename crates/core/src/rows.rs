@@ -1,0 +1,35 @@
+//! What the centralised row planner hands each robot: its share of the
+//! plan, and nothing about the others beyond what the protocol needs.
+
+use crate::geom::Vec2;
+use crate::message::Side;
+use serde::{Deserialize, Serialize};
+
+/// One robot's part of the paper's row plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowAssignment {
+    /// 1-based row number.
+    pub row: u32,
+    /// Side the row fills from.
+    pub side: Side,
+    /// Number of robots in this row (k, or fewer for the last row).
+    pub row_size: usize,
+    /// Index of the robot's target in the target list.
+    pub target: u32,
+    /// World position of the target, m.
+    pub target_pos: Vec2,
+    /// Every target position (for the Phase 0 checks), m.
+    pub all_targets: Vec<Vec2>,
+    /// Departure slot within the row: the robot leaves `slot` staggers after
+    /// its row may move.
+    pub slot: usize,
+    /// Whether this robot is its row's "last robot", which re-checks
+    /// completion and broadcasts ROW_MOVING.
+    pub is_last: bool,
+    /// Phase 1 waypoints, ending at the robot's starting point, m. Legs
+    /// between consecutive waypoints are axis-aligned.
+    pub route: Vec<Vec2>,
+    /// Target of the robot ahead in the queue at the same starting point,
+    /// whose CLAIM this robot waits for before entering.
+    pub leader_target: Option<u32>,
+}
