@@ -30,12 +30,14 @@ pub enum AxisOrder {
 /// it stops within `epsilon / sqrt(2)` of the goal's centre; the robot faces whichever of the two headings
 /// along the axis is closer and drives forward or backward, so a small
 /// correction never costs a half turn; speed follows
-/// `min(v_max, k_v d, sqrt(a d))` to stop without overshoot; heading is held
-/// by a proportional turn rate, and a heading error over `turn_in_place`
-/// stops the robot to turn on the spot.
+/// `min(v_max, k_v d, sqrt(2 a d))` to stop without overshoot, and the turn
+/// rate follows the same profile in angle; a heading error over
+/// `turn_in_place` stops the robot to turn on the spot.
 #[derive(Debug, Clone)]
 pub struct AxisAligned {
     leg: Leg,
+    forward: Option<bool>,
+    line: Option<f64>,
     order: AxisOrder,
     /// Goal tolerance, m.
     pub epsilon: f64,
@@ -45,6 +47,8 @@ pub struct AxisAligned {
     pub w_max: f64,
     /// Deceleration used for the stopping profile, m/s^2.
     pub a_stop: f64,
+    /// Angular deceleration used for the turning profile, rad/s^2.
+    pub alpha_stop: f64,
     /// Proportional gain on distance, 1/s.
     pub k_v: f64,
     /// Proportional gain on heading error, 1/s.
@@ -58,11 +62,14 @@ impl AxisAligned {
     pub fn new(params: &RobotParams, epsilon: f64, order: AxisOrder) -> Self {
         AxisAligned {
             leg: first_leg(order),
+            forward: None,
+            line: None,
             order,
             epsilon,
             v_max: params.v_max,
             w_max: params.w_max,
             a_stop: 0.5 * params.a_max,
+            alpha_stop: 0.5 * params.alpha_max,
             k_v: 1.5,
             k_w: 4.0,
             turn_in_place: 0.15,
@@ -72,6 +79,8 @@ impl AxisAligned {
     /// Starts a new route (the next call drives the first leg again).
     pub fn reset(&mut self) {
         self.leg = first_leg(self.order);
+        self.forward = None;
+        self.line = None;
     }
 
     /// The leg being driven.
@@ -99,8 +108,10 @@ impl AxisAligned {
                 Leg::X => err.x,
             };
             if along.abs() > tol {
-                return (self.drive_leg(pose, along), false);
+                return (self.drive_leg(pose, err), false);
             }
+            self.forward = None;
+            self.line = None;
             self.leg = match self.leg {
                 Leg::Y => Leg::X,
                 Leg::X => Leg::Y,
@@ -109,21 +120,51 @@ impl AxisAligned {
         (Twist::default(), true)
     }
 
-    fn drive_leg(&self, pose: Pose, along: f64) -> Twist {
-        let axis = match self.leg {
-            Leg::Y => std::f64::consts::FRAC_PI_2,
-            Leg::X => 0.0,
+    fn drive_leg(&mut self, pose: Pose, err: Vec2) -> Twist {
+        let (axis, along) = match self.leg {
+            Leg::Y => (Vec2::new(0.0, 1.0), err.y),
+            Leg::X => (Vec2::new(1.0, 0.0), err.x),
         };
-        // Face whichever direction along the axis is closer.
-        let e_fwd = wrap_angle(axis - pose.theta);
-        let e_back = wrap_angle(axis + std::f64::consts::PI - pose.theta);
-        let (heading_err, facing_positive) = if e_fwd.abs() <= e_back.abs() {
-            (e_fwd, true)
+        // Steer back onto the line through the goal while driving along the
+        // axis, so the leg ends with little error across it and no 90 degree
+        // turn is needed to correct it among parked neighbours.
+        // The line is the goal's when the other axis is already done, else
+        // the one the leg started on: a first leg stays axis-aligned.
+        let tol = 0.5 * self.epsilon;
+        let goal = pose.p + err;
+        let line = *self.line.get_or_insert_with(|| {
+            let cross = axis.perp().dot(err);
+            if cross.abs() <= tol {
+                axis.perp().dot(goal)
+            } else {
+                axis.perp().dot(pose.p)
+            }
+        });
+        let straight = axis * along.signum();
+        let aim = straight * along.abs().max(0.1) + axis.perp() * (line - axis.perp().dot(pose.p));
+        let steer = wrap_angle(aim.angle() - straight.angle()).clamp(-MAX_STEER, MAX_STEER);
+        let motion_angle = straight.angle() + steer;
+        // Forward or backward, chosen once per leg so that a heading half way
+        // between the two never makes the robot dither.
+        let forward = *self.forward.get_or_insert_with(|| {
+            wrap_angle(motion_angle - pose.theta).abs() <= std::f64::consts::FRAC_PI_2 + 0.1
+        });
+        let desired = if forward {
+            motion_angle
         } else {
-            (e_back, false)
+            motion_angle + std::f64::consts::PI
         };
-        let w = (self.k_w * heading_err).clamp(-self.w_max, self.w_max);
-        if heading_err.abs() > self.turn_in_place {
+        let heading_err = wrap_angle(desired - pose.theta);
+        // The same stopping profile for turning: without it the turn rate
+        // cannot fall to zero in time under the angular acceleration limit,
+        // and the robot swings back and forth across the axis.
+        let e = heading_err.abs();
+        let w = heading_err.signum()
+            * self
+                .w_max
+                .min(self.k_w * e)
+                .min((2.0 * self.alpha_stop * e).sqrt());
+        if e > self.turn_in_place {
             return Twist { v: 0.0, w };
         }
         let d = along.abs();
@@ -131,14 +172,15 @@ impl AxisAligned {
             .v_max
             .min(self.k_v * d)
             .min((2.0 * self.a_stop * d).sqrt());
-        let sign = if (along > 0.0) == facing_positive {
-            1.0
-        } else {
-            -1.0
-        };
-        Twist { v: sign * speed, w }
+        Twist {
+            v: if forward { speed } else { -speed },
+            w,
+        }
     }
 }
+
+/// Largest heading offset used to steer back onto the leg's line, rad.
+const MAX_STEER: f64 = 0.35;
 
 fn first_leg(order: AxisOrder) -> Leg {
     match order {
