@@ -2,8 +2,7 @@
 
 use clap::{Args, ValueEnum};
 use std::time::Instant;
-use swarmform_sim::setup::controllers;
-use swarmform_sim::{Scenario, World};
+use swarmform_sim::bench_support::step_world;
 
 /// What to measure.
 #[derive(Clone, Copy, ValueEnum)]
@@ -28,25 +27,12 @@ pub struct BenchArgs {
     json: bool,
 }
 
-/// Builds a square start block of `n` robots and a square target block 5 m
-/// to its right, planner `direct`.
-pub fn step_scenario(n: usize) -> anyhow::Result<Scenario> {
-    let side = (n as f64).sqrt().floor().max(1.0) as usize;
-    let text = format!(
-        "name = \"bench {side}x{side}\"\n[planner]\nkind = \"direct\"\n[start]\nshape = \"rectangle\"\nwidth = {side}\nheight = {side}\n[target]\nshape = \"rectangle\"\nwidth = {side}\nheight = {side}\norigin = [{}, 0.0]\n",
-        side as f64 * 0.25 + 5.0
-    );
-    Ok(Scenario::from_toml("bench", &text, &[])?)
-}
-
 /// Runs the benchmark.
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     match a.which {
         Which::Step => {
-            let s = step_scenario(a.robots)?;
-            let n = s.start.len();
-            let ctrls = controllers(&s)?;
-            let mut w = World::new(s, ctrls);
+            let mut w = step_world(a.robots)?;
+            let n = w.bodies.len();
             // Warm up: the first steps turn robots toward their legs.
             for _ in 0..10 {
                 w.step();

@@ -98,6 +98,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
 }
 
 fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>) -> anyhow::Result<()> {
+    swarmform_sim::run::remove_stale_metrics(&out).with_context(|| {
+        format!(
+            "cannot remove the old {}",
+            out.join("metrics.json").display()
+        )
+    })?;
     let mut scenario = Scenario::load(&file, &set).map_err(|e| BadInput(e.to_string()))?;
     if let Some(s) = seed {
         scenario.seed = s;

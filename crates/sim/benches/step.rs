@@ -1,1 +1,20 @@
-fn main() {}
+//! One simulation step of N robots (planner direct, no avoidance), with
+//! divan: `cargo bench -p swarmform-sim --bench step`.
+
+use swarmform_sim::bench_support::step_world;
+
+fn main() {
+    divan::main();
+}
+
+#[divan::bench(args = [100, 1_000, 10_000], sample_count = 30)]
+fn step(bencher: divan::Bencher, n: usize) {
+    let mut w = step_world(n).expect("bench world");
+    let robots = w.bodies.len();
+    for _ in 0..10 {
+        w.step();
+    }
+    bencher
+        .counter(divan::counter::ItemsCount::new(robots))
+        .bench_local(|| w.step());
+}

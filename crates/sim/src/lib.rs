@@ -10,6 +10,7 @@
 //! simulation. The same scenario and seed give the same bytes.
 #![deny(missing_docs)]
 
+pub mod bench_support;
 pub mod body;
 pub mod collision;
 pub mod event;

@@ -40,20 +40,17 @@ pub fn run_to_dir(
     out: &Path,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Metrics, RunError> {
-    let ctrls = controllers(&scenario).map_err(|err| RunError::Setup {
-        file: file.to_string(),
-        err,
-    })?;
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |err| RunError::Io { path, err }
     };
-    std::fs::create_dir_all(out).map_err(io(out))?;
     let metrics_path = out.join("metrics.json");
-    // A stale metrics.json must not pass for this run's result.
-    if metrics_path.exists() {
-        std::fs::remove_file(&metrics_path).map_err(io(&metrics_path))?;
-    }
+    remove_stale_metrics(out).map_err(io(&metrics_path))?;
+    let ctrls = controllers(&scenario).map_err(|err| RunError::Setup {
+        file: file.to_string(),
+        err,
+    })?;
+    std::fs::create_dir_all(out).map_err(io(out))?;
     let traj_path = out.join("trajectories.csv");
     let events_path = out.join("events.jsonl");
     let traj = File::create(&traj_path).map_err(io(&traj_path))?;
@@ -78,6 +75,15 @@ pub fn run_to_dir(
     let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
     std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
     Ok(metrics)
+}
+
+/// Removes `out/metrics.json` if a previous run left one, so that a run
+/// that fails cannot leave an older result looking like its own.
+pub fn remove_stale_metrics(out: &Path) -> std::io::Result<()> {
+    match std::fs::remove_file(out.join("metrics.json")) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
 }
 
 /// Plans and simulates without writing anything; for tests and sweeps.

@@ -297,7 +297,7 @@ impl Scenario {
             file: file.to_string(),
             key: None,
             line: e.span().map(|s| src.line_of_offset(s.start)),
-            message: e.message().trim().to_string(),
+            message: one_line(e.message()),
         })?;
         src.doc = toml_edit::ImDocument::parse(text).ok();
         let raw = if overrides.is_empty() {
@@ -361,8 +361,17 @@ fn apply_overrides(
         file: src.file.clone(),
         key: None,
         line: None,
-        message: format!("after --set: {}", e.message().trim()),
+        message: format!("after --set: {}", one_line(e.message())),
     })
+}
+
+/// Folds a multi-line parser message onto one line.
+fn one_line(m: &str) -> String {
+    m.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 fn check(src: &Source<'_>, key: &str, v: f64, ok: bool, want: &str) -> Result<f64, ScenarioError> {

@@ -1,0 +1,258 @@
+//! Bad input: a one-line error naming file, key and line; exit status 2; no
+//! output that looks like a finished run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const GOOD: &str = r#"name = "ok"
+seed = 1
+dt = 0.02
+[start]
+grid = """
+##
+##
+"""
+[target]
+shape = "rectangle"
+width = 2
+height = 2
+origin = [3.0, 0.0]
+[planner]
+kind = "direct"
+[sensors]
+gps_sigma = 0.05
+alpha = 0.7
+"#;
+
+fn dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("swarmform-bad-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `swarmform run` on `text`; returns (status, stderr, out dir).
+fn run(tag: &str, text: Option<&str>, extra: &[&str]) -> (i32, String, PathBuf) {
+    let d = dir(tag);
+    let file = d.join("scenario.toml");
+    if let Some(t) = text {
+        std::fs::write(&file, t).unwrap();
+    }
+    let out = d.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_swarmform"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
+}
+
+fn no_result(out: &Path) -> bool {
+    !out.join("metrics.json").exists()
+}
+
+/// Asserts exit 2, one line, mentioning each of `needles`, and no metrics.
+fn expect_bad(tag: &str, text: Option<&str>, extra: &[&str], needles: &[&str]) {
+    let (code, err, out) = run(tag, text, extra);
+    assert_eq!(code, 2, "{tag}: exit {code}, stderr {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{tag}: not one line: {err}");
+    assert!(err.contains("scenario.toml"), "{tag}: no file name: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{tag}: {n:?} missing from: {err}");
+    }
+    assert!(no_result(&out), "{tag}: left a metrics.json");
+}
+
+#[test]
+fn good_file_runs() {
+    let (code, err, out) = run("good", Some(GOOD), &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("metrics.json").exists());
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    for key in [
+        "name",
+        "seed",
+        "planner",
+        "robots",
+        "targets",
+        "completed",
+        "makespan_s",
+        "collisions",
+        "min_separation_m",
+        "final_error_m",
+        "targets_filled",
+        "messages",
+        "lower_bound_s",
+        "sim_steps",
+        "wall_s",
+    ] {
+        assert!(m.get(key).is_some(), "metrics.json lacks {key}");
+    }
+    assert!(std::fs::read_to_string(out.join("trajectories.csv"))
+        .unwrap()
+        .starts_with("t,robot,x,y,theta,est_x,est_y,est_theta,v,w"));
+}
+
+#[test]
+fn missing_file() {
+    expect_bad("missing", None, &[], &["cannot read"]);
+}
+
+#[test]
+fn bad_toml() {
+    expect_bad(
+        "toml",
+        Some(&GOOD.replace("seed = 1", "seed = = 1")),
+        &[],
+        &[":2"],
+    );
+}
+
+#[test]
+fn unknown_key() {
+    expect_bad(
+        "unknown",
+        Some(&GOOD.replace("[sensors]", "[sensors]\ngps_sgima = 0.1")),
+        &[],
+        &["gps_sgima", ":17"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    expect_bad(
+        "type",
+        Some(&GOOD.replace("seed = 1", "seed = \"one\"")),
+        &[],
+        &[":2"],
+    );
+}
+
+#[test]
+fn sigma_negative() {
+    expect_bad(
+        "sigma",
+        Some(&GOOD.replace("gps_sigma = 0.05", "gps_sigma = -0.1")),
+        &[],
+        &["sensors.gps_sigma", ":17"],
+    );
+}
+
+#[test]
+fn dt_not_positive() {
+    expect_bad(
+        "dt",
+        Some(&GOOD.replace("dt = 0.02", "dt = 0.0")),
+        &[],
+        &["`dt`", ":3"],
+    );
+}
+
+#[test]
+fn alpha_out_of_range() {
+    expect_bad(
+        "alpha",
+        Some(&GOOD.replace("alpha = 0.7", "alpha = 1.5")),
+        &[],
+        &["sensors.alpha", ":18"],
+    );
+    expect_bad(
+        "alpha-set",
+        Some(GOOD),
+        &["--set", "sensors.alpha=-1"],
+        &["sensors.alpha", "--set"],
+    );
+}
+
+#[test]
+fn empty_grid() {
+    expect_bad(
+        "empty",
+        Some(&GOOD.replace("##\n##\n", "..\n..\n")),
+        &[],
+        &["start.grid", ":5"],
+    );
+}
+
+#[test]
+fn non_rectangular_grid() {
+    expect_bad(
+        "ragged",
+        Some(&GOOD.replace("##\n##\n", "##\n#\n")),
+        &[],
+        &["start.grid", "rectangular"],
+    );
+}
+
+#[test]
+fn unknown_builtin() {
+    expect_bad(
+        "builtin",
+        Some(&GOOD.replace("shape = \"rectangle\"", "shape = \"blob\"")),
+        &[],
+        &["target.shape", "blob", ":10"],
+    );
+}
+
+#[test]
+fn more_robots_than_targets() {
+    expect_bad(
+        "more",
+        Some(&GOOD.replace("width = 2", "width = 1")),
+        &[],
+        &["4 robots", "2 cells", "`target`"],
+    );
+}
+
+#[test]
+fn fewer_robots_than_targets() {
+    expect_bad(
+        "fewer",
+        Some(&GOOD.replace("width = 2", "width = 3")),
+        &[],
+        &["4 robots", "6 cells"],
+    );
+}
+
+#[test]
+fn rows_cannot_plan_beside_the_target() {
+    let t = GOOD
+        .replace("kind = \"direct\"", "kind = \"rows\"")
+        .replace("origin = [3.0, 0.0]", "origin = [1.0, 0.0]");
+    expect_bad("rows", Some(&t), &[], &["planner.kind", "below or above"]);
+}
+
+#[test]
+fn stale_metrics_are_removed_on_failure() {
+    let (code, _, out) = run("stale", Some(GOOD), &[]);
+    assert_eq!(code, 0);
+    assert!(out.join("metrics.json").exists());
+    // A rows run that cannot be planned must not leave the old result.
+    let file = out.parent().unwrap().join("scenario.toml");
+    std::fs::write(
+        &file,
+        GOOD.replace("kind = \"direct\"", "kind = \"rows\"")
+            .replace("origin = [3.0, 0.0]", "origin = [1.0, 0.0]"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_swarmform"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        !out.join("metrics.json").exists(),
+        "stale metrics.json survived a failed run"
+    );
+}

@@ -1,0 +1,127 @@
+//! The paper's row protocol on every shipped rows scenario, over 20 seeds
+//! with the EKF: completed, no contact, every target filled, and the
+//! protocol's order visible in the message log.
+
+mod common;
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use swarmform_sim::run::run_to_dir;
+
+const SEEDS: u64 = 20;
+
+fn check(name: &str) {
+    let dir = common::temp_dir(&format!("rows-{name}"));
+    for seed in 1..=SEEDS {
+        let seed_s = format!("seed={seed}");
+        let s = common::load(
+            name,
+            &[
+                "sensors.estimator=ekf",
+                "output.trajectory_dt=10000",
+                &seed_s,
+            ],
+        );
+        let n = s.start.len();
+        let rows_of: Vec<u32> = swarmform_sim::rows_setup::plan(&s)
+            .unwrap()
+            .robots
+            .iter()
+            .map(|r| r.row)
+            .collect();
+        let m = run_to_dir(s, name, &dir, &mut |_| {}).unwrap();
+        assert!(m.completed, "{name} seed {seed}: not completed: {m:?}");
+        assert_eq!(
+            m.collisions, 0,
+            "{name} seed {seed}: {} collisions",
+            m.collisions
+        );
+        assert_eq!(m.targets_filled, n, "{name} seed {seed}");
+        assert!(
+            m.final_error_m.max < 0.125,
+            "{name} seed {seed}: {:?}",
+            m.final_error_m
+        );
+
+        // Protocol order: no robot of row n + 2 leaves before ROW_MOVING(n)
+        // was sent, and each ROW_MOVING(n) comes after all of row n's
+        // ROW_ROBOT_DONE.
+        let events: Vec<Value> = std::fs::read_to_string(dir.join("events.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let mut row_moving: BTreeMap<u64, f64> = BTreeMap::new();
+        let mut done: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+        for e in &events {
+            if e["kind"] == "sent" {
+                let msg = &e["msg"];
+                let t = e["t"].as_f64().unwrap();
+                match msg["type"].as_str().unwrap() {
+                    "ROW_MOVING" => {
+                        row_moving.entry(msg["row"].as_u64().unwrap()).or_insert(t);
+                    }
+                    "ROW_ROBOT_DONE" => done
+                        .entry(msg["row"].as_u64().unwrap())
+                        .or_default()
+                        .push(t),
+                    _ => {}
+                }
+            }
+        }
+        for (row, t) in &row_moving {
+            let d = &done[row];
+            assert!(
+                d.iter().all(|&td| td <= *t),
+                "{name} seed {seed}: ROW_MOVING({row}) before its robots were done"
+            );
+        }
+        for e in events
+            .iter()
+            .filter(|e| e["kind"] == "phase" && e["from"] == "waiting")
+        {
+            let robot = e["robot"].as_u64().unwrap() as usize;
+            let row = rows_of[robot] as u64;
+            if row > 2 {
+                let t = e["t"].as_f64().unwrap();
+                let unlock = row_moving.get(&(row - 2)).copied().unwrap_or(f64::INFINITY);
+                assert!(t > unlock, "{name} seed {seed}: robot {robot} of row {row} moved at {t} s before ROW_MOVING({}) at {unlock} s", row - 2);
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn paper_rectangle_to_arrowhead() {
+    check("paper");
+}
+
+#[test]
+fn thirty_three_robots_last_row_of_three() {
+    check("paper-33");
+}
+
+#[test]
+fn l_shape() {
+    check("paper-l");
+}
+
+#[test]
+fn t_shape() {
+    check("paper-t");
+}
+
+#[test]
+fn ring_with_a_hole() {
+    check("paper-ring");
+}
+
+#[test]
+fn beside_the_target_is_rejected_with_a_reason() {
+    let s = common::load("paper", &["start.centroid=[-2.5, 0.0]"]);
+    let e = swarmform_sim::setup::controllers(&s)
+        .err()
+        .expect("rejected");
+    assert!(e.message.contains("below or above"), "{e}");
+}
