@@ -164,7 +164,7 @@ impl World {
         let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
         while self.completed_at.is_none() && self.step_index < max_steps {
             self.step();
-            if self.step_index % every == 0 {
+            if self.step_index.is_multiple_of(every) {
                 progress(self.now());
             }
         }

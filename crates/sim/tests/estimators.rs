@@ -20,7 +20,7 @@ fn errors(world: &mut World, from: f64, steps: usize) -> Vec<f64> {
     let mut out = Vec::new();
     for _ in 0..steps {
         world.step();
-        if world.now() >= from && (world.step_index - 1) % world.gps_period == 0 {
+        if world.now() >= from && (world.step_index - 1).is_multiple_of(world.gps_period) {
             let est = world.controllers[0].status().estimate.p;
             let truth = world.bodies[0].pose.p;
             out.push(est.x - truth.x);

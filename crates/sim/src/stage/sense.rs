@@ -7,7 +7,7 @@ use swarmform_core::Vec2;
 
 /// Fills `world.sensors` from the bodies.
 pub fn sense(world: &mut World) {
-    let gps_due = world.step_index % world.gps_period == 0;
+    let gps_due = world.step_index.is_multiple_of(world.gps_period);
     let sigma = world.scenario.sensors.gps_sigma;
     let noise = Normal::new(0.0, sigma).ok().filter(|_| sigma > 0.0);
     for (i, body) in world.bodies.iter().enumerate() {
