@@ -23,6 +23,12 @@ use swarmform_core::{Channel, Message, Pose, RobotId, RowAssignment};
 /// ahead is still turning. We reuse the paper's 3 s.
 pub const DEPART_STAGGER_S: f64 = DELAY_STEP_S;
 
+/// Waypoints of Phase 1 are reached within this many epsilons (ours). Only
+/// the target needs the paper's epsilon; holding a corner to epsilon / 2 with
+/// the complementary filter's 3.7 cm jitter made robots dither there for
+/// seconds while the next robot caught up.
+pub const ROUTE_TOLERANCE_FACTOR: f64 = 2.0;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum State {
     /// Waiting for `can_my_row_move`, then for the departure slot.
@@ -44,6 +50,7 @@ pub struct RowRobot {
     plan: RowAssignment,
     loc: Localizer,
     axis: AxisAligned,
+    route_axis: AxisAligned,
     estimate: Pose,
     state: State,
     started: bool,
@@ -66,6 +73,11 @@ impl RowRobot {
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
+            route_axis: AxisAligned::new(
+                &cfg.params,
+                ROUTE_TOLERANCE_FACTOR * cfg.epsilon,
+                AxisOrder::YThenX,
+            ),
             estimate: cfg.initial,
             // Rows 1 and 2 have no row n - 2 to wait for.
             can_my_row_move: plan.row <= 2,
@@ -182,7 +194,7 @@ impl Controller for RowRobot {
                 }
                 State::Waiting { depart_at: Some(t) } => {
                     if now + 1e-9 >= t {
-                        self.axis.reset();
+                        self.route_axis.reset();
                         self.state = State::ToStart { leg: 0 };
                         continue;
                     }
@@ -204,7 +216,7 @@ impl Controller for RowRobot {
                         };
                         continue;
                     };
-                    let (c, arrived) = self.axis.command(self.estimate, goal);
+                    let (c, arrived) = self.route_axis.command(self.estimate, goal);
                     if arrived {
                         self.state = State::ToStart { leg: leg + 1 };
                         continue;
