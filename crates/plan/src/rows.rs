@@ -65,7 +65,6 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
     if n == 0 {
         return Err(RowsError("no robots".into()));
     }
-    let _ = ROW_SIZE;
     let bbox = |pts: &[Vec2]| {
         pts.iter().fold(
             (f64::MAX, f64::MIN, f64::MAX, f64::MIN),

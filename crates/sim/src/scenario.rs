@@ -12,7 +12,7 @@ use std::path::Path;
 use swarmform_control::behavior::DriveKind;
 use swarmform_control::drive::PdGains;
 use swarmform_control::estimation::EstimatorKind;
-use swarmform_core::{paper, Footprint, Pose, RobotParams, Shape, Vec2};
+use swarmform_core::{paper, Pose, RobotParams, Shape, Vec2};
 
 /// A scenario error: what is wrong, where.
 #[derive(Debug, Clone, PartialEq)]
@@ -440,7 +440,6 @@ fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioErro
         }
         robot.ticks_per_rev = t;
     }
-    let _: Footprint = robot.footprint;
 
     let start_raw = raw.start.as_ref().ok_or_else(|| {
         src.err(
