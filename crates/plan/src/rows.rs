@@ -4,7 +4,7 @@
 //! Phase 1 route. The rules the paper leaves open are ours and are written in
 //! `docs/protocol.md`; each is marked "(ours)" below.
 
-use swarmform_core::paper::{ROW_SIZE, START_LINE_OFFSET};
+use swarmform_core::paper::START_LINE_OFFSET;
 use swarmform_core::{RowAssignment, Side, Vec2};
 
 /// Why a scenario cannot be planned with rows.
