@@ -9,7 +9,7 @@ import json, os, statistics, subprocess, sys, tempfile
 
 SEEDS = int(sys.argv[1]) if len(sys.argv) > 1 else 100
 BIN = os.path.join(os.path.dirname(__file__), "..", "target", "release", "swarmform")
-SCENARIOS = ["paper", "paper-33", "paper-l", "paper-t", "paper-ring"]
+SCENARIOS = ["paper", "paper-inplace", "paper-left", "paper-right", "paper-33", "paper-l", "paper-t", "paper-ring"]
 
 def p95(v):
     v = sorted(v)

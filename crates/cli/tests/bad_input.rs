@@ -222,12 +222,13 @@ fn fewer_robots_than_targets() {
     );
 }
 
+/// A rows scenario the planner rejects: the middle robot of the start line
+/// has a robot already on a target on each side.
+const WALLED: &str = "name = \"walled\"\n[start]\ngrid = \"###\"\n[target]\ngrid = \"\"\"\n..#\n#.#\n\"\"\"\n[planner]\nkind = \"rows\"\n";
+
 #[test]
-fn rows_cannot_plan_beside_the_target() {
-    let t = GOOD
-        .replace("kind = \"direct\"", "kind = \"rows\"")
-        .replace("origin = [3.0, 0.0]", "origin = [1.0, 0.0]");
-    expect_bad("rows", Some(&t), &[], &["planner.kind", "below or above"]);
+fn rows_cannot_plan_a_walled_in_robot() {
+    expect_bad("rows", Some(WALLED), &[], &["planner.kind", "both sides"]);
 }
 
 #[test]
@@ -237,12 +238,7 @@ fn stale_metrics_are_removed_on_failure() {
     assert!(out.join("metrics.json").exists());
     // A rows run that cannot be planned must not leave the old result.
     let file = out.parent().unwrap().join("scenario.toml");
-    std::fs::write(
-        &file,
-        GOOD.replace("kind = \"direct\"", "kind = \"rows\"")
-            .replace("origin = [3.0, 0.0]", "origin = [1.0, 0.0]"),
-    )
-    .unwrap();
+    std::fs::write(&file, WALLED).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_swarmform"))
         .arg("run")
         .arg(&file)

@@ -62,6 +62,9 @@ pub struct Outputs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
+    /// Staging: stepping out of the target's lines before the protocol
+    /// starts (ours, see `docs/protocol.md`).
+    Staging,
     /// Waiting for permission to move (row n waits for row n - 2).
     Waiting,
     /// Phase 1: driving to the starting point.

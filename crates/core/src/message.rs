@@ -86,6 +86,13 @@ pub enum Message {
         /// The arriving robot.
         robot: RobotId,
     },
+    /// `robot` has reached its staging point (ours; see RowAssignment::staging).
+    Staged {
+        /// The staged robot.
+        robot: RobotId,
+        /// Staging step reached, from 0.
+        step: u32,
+    },
     /// `robot` holds target `target`, standing at `pos`.
     Occupied {
         /// Holding robot.
@@ -105,6 +112,7 @@ impl Message {
             Message::RowMoving { .. } => "ROW_MOVING",
             Message::Claim { .. } => "CLAIM",
             Message::AtStart { .. } => "AT_START",
+            Message::Staged { .. } => "STAGED",
             Message::Occupied { .. } => "OCCUPIED",
         }
     }

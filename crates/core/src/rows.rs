@@ -32,4 +32,15 @@ pub struct RowAssignment {
     /// Target of the robot ahead in the queue at the same starting point,
     /// whose CLAIM this robot waits for before entering.
     pub leader_target: Option<u32>,
+    /// Staging waypoints, visited before the protocol starts (ours: a
+    /// formation that is not wholly below or above the target first moves
+    /// out of the target's columns, then out of its lines), m.
+    pub staging: Vec<Vec2>,
+    /// Per staging waypoint, how long to wait after the previous step's
+    /// STAGED from everyone before driving to it, s.
+    pub staging_delays: Vec<f64>,
+    /// How many robots stage: after each staging waypoint a robot waits
+    /// until it has heard STAGED for that step from all of them (itself
+    /// included).
+    pub stagers: usize,
 }

@@ -38,12 +38,19 @@ pub struct RowsPlan {
     pub start_lines: [f64; 2],
     /// The lanes robots travel along to reach their starting points, m.
     pub lanes: [f64; 2],
+    /// How far the moving robots step in y in the second staging step, m;
+    /// 0 when the formation already lies below or above the target.
+    pub shift: f64,
 }
 
 /// Lattice cells between the outermost queue place and the lane (ours):
 /// keeps a robot in the lane a full cell clear of robots waiting at
 /// their starting points.
 pub const LANE_MARGIN_CELLS: f64 = 1.0;
+
+/// Seconds between lines stepping out of the target's lines in staging
+/// (ours).
+pub const STAGING_STAGGER_S: f64 = 2.0;
 
 fn side_index(s: Side) -> usize {
     match s {
@@ -72,7 +79,6 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         )
     };
     let (tx0, tx1, ty0, ty1) = bbox(targets);
-    let (sx0, sx1, _, _) = bbox(starts);
 
     // Phase 0, centrally: a robot already within epsilon of a target keeps it.
     let mut phase0 = vec![false; n];
@@ -86,20 +92,116 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         }
     }
     let moving: Vec<usize> = (0..n).filter(|&i| !phase0[i]).collect();
-    if !moving.is_empty() {
-        // (ours) Phase 1 routes are axis-aligned and the protocol has no
-        // avoidance: the start formation must lie wholly below or above the
-        // target area, a cell clear of it, so that the routes around it exist.
-        let moving_starts: Vec<Vec2> = moving.iter().map(|&i| starts[i]).collect();
-        let (_, _, my0, my1) = bbox(&moving_starts);
-        let below = my1 + c <= ty0 + 1e-9;
-        let above = my0 - c >= ty1 - 1e-9;
-        if !below && !above {
-            return Err(RowsError(format!(
-                "the robots that must move (y from {my0:.3} to {my1:.3} m) are not wholly below or above the target area (y from {ty0:.3} to {ty1:.3} m) with a cell between: the rows protocol routes them around the target along lanes, which needs that layout (docs/protocol.md, 'Routes')"
-            )));
+    // (ours) Phase 1 routes are axis-aligned and the protocol has no
+    // avoidance: they need the moving robots wholly below or above the
+    // target area, a cell clear of it. Any other layout is first "staged":
+    // (1) a robot standing within a cell of the target's columns slides
+    // along its own line until it is two cells clear of them, toward the
+    // side with no Phase 0 robot in the way; (2) once every robot has done that, all step
+    // together straight down (or up, if shorter) out of the target's lines.
+    let mut step1 = vec![0.0; n];
+    let line_of = |p: Vec2| ((p.y - targets[0].y) / c).round() as i64;
+    let (inner_l, inner_r) = (tx0 - 2.0 * c, tx1 + 2.0 * c);
+    let mut groups: std::collections::BTreeMap<(i64, i8), Vec<usize>> = Default::default();
+    let clear_of_lines = |pts: &[Vec2]| {
+        let (_, _, my0, my1) = bbox(pts);
+        pts.is_empty() || my1 + c <= ty0 + 1e-9 || my0 - c >= ty1 - 1e-9
+    };
+    let needs_staging = !clear_of_lines(&moving.iter().map(|&i| starts[i]).collect::<Vec<_>>());
+    for &i in moving.iter().filter(|_| needs_staging) {
+        let p = starts[i];
+        // Already a cell clear of the target's columns: it can step down.
+        if p.x <= tx0 - c + 1e-9 || p.x >= tx1 + c - 1e-9 {
+            continue;
+        }
+        let blocked = |dir: f64| {
+            (0..n).any(|j| {
+                phase0[j] && line_of(starts[j]) == line_of(p) && dir * (starts[j].x - p.x) > 0.0
+            })
+        };
+        let prefer_left = p.x - inner_l <= inner_r - p.x;
+        let dir = match (blocked(-1.0), blocked(1.0)) {
+            (false, false) => if prefer_left { -1 } else { 1 },
+            (false, true) => -1,
+            (true, false) => 1,
+            (true, true) => {
+                return Err(RowsError(format!(
+                    "robot {i} cannot leave the target area along its line: robots already on targets (Phase 0) stand on both sides of it (docs/protocol.md, rule 8)"
+                )))
+            }
+        };
+        groups.entry((line_of(p), dir)).or_default().push(i);
+    }
+    let exiting: Vec<usize> = groups.values().flatten().copied().collect();
+    for ((line, dir), members) in &groups {
+        let d = *dir as f64;
+        // Slide the group rigidly until its innermost robot is two cells
+        // out, pushing the moving robots beyond it along, so that the line
+        // keeps its order and spacing.
+        let innermost = members
+            .iter()
+            .map(|&i| starts[i].x)
+            .min_by(|a, b| (d * a).total_cmp(&(d * b)))
+            .unwrap_or(0.0);
+        let dx = if d < 0.0 {
+            inner_l - innermost
+        } else {
+            inner_r - innermost
+        };
+        for &i in &moving {
+            let p = starts[i];
+            let beyond = line_of(p) == *line && d * (p.x - innermost) >= -1e-9;
+            if beyond && (members.contains(&i) || !exiting.contains(&i)) {
+                step1[i] = dx;
+            }
         }
     }
+    let mut shift = 0.0;
+    let after1: Vec<Vec2> = moving
+        .iter()
+        .map(|&i| starts[i] + Vec2::new(step1[i], 0.0))
+        .collect();
+    if !clear_of_lines(&after1) {
+        let (_, _, my0, my1) = bbox(&after1);
+        let down = ty0 - c - my1;
+        let up = ty1 + c - my0;
+        shift = if down.abs() <= up.abs() { down } else { up };
+    }
+    let staged_any = shift != 0.0 || step1.iter().any(|&d| d != 0.0);
+    let staging_of = |i: usize| -> Vec<Vec2> {
+        if !staged_any || phase0[i] {
+            return Vec::new();
+        }
+        let p = starts[i];
+        vec![
+            Vec2::new(p.x + step1[i], p.y),
+            Vec2::new(p.x + step1[i], p.y + shift),
+        ]
+    };
+    let staged: Vec<Vec2> = (0..n)
+        .map(|i| staging_of(i).last().copied().unwrap_or(starts[i]))
+        .collect();
+    // Lines step out of the target's lines front first, STAGING_STAGGER_S
+    // apart: robots that slid must turn before they step, and a line that
+    // needs no turn would otherwise run into the one ahead of it.
+    let mut lines: Vec<i64> = moving.iter().map(|&i| line_of(starts[i])).collect();
+    lines.sort_unstable();
+    lines.dedup();
+    if shift > 0.0 {
+        lines.reverse();
+    }
+    let staging_delays = |i: usize| -> Vec<f64> {
+        if !staged_any || phase0[i] {
+            return Vec::new();
+        }
+        let rank = lines
+            .iter()
+            .position(|&l| l == line_of(starts[i]))
+            .unwrap_or(0);
+        vec![0.0, rank as f64 * STAGING_STAGGER_S]
+    };
+    let starts = &staged[..];
+    let (sx0, sx1, _, _) = bbox(starts);
     let row_of = |i: usize| (i / k) as u32 + 1;
     let centroid = targets.iter().fold(Vec2::ZERO, |a, &p| a + p) * (1.0 / n as f64);
 
@@ -227,6 +329,9 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                     is_last: slot + 1 == members.len(),
                     route,
                     leader_target,
+                    staging: staging_of(i),
+                    staging_delays: staging_delays(i),
+                    stagers: if staged_any { moving.len() } else { 0 },
                 });
             }
         }
@@ -265,10 +370,14 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                 is_last: !any_moving && members.last() == Some(&i),
                 route: Vec::new(),
                 leader_target: None,
+                staging: Vec::new(),
+                staging_delays: Vec::new(),
+                stagers: 0,
             });
         }
     }
     Ok(RowsPlan {
+        shift,
         robots: robots
             .into_iter()
             .map(|r| r.expect("every robot planned"))
@@ -529,17 +638,53 @@ mod tests {
     }
 
     #[test]
-    fn layout_beside_the_target_is_rejected_with_reason() {
+    fn layout_beside_the_target_is_staged_below_it() {
         let (s, t) = paper();
         let beside: Vec<Vec2> = s.iter().map(|p| Vec2::new(p.x - 2.0, p.y + 2.0)).collect();
-        let e = plan_rows(&RowsInput {
+        let p = plan_rows(&RowsInput {
             starts: &beside,
             targets: &t,
             row_size: 6,
             cell: 0.25,
             epsilon: 0.05,
         })
+        .unwrap();
+        let ty0 = t.iter().map(|q| q.y).fold(f64::MAX, f64::min);
+        assert!(p.shift < 0.0, "steps down: {}", p.shift);
+        for (i, r) in p.robots.iter().enumerate() {
+            assert_eq!(r.staging.len(), 2);
+            assert_eq!(r.stagers, 36);
+            // Already clear of the target's columns: no slide, then straight down.
+            assert_eq!(r.staging[0], beside[i]);
+            assert_eq!(r.staging[1].x, beside[i].x);
+            assert!(r.staging[1].y + 0.25 <= ty0 + 1e-9);
+            // The route starts from the staged position's line.
+            assert_eq!(r.route[0].y, r.staging[1].y);
+        }
+    }
+
+    #[test]
+    fn a_robot_walled_in_by_phase0_robots_is_rejected() {
+        // Targets: two cells on the bottom line and one above; the middle
+        // robot of the start line has a parked robot on each side.
+        let t = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.5, 0.0),
+            Vec2::new(0.5, 0.25),
+        ];
+        let s = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.25, 0.0),
+            Vec2::new(0.5, 0.0),
+        ];
+        let e = plan_rows(&RowsInput {
+            starts: &s,
+            targets: &t,
+            row_size: 6,
+            cell: 0.25,
+            epsilon: 0.05,
+        })
         .unwrap_err();
-        assert!(e.0.contains("below or above"), "{e}");
+        assert!(e.0.contains("both sides"), "{e}");
     }
 }

@@ -82,6 +82,7 @@ impl Recorder {
 pub fn phase_name(p: swarmform_control::Phase) -> &'static str {
     use swarmform_control::Phase::*;
     match p {
+        Staging => "staging",
         Waiting => "waiting",
         ToStart => "to_start",
         AtStart => "at_start",

@@ -78,7 +78,7 @@ fn check(name: &str) {
         }
         for e in events
             .iter()
-            .filter(|e| e["kind"] == "phase" && e["from"] == "waiting")
+            .filter(|e| e["kind"] == "phase" && e["from"] == "waiting" && e["to"] == "to_start")
         {
             let robot = e["robot"].as_u64().unwrap() as usize;
             let row = rows_of[robot] as u64;
@@ -118,10 +118,38 @@ fn ring_with_a_hole() {
 }
 
 #[test]
-fn beside_the_target_is_rejected_with_a_reason() {
-    let s = common::load("paper", &["start.centroid=[-2.5, 0.0]"]);
-    let e = swarmform_sim::setup::controllers(&s)
-        .err()
-        .expect("rejected");
-    assert!(e.message.contains("below or above"), "{e}");
+fn in_place_with_phase0() {
+    check("paper-inplace");
+}
+
+#[test]
+fn start_left_of_the_target() {
+    check("paper-left");
+}
+
+#[test]
+fn start_right_of_the_target() {
+    check("paper-right");
+}
+
+#[test]
+fn in_place_parks_robots_already_on_targets_at_once() {
+    let s = common::load("paper-inplace", &["sensors.estimator=ekf"]);
+    let plan = swarmform_sim::rows_setup::plan(&s).unwrap();
+    let on_target = plan.phase0.iter().filter(|&&b| b).count();
+    assert_eq!(
+        on_target, 23,
+        "the in-place layout puts 23 robots on target cells"
+    );
+    let (m, world) = swarmform_sim::run::run_in_memory(s).unwrap();
+    assert!(m.completed && m.collisions == 0, "{m:?}");
+    // Phase 0 robots never moved.
+    for (i, b) in world.bodies.iter().enumerate() {
+        if plan.phase0[i] {
+            assert!(
+                b.pose.p.dist(world.scenario.start[i].p) < 1e-9,
+                "robot {i} moved"
+            );
+        }
+    }
 }

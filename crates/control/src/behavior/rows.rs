@@ -10,7 +10,7 @@
 //! parked robot. See `docs/protocol.md` for the mapping to the paper.
 
 use super::{Localizer, RobotConfig};
-use crate::drive::{AxisAligned, AxisOrder};
+use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use swarmform_core::paper::{COMPLETION_CHECK_PERIOD_S, DELAY_BASE_S, DELAY_STEP_S};
@@ -29,8 +29,23 @@ pub const DEPART_STAGGER_S: f64 = DELAY_STEP_S;
 /// seconds while the next robot caught up.
 pub const ROUTE_TOLERANCE_FACTOR: f64 = 2.0;
 
+/// Time a departing robot is given to turn along its first leg, s (ours):
+/// a quarter turn under the Burger's limits takes about 1.2 s.
+pub const ALIGN_ALLOWANCE_S: f64 = 1.5;
+
+/// Staging waypoints are reached within this many epsilons (ours): 0.4
+/// epsilon leaves each axis within 1 cm.
+pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum State {
+    /// Staging: stepping out of the target's lines, then waiting for every
+    /// staged robot (ours).
+    Staging {
+        step: usize,
+        arrived: bool,
+        go_at: f64,
+    },
     /// Waiting for `can_my_row_move`, then for the departure slot.
     Waiting { depart_at: Option<f64> },
     /// Phase 1, driving leg `leg` of the route.
@@ -51,6 +66,7 @@ pub struct RowRobot {
     loc: Localizer,
     axis: AxisAligned,
     route_axis: AxisAligned,
+    stage_axis: AxisAligned,
     estimate: Pose,
     state: State,
     started: bool,
@@ -65,6 +81,7 @@ pub struct RowRobot {
     arrived_before: BTreeSet<RobotId>,
     claimed: BTreeSet<u32>,
     occupied: BTreeSet<u32>,
+    staged: BTreeMap<u32, BTreeSet<RobotId>>,
 }
 
 impl RowRobot {
@@ -73,6 +90,11 @@ impl RowRobot {
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
+            stage_axis: AxisAligned::new(
+                &cfg.params,
+                STAGE_TOLERANCE_FACTOR * cfg.epsilon,
+                AxisOrder::YThenX,
+            ),
             route_axis: AxisAligned::new(
                 &cfg.params,
                 ROUTE_TOLERANCE_FACTOR * cfg.epsilon,
@@ -82,8 +104,15 @@ impl RowRobot {
             // Rows 1 and 2 have no row n - 2 to wait for.
             can_my_row_move: plan.row <= 2,
             cfg,
-            plan,
-            state: State::Waiting { depart_at: None },
+            state: if !plan.staging.is_empty() {
+                State::Staging {
+                    step: 0,
+                    arrived: false,
+                    go_at: 0.0,
+                }
+            } else {
+                State::Waiting { depart_at: None }
+            },
             started: false,
             completed_robots: BTreeMap::new(),
             row_start_broadcast: false,
@@ -91,6 +120,8 @@ impl RowRobot {
             arrived_before: BTreeSet::new(),
             claimed: BTreeSet::new(),
             occupied: BTreeSet::new(),
+            staged: BTreeMap::new(),
+            plan,
         }
     }
 
@@ -115,6 +146,9 @@ impl RowRobot {
                 }
                 Message::Occupied { target, .. } => {
                     self.occupied.insert(target);
+                }
+                Message::Staged { robot, step } => {
+                    self.staged.entry(step).or_default().insert(robot);
                 }
             }
         }
@@ -184,6 +218,64 @@ impl Controller for RowRobot {
         let mut cmd = Twist::default();
         loop {
             match self.state {
+                State::Staging {
+                    step,
+                    arrived: false,
+                    go_at,
+                } => {
+                    if now + 1e-9 < go_at {
+                        break;
+                    }
+                    // Staged robots stand 0.25 m apart and turn in place
+                    // next; two turning footprints need 0.225 m, so the
+                    // staged lattice is held tighter than the paper's epsilon.
+                    let goal = self.plan.staging[step];
+                    let (c, arrived) = self.stage_axis.command(self.estimate, goal);
+                    if arrived {
+                        let id = self.cfg.id;
+                        out.push((
+                            Channel::Global,
+                            Message::Staged {
+                                robot: id,
+                                step: step as u32,
+                            },
+                        ));
+                        self.staged.entry(step as u32).or_default().insert(id);
+                        self.state = State::Staging {
+                            step,
+                            arrived: true,
+                            go_at,
+                        };
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::Staging {
+                    step,
+                    arrived: true,
+                    ..
+                } => {
+                    let heard = self.staged.get(&(step as u32)).map_or(0, BTreeSet::len);
+                    if heard >= self.plan.stagers {
+                        self.stage_axis.reset();
+                        self.state = if step + 1 < self.plan.staging.len() {
+                            State::Staging {
+                                step: step + 1,
+                                arrived: false,
+                                go_at: now
+                                    + self
+                                        .plan
+                                        .staging_delays
+                                        .get(step + 1)
+                                        .copied()
+                                        .unwrap_or(0.0),
+                            }
+                        } else {
+                            State::Waiting { depart_at: None }
+                        };
+                        continue;
+                    }
+                }
                 State::Waiting { depart_at: None } => {
                     if self.can_my_row_move {
                         self.state = State::Waiting {
@@ -193,7 +285,29 @@ impl Controller for RowRobot {
                     }
                 }
                 State::Waiting { depart_at: Some(t) } => {
-                    if now + 1e-9 >= t {
+                    if now + 1e-9 < t {
+                        break;
+                    }
+                    // (ours) At its departure time a robot first turns along
+                    // its first leg, then leaves at `t + ALIGN_ALLOWANCE_S`
+                    // whatever turn it needed, so the 3 s between departures
+                    // stay 3 s on the way. Its neighbours stand still then.
+                    let aligned = match self.plan.route.first() {
+                        Some(&first) => {
+                            let leg = if (first.x - self.estimate.p.x).abs()
+                                >= (first.y - self.estimate.p.y).abs()
+                            {
+                                Leg::X
+                            } else {
+                                Leg::Y
+                            };
+                            let (c, done) = self.route_axis.align(self.estimate, leg);
+                            cmd = c;
+                            done
+                        }
+                        None => true,
+                    };
+                    if aligned && now + 1e-9 >= t + ALIGN_ALLOWANCE_S {
                         self.route_axis.reset();
                         self.state = State::ToStart { leg: 0 };
                         continue;
@@ -266,6 +380,7 @@ impl Controller for RowRobot {
         Status {
             id: self.cfg.id,
             phase: match self.state {
+                State::Staging { .. } => Phase::Staging,
                 State::Waiting { .. } => Phase::Waiting,
                 State::ToStart { .. } => Phase::ToStart,
                 State::AtStart { .. } => Phase::AtStart,

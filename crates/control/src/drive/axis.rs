@@ -120,6 +120,33 @@ impl AxisAligned {
         (Twist::default(), true)
     }
 
+    /// Turns in place to face along `leg`'s axis (either direction, the
+    /// closer one). Returns the command and whether the robot is aligned
+    /// within 0.05 rad (then the command is zero).
+    pub fn align(&self, pose: Pose, leg: Leg) -> (Twist, bool) {
+        let axis = match leg {
+            Leg::Y => std::f64::consts::FRAC_PI_2,
+            Leg::X => 0.0,
+        };
+        let e_fwd = wrap_angle(axis - pose.theta);
+        let e_back = wrap_angle(axis + std::f64::consts::PI - pose.theta);
+        let err = if e_fwd.abs() <= e_back.abs() {
+            e_fwd
+        } else {
+            e_back
+        };
+        if err.abs() < 0.05 {
+            return (Twist::default(), true);
+        }
+        let e = err.abs();
+        let w = err.signum()
+            * self
+                .w_max
+                .min(self.k_w * e)
+                .min((2.0 * self.alpha_stop * e).sqrt());
+        (Twist { v: 0.0, w }, false)
+    }
+
     fn drive_leg(&mut self, pose: Pose, err: Vec2) -> Twist {
         let (axis, along) = match self.leg {
             Leg::Y => (Vec2::new(0.0, 1.0), err.y),
