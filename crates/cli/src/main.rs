@@ -1,6 +1,8 @@
 //! The `swarmform` command.
 
 mod bench;
+mod render;
+mod sweep;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -36,6 +38,9 @@ enum Cmd {
         /// Override any scenario key, e.g. --set sensors.estimator=ekf.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Skip replay.html and the plots.
+        #[arg(long)]
+        no_viz: bool,
     },
     /// List the built-in shapes, or print one.
     Shapes {
@@ -51,11 +56,15 @@ enum Cmd {
     },
     /// Measure the simulator's step time.
     Bench(bench::BenchArgs),
+    /// Draw a finished run: an animated GIF and/or a PNG snapshot.
+    Render(render::RenderArgs),
+    /// Run a scenario over many seeds and a grid of overrides, in parallel.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Bad input (a scenario, a flag): exit status 2.
 #[derive(Debug)]
-struct BadInput(String);
+pub(crate) struct BadInput(pub(crate) String);
 
 impl std::fmt::Display for BadInput {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -87,17 +96,20 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
             seed,
             set,
-        } => run(file, out, seed, set),
+            no_viz,
+        } => run(file, out, seed, set, no_viz),
         Cmd::Shapes {
             show,
             width,
             height,
         } => shapes(show, width, height),
         Cmd::Bench(args) => bench::bench(args),
+        Cmd::Render(args) => render::render(args),
+        Cmd::Sweep(args) => sweep::sweep(args),
     }
 }
 
-fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>) -> anyhow::Result<()> {
+fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>, no_viz: bool) -> anyhow::Result<()> {
     swarmform_sim::run::remove_stale_metrics(&out).with_context(|| {
         format!(
             "cannot remove the old {}",
@@ -132,6 +144,11 @@ fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>) -> anyh
     })?;
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if !no_viz {
+        let data = swarmform_viz::RunData::load(&out)?;
+        swarmform_viz::replay::write(&data, &out.join("replay.html"))?;
+        swarmform_viz::plots::write_run_plots(&data, &out)?;
     }
     let makespan = m
         .makespan_s

@@ -12,6 +12,7 @@ pub mod message;
 pub mod paper;
 pub mod robot;
 pub mod rows;
+pub mod scene;
 pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};

@@ -1,7 +1,8 @@
 //! Running a scenario to an output directory.
 
 use crate::recorder::Recorder;
-use crate::scenario::Scenario;
+use crate::scenario::{PlannerKind, Scenario};
+use swarmform_core::scene::{Scene, SceneRobot};
 use crate::setup::{controllers, lower_bound_s, SetupError};
 use crate::world::World;
 use crate::Metrics;
@@ -51,6 +52,9 @@ pub fn run_to_dir(
         err,
     })?;
     std::fs::create_dir_all(out).map_err(io(out))?;
+    let scene_path = out.join("scene.json");
+    let scene = serde_json::to_string(&scene_of(&scenario)).unwrap_or_default();
+    std::fs::write(&scene_path, scene).map_err(io(&scene_path))?;
     let traj_path = out.join("trajectories.csv");
     let events_path = out.join("events.jsonl");
     let traj = File::create(&traj_path).map_err(io(&traj_path))?;
@@ -75,6 +79,48 @@ pub fn run_to_dir(
     let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
     std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
     Ok(metrics)
+}
+
+/// The static facts of a scenario a viewer needs (`scene.json`).
+pub fn scene_of(s: &Scenario) -> Scene {
+    let (_, targets) = crate::setup::positions(s);
+    let plan = match s.planner.kind {
+        PlannerKind::Rows => crate::rows_setup::plan(s).ok(),
+        PlannerKind::Direct => None,
+    };
+    let direct = match s.planner.kind {
+        PlannerKind::Direct => Some(crate::setup::direct_goals(s)),
+        PlannerKind::Rows => None,
+    };
+    let robots = (0..s.start.len())
+        .map(|i| match (&plan, &direct) {
+            (Some(p), _) => SceneRobot {
+                row: Some(p.robots[i].row),
+                side: Some(p.robots[i].side),
+                target: Some(p.robots[i].target_pos),
+            },
+            (None, Some(g)) => SceneRobot {
+                row: None,
+                side: None,
+                target: Some(g[i]),
+            },
+            _ => SceneRobot {
+                row: None,
+                side: None,
+                target: None,
+            },
+        })
+        .collect();
+    Scene {
+        name: s.name.clone(),
+        planner: s.planner.kind.name().to_string(),
+        dt: s.dt,
+        cell: s.target.cell,
+        footprint: s.robot.footprint,
+        targets,
+        robots,
+        start_lines: plan.map(|p| p.start_lines),
+    }
 }
 
 /// Removes `out/metrics.json` if a previous run left one, so that a run

@@ -59,21 +59,24 @@ pub fn lower_bound_s(s: &Scenario) -> f64 {
     bottleneck_assignment(&starts, &targets).max / s.robot.v_max
 }
 
+/// Each robot's goal under the `direct` planner: its min-sum target.
+pub fn direct_goals(s: &Scenario) -> Vec<Vec2> {
+    let (starts, targets) = positions(s);
+    min_sum_assignment(&starts, &targets)
+        .target
+        .into_iter()
+        .map(|t| targets[t])
+        .collect()
+}
+
 /// One controller per robot, in id order.
 pub fn controllers(s: &Scenario) -> Result<Vec<Box<dyn Controller>>, SetupError> {
-    let (starts, targets) = positions(s);
     match s.planner.kind {
-        PlannerKind::Direct => {
-            let a = min_sum_assignment(&starts, &targets);
-            Ok(a.target
-                .iter()
-                .enumerate()
-                .map(|(i, &t)| {
-                    Box::new(Direct::new(robot_config(s, i as u32), targets[t]))
-                        as Box<dyn Controller>
-                })
-                .collect())
-        }
+        PlannerKind::Direct => Ok(direct_goals(s)
+            .into_iter()
+            .enumerate()
+            .map(|(i, g)| Box::new(Direct::new(robot_config(s, i as u32), g)) as Box<dyn Controller>)
+            .collect()),
         PlannerKind::Rows => crate::rows_setup::controllers(s),
     }
 }

@@ -1,0 +1,77 @@
+//! `swarmform render DIR --gif FILE [--png FILE --at T]`.
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use swarmform_viz::gif_render::{write_gif, write_png, GifOptions};
+use swarmform_viz::RunData;
+
+/// Arguments of `swarmform render`.
+#[derive(Args)]
+pub struct RenderArgs {
+    /// Output folder of a `swarmform run`.
+    dir: PathBuf,
+    /// Write an animated GIF here.
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Write a PNG snapshot here.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Simulated time of the PNG snapshot, s (default: the end).
+    #[arg(long)]
+    at: Option<f64>,
+    /// Image size, px (square).
+    #[arg(long, default_value_t = 480)]
+    size: u32,
+    /// GIF frames per second.
+    #[arg(long, default_value_t = 10)]
+    fps: u32,
+    /// Simulated seconds per GIF second.
+    #[arg(long, default_value_t = 10.0)]
+    speed: f64,
+    /// At most this many GIF frames.
+    #[arg(long, default_value_t = 300)]
+    max_frames: usize,
+}
+
+/// Runs `swarmform render`.
+pub fn render(a: RenderArgs) -> anyhow::Result<()> {
+    if a.gif.is_none() && a.png.is_none() {
+        return Err(crate::BadInput("give --gif FILE and/or --png FILE".into()).into());
+    }
+    if !(a.speed > 0.0) || a.fps == 0 {
+        return Err(crate::BadInput("--speed and --fps must be > 0".into()).into());
+    }
+    let run = RunData::load(&a.dir).map_err(|e| crate::BadInput(e.to_string()))?;
+    if let Some(gif) = &a.gif {
+        let o = GifOptions {
+            size: a.size,
+            fps: a.fps,
+            speed: a.speed,
+            max_frames: a.max_frames,
+        };
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::new(0);
+            b.set_style(ProgressStyle::with_template("rendering {pos}/{len} frames [{bar:30}] {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+            b
+        });
+        let frames = write_gif(&run, gif, &o, &mut |done, total| {
+            if let Some(b) = &bar {
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+            }
+        })?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        println!("wrote {} ({frames} frames, {s}x{s} px)", gif.display(), s = a.size);
+    }
+    if let Some(png) = &a.png {
+        let t = a.at.unwrap_or(f64::INFINITY);
+        let k = run.times.iter().rposition(|&x| x <= t + 1e-9).unwrap_or(0);
+        write_png(&run, k, a.size, png)?;
+        println!("wrote {} (t = {:.2} s)", png.display(), run.times[k]);
+    }
+    Ok(())
+}
