@@ -109,7 +109,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-fn run(file: PathBuf, out: PathBuf, seed: Option<u64>, set: Vec<String>, no_viz: bool) -> anyhow::Result<()> {
+fn run(
+    file: PathBuf,
+    out: PathBuf,
+    seed: Option<u64>,
+    set: Vec<String>,
+    no_viz: bool,
+) -> anyhow::Result<()> {
     swarmform_sim::run::remove_stale_metrics(&out).with_context(|| {
         format!(
             "cannot remove the old {}",

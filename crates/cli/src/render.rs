@@ -40,7 +40,7 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
     if a.gif.is_none() && a.png.is_none() {
         return Err(crate::BadInput("give --gif FILE and/or --png FILE".into()).into());
     }
-    if !(a.speed > 0.0) || a.fps == 0 {
+    if a.speed.is_nan() || a.speed <= 0.0 || a.fps == 0 {
         return Err(crate::BadInput("--speed and --fps must be > 0".into()).into());
     }
     let run = RunData::load(&a.dir).map_err(|e| crate::BadInput(e.to_string()))?;
@@ -53,7 +53,10 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
         };
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = ProgressBar::new(0);
-            b.set_style(ProgressStyle::with_template("rendering {pos}/{len} frames [{bar:30}] {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+            b.set_style(
+                ProgressStyle::with_template("rendering {pos}/{len} frames [{bar:30}] {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
             b
         });
         let frames = write_gif(&run, gif, &o, &mut |done, total| {
@@ -65,7 +68,11 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        println!("wrote {} ({frames} frames, {s}x{s} px)", gif.display(), s = a.size);
+        println!(
+            "wrote {} ({frames} frames, {s}x{s} px)",
+            gif.display(),
+            s = a.size
+        );
     }
     if let Some(png) = &a.png {
         let t = a.at.unwrap_or(f64::INFINITY);

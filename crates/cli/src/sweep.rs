@@ -38,7 +38,10 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>, BadInput> {
     let bad = || BadInput(format!("--seeds {s:?}: expected A..B or a number"));
     match s.split_once("..") {
         Some((a, b)) => {
-            let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+            let (a, b): (u64, u64) = (
+                a.trim().parse().map_err(|_| bad())?,
+                b.trim().parse().map_err(|_| bad())?,
+            );
             if a > b {
                 return Err(bad());
             }
@@ -52,8 +55,14 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>, BadInput> {
 pub fn grid(sets: &[String]) -> Result<Vec<Vec<String>>, BadInput> {
     let mut points: Vec<Vec<String>> = vec![Vec::new()];
     for s in sets {
-        let (k, v) = s.split_once('=').ok_or_else(|| BadInput(format!("--set {s}: expected key=value")))?;
-        let values: Vec<&str> = if v.trim_start().starts_with('[') { vec![v] } else { v.split(',').collect() };
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| BadInput(format!("--set {s}: expected key=value")))?;
+        let values: Vec<&str> = if v.trim_start().starts_with('[') {
+            vec![v]
+        } else {
+            v.split(',').collect()
+        };
         points = points
             .into_iter()
             .flat_map(|p| {
@@ -94,12 +103,20 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         .map(|p| Scenario::load(&a.file, p).map_err(|e| BadInput(e.to_string())))
         .collect::<Result<_, _>>()?;
     for s in &scenarios {
-        swarmform_sim::setup::controllers(s).map_err(|e| BadInput(format!("{file}: key `{}`: {}", e.key, e.message)))?;
+        swarmform_sim::setup::controllers(s)
+            .map_err(|e| BadInput(format!("{file}: key `{}`: {}", e.key, e.message)))?;
     }
-    let jobs: Vec<(usize, u64)> = (0..points.len()).flat_map(|p| seeds.iter().map(move |&s| (p, s))).collect();
+    let jobs: Vec<(usize, u64)> = (0..points.len())
+        .flat_map(|p| seeds.iter().map(move |&s| (p, s)))
+        .collect();
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(jobs.len() as u64);
-        b.set_style(ProgressStyle::with_template("sweep {pos}/{len} runs [{bar:30}] {elapsed_precise} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_style(
+            ProgressStyle::with_template(
+                "sweep {pos}/{len} runs [{bar:30}] {elapsed_precise} eta {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b
     } else {
         ProgressBar::hidden()
@@ -122,7 +139,11 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     });
     bar.finish_and_clear();
     std::fs::create_dir_all(&a.out)?;
-    let keys: Vec<String> = a.set.iter().filter_map(|s| s.split_once('=').map(|(k, _)| k.trim().to_string())).collect();
+    let keys: Vec<String> = a
+        .set
+        .iter()
+        .filter_map(|s| s.split_once('=').map(|(k, _)| k.trim().to_string()))
+        .collect();
     let mut runs = String::from("point");
     for k in &keys {
         write!(runs, ",{k}")?;
@@ -130,11 +151,17 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     runs.push_str(",seed,completed,outcome,makespan_s,end_time_s,collisions,min_separation_m,final_error_mean_m,final_error_max_m,targets_filled,sent,delivered,dropped,lower_bound_s,sim_steps\n");
     let mut by_point: Vec<Vec<&Metrics>> = vec![Vec::new(); points.len()];
     for (&(p, seed), r) in jobs.iter().zip(&results) {
-        let m = r.as_ref().map_err(|e| anyhow::anyhow!("point {p} seed {seed}: {e}"))?;
+        let m = r
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("point {p} seed {seed}: {e}"))?;
         by_point[p].push(m);
         write!(runs, "{p}")?;
         for o in &points[p] {
-            write!(runs, ",{}", o.split_once('=').map_or("", |(_, v)| v).replace(',', ";"))?;
+            write!(
+                runs,
+                ",{}",
+                o.split_once('=').map_or("", |(_, v)| v).replace(',', ";")
+            )?;
         }
         writeln!(
             runs,
@@ -165,18 +192,45 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         let n = ms.len() as f64;
         let mut mk: Vec<f64> = ms.iter().filter_map(|m| m.makespan_s).collect();
         mk.sort_by(f64::total_cmp);
-        let mean = if mk.is_empty() { f64::NAN } else { mk.iter().sum::<f64>() / mk.len() as f64 };
+        let mean = if mk.is_empty() {
+            f64::NAN
+        } else {
+            mk.iter().sum::<f64>() / mk.len() as f64
+        };
         let completion = ms.iter().filter(|m| m.completed).count() as f64 / n;
         let collision = ms.iter().filter(|m| m.collisions > 0).count() as f64 / n;
         let err_mean = ms.iter().map(|m| m.final_error_m.mean).sum::<f64>() / n;
         let err_max = ms.iter().map(|m| m.final_error_m.max).fold(0.0, f64::max);
         write!(summary, "{p}")?;
         for o in &points[p] {
-            write!(summary, ",{}", o.split_once('=').map_or("", |(_, v)| v).replace(',', ";"))?;
+            write!(
+                summary,
+                ",{}",
+                o.split_once('=').map_or("", |(_, v)| v).replace(',', ";")
+            )?;
         }
-        writeln!(summary, ",{},{},{},{},{},{},{},{}", ms.len(), num(completion), num(collision), num(mean), num(pct(&mk, 0.5)), num(pct(&mk, 0.95)), num(err_mean), num(err_max))?;
+        writeln!(
+            summary,
+            ",{},{},{},{},{},{},{},{}",
+            ms.len(),
+            num(completion),
+            num(collision),
+            num(mean),
+            num(pct(&mk, 0.5)),
+            num(pct(&mk, 0.95)),
+            num(err_mean),
+            num(err_max)
+        )?;
         plot_pts.push(SweepPoint {
-            label: if points[p].is_empty() { "all".into() } else { points[p].iter().map(|o| o.split_once('=').map_or(o.as_str(), |(_, v)| v)).collect::<Vec<_>>().join(" ") },
+            label: if points[p].is_empty() {
+                "all".into()
+            } else {
+                points[p]
+                    .iter()
+                    .map(|o| o.split_once('=').map_or(o.as_str(), |(_, v)| v))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            },
             completion,
             makespan_mean: mean,
             makespan_p95: pct(&mk, 0.95),
@@ -186,7 +240,11 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     std::fs::write(a.out.join("summary.csv"), &summary)?;
     write_sweep_plot(&plot_pts, &a.out)?;
     print!("{summary}");
-    println!("{} runs; wrote {}", jobs.len(), a.out.join("summary.csv").display());
+    println!(
+        "{} runs; wrote {}",
+        jobs.len(),
+        a.out.join("summary.csv").display()
+    );
     Ok(())
 }
 
@@ -196,9 +254,21 @@ mod tests {
 
     #[test]
     fn grid_is_the_cartesian_product() {
-        let g = grid(&["radio.loss=0,0.1".into(), "sensors.estimator=complementary,ekf".into(), "start.centroid=[1, 2]".into()]).unwrap();
+        let g = grid(&[
+            "radio.loss=0,0.1".into(),
+            "sensors.estimator=complementary,ekf".into(),
+            "start.centroid=[1, 2]".into(),
+        ])
+        .unwrap();
         assert_eq!(g.len(), 4);
-        assert_eq!(g[1], vec!["radio.loss=0", "sensors.estimator=ekf", "start.centroid=[1, 2]"]);
+        assert_eq!(
+            g[1],
+            vec![
+                "radio.loss=0",
+                "sensors.estimator=ekf",
+                "start.centroid=[1, 2]"
+            ]
+        );
         assert_eq!(parse_seeds("3..5").unwrap(), vec![3, 4, 5]);
         assert!(parse_seeds("5..3").is_err());
     }

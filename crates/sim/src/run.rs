@@ -2,7 +2,6 @@
 
 use crate::recorder::Recorder;
 use crate::scenario::{PlannerKind, Scenario};
-use swarmform_core::scene::{Scene, SceneRobot};
 use crate::setup::{controllers, lower_bound_s, SetupError};
 use crate::world::World;
 use crate::Metrics;
@@ -10,6 +9,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use swarmform_core::scene::{Scene, SceneRobot};
 
 /// Why a run did not produce outputs.
 #[derive(Debug, thiserror::Error)]

@@ -185,6 +185,8 @@ struct RawShape {
     centroid: Option<[f64; 2]>,
     grid: Option<String>,
     shape: Option<String>,
+    image: Option<String>,
+    threshold: Option<f64>,
     width: Option<u32>,
     height: Option<u32>,
     heading: Option<f64>,
@@ -228,6 +230,7 @@ struct RawOutput {
 /// Where the raw text came from, to put lines on errors.
 struct Source<'a> {
     file: String,
+    base: Option<std::path::PathBuf>,
     text: &'a str,
     doc: Option<toml_edit::ImDocument<&'a str>>,
     overridden: BTreeSet<String>,
@@ -287,6 +290,7 @@ impl Scenario {
         overrides: &[String],
     ) -> Result<Scenario, ScenarioError> {
         let mut src = Source {
+            base: Path::new(file).parent().map(Path::to_path_buf),
             file: file.to_string(),
             text,
             doc: None,
@@ -561,31 +565,41 @@ fn shape_of(src: &Source<'_>, table: &str, r: &RawShape) -> Result<Shape, Scenar
     if r.origin.is_some_and(|o| !o.iter().all(|v| v.is_finite())) {
         return Err(src.err(&key("origin"), "must be two finite numbers [x, y]"));
     }
-    let shape = match (&r.grid, &r.shape) {
-        (Some(_), Some(_)) => {
-            return Err(src.err(&key("grid"), "give either `grid` or `shape`, not both"))
-        }
-        (None, None) => {
-            return Err(src.err(
-                table,
-                "needs `grid` (an ASCII grid) or `shape` (a built-in name)",
-            ))
-        }
-        (Some(g), None) => {
-            if r.width.is_some() || r.height.is_some() {
-                return Err(src.err(&key("width"), "width and height are for built-in shapes"));
-            }
-            Shape::parse_grid(g, cell, origin).map_err(|e| src.err(&key("grid"), e.to_string()))?
-        }
-        (None, Some(name)) => {
-            let size = match (r.width, r.height) {
-                (None, None) => None,
-                (Some(w), Some(h)) => Some((w, h)),
-                _ => return Err(src.err(&key("width"), "give both width and height")),
-            };
-            Shape::builtin(name, size, cell, origin)
-                .map_err(|e| src.err(&key("shape"), e.to_string()))?
-        }
+    let given = [r.grid.is_some(), r.shape.is_some(), r.image.is_some()]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+    if given > 1 {
+        return Err(src.err(&key("grid"), "give one of `grid`, `shape` or `image`"));
+    }
+    if r.threshold.is_some() && r.image.is_none() {
+        return Err(src.err(&key("threshold"), "`threshold` is for `image`"));
+    }
+    if (r.width.is_some() || r.height.is_some()) && r.shape.is_none() {
+        return Err(src.err(&key("width"), "width and height are for built-in shapes"));
+    }
+    let shape = if let Some(g) = &r.grid {
+        Shape::parse_grid(g, cell, origin).map_err(|e| src.err(&key("grid"), e.to_string()))?
+    } else if let Some(name) = &r.shape {
+        let size = match (r.width, r.height) {
+            (None, None) => None,
+            (Some(w), Some(h)) => Some((w, h)),
+            _ => return Err(src.err(&key("width"), "give both width and height")),
+        };
+        Shape::builtin(name, size, cell, origin)
+            .map_err(|e| src.err(&key("shape"), e.to_string()))?
+    } else if let Some(img) = &r.image {
+        let threshold = unit(src, &key("threshold"), r.threshold.unwrap_or(0.5))?;
+        let path = match &src.base {
+            Some(b) if Path::new(img).is_relative() => b.join(img),
+            _ => Path::new(img).to_path_buf(),
+        };
+        shape_from_image(&path, threshold, cell, origin).map_err(|m| src.err(&key("image"), m))?
+    } else {
+        return Err(src.err(
+            table,
+            "needs `grid` (an ASCII grid), `shape` (a built-in name) or `image` (a PNG)",
+        ));
     };
     match r.centroid {
         None => Ok(shape),
@@ -598,9 +612,64 @@ fn shape_of(src: &Source<'_>, table: &str, r: &RawShape) -> Result<Shape, Scenar
     }
 }
 
+/// Reads a shape from an image: one cell per pixel, a pixel is a cell when
+/// it is opaque (alpha >= 0.5) and darker than `threshold` (luma in [0, 1]).
+/// The image's top row is the shape's top line.
+pub fn shape_from_image(
+    path: &Path,
+    threshold: f64,
+    cell: f64,
+    origin: Vec2,
+) -> Result<Shape, String> {
+    let img = image::open(path)
+        .map_err(|e| format!("cannot read image {}: {e}", path.display()))?
+        .to_rgba8();
+    let (w, h) = img.dimensions();
+    let mut cells = Vec::new();
+    for (x, y, p) in img.enumerate_pixels() {
+        let [r, g, b, a] = p.0;
+        let luma = (0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64) / 255.0;
+        if a >= 128 && luma < threshold {
+            cells.push((x as i32, (h - 1 - y) as i32));
+        }
+    }
+    if cells.is_empty() {
+        return Err(format!(
+            "image {} ({w} x {h} px) has no pixel darker than threshold {threshold}",
+            path.display()
+        ));
+    }
+    Ok(Shape::from_cells(cells, cell, origin))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shapes_from_images() {
+        let dir = std::env::temp_dir().join(format!("swarmform-img-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A 3 x 2 image: dark top-left and bottom-right, one grey pixel.
+        let mut img = image::RgbaImage::from_pixel(3, 2, image::Rgba([255, 255, 255, 255]));
+        img.put_pixel(0, 0, image::Rgba([0, 0, 0, 255]));
+        img.put_pixel(2, 1, image::Rgba([10, 10, 10, 255]));
+        img.put_pixel(1, 0, image::Rgba([140, 140, 140, 255]));
+        img.save(dir.join("s.png")).unwrap();
+        let text = "[start]\ngrid = \"##\"\n[target]\nimage = \"s.png\"\norigin = [2.0, 0.0]\n";
+        let file = dir.join("s.toml");
+        std::fs::write(&file, text).unwrap();
+        let s = Scenario::load(&file, &[]).unwrap();
+        assert_eq!(s.target.cells, vec![(2, 0), (0, 1)]);
+        // A higher threshold takes the grey pixel too.
+        let s = Scenario::load(&file, &["target.threshold=0.6".into()]);
+        assert!(s.is_err(), "3 cells for 2 robots");
+        let e = Scenario::load(&file, &["target.threshold=0".into()]).unwrap_err();
+        assert!(e.message.contains("no pixel darker"), "{e}");
+        let e = Scenario::load(&file, &["target.image=missing.png".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("target.image"));
+        let _ = std::fs::remove_dir_all(dir);
+    }
 
     const OK: &str = r#"
 seed = 3

@@ -75,7 +75,9 @@ pub fn controllers(s: &Scenario) -> Result<Vec<Box<dyn Controller>>, SetupError>
         PlannerKind::Direct => Ok(direct_goals(s)
             .into_iter()
             .enumerate()
-            .map(|(i, g)| Box::new(Direct::new(robot_config(s, i as u32), g)) as Box<dyn Controller>)
+            .map(|(i, g)| {
+                Box::new(Direct::new(robot_config(s, i as u32), g)) as Box<dyn Controller>
+            })
             .collect()),
         PlannerKind::Rows => crate::rows_setup::controllers(s),
     }

@@ -36,7 +36,14 @@ pub enum VizError {
 }
 
 /// Phase names in the order of their codes.
-pub const PHASES: [&str; 6] = ["staging", "waiting", "to_start", "at_start", "to_target", "done"];
+pub const PHASES: [&str; 6] = [
+    "staging",
+    "waiting",
+    "to_start",
+    "at_start",
+    "to_target",
+    "done",
+];
 
 /// One robot at one recorded time.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -81,11 +88,12 @@ impl RunData {
     /// Reads the output folder `dir`.
     pub fn load(dir: &Path) -> Result<RunData, VizError> {
         let scene_path = dir.join("scene.json");
-        let scene: Scene = serde_json::from_str(&read(&scene_path)?).map_err(|e| VizError::Parse {
-            path: scene_path.clone(),
-            line: e.line(),
-            message: e.to_string(),
-        })?;
+        let scene: Scene =
+            serde_json::from_str(&read(&scene_path)?).map_err(|e| VizError::Parse {
+                path: scene_path.clone(),
+                line: e.line(),
+                message: e.to_string(),
+            })?;
         let metrics = std::fs::read_to_string(dir.join("metrics.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok());
@@ -104,7 +112,10 @@ impl RunData {
             if f.len() < 11 {
                 return Err(bad("expected 11 columns"));
             }
-            let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad(&format!("column {} is not a number", k + 1)));
+            let num = |k: usize| {
+                f[k].parse::<f64>()
+                    .map_err(|_| bad(&format!("column {} is not a number", k + 1)))
+            };
             let t = num(0)?;
             let i: usize = f[1].parse().map_err(|_| bad("robot is not an id"))?;
             if i >= n {
@@ -114,7 +125,10 @@ impl RunData {
                 times.push(t);
                 frames.push(vec![Sample::default(); n]);
             }
-            let phase = PHASES.iter().position(|p| *p == f[10]).ok_or_else(|| bad("unknown phase"))? as u8;
+            let phase = PHASES
+                .iter()
+                .position(|p| *p == f[10])
+                .ok_or_else(|| bad("unknown phase"))? as u8;
             if let Some(fr) = frames.last_mut() {
                 fr[i] = Sample {
                     x: num(2)?,
@@ -155,8 +169,14 @@ impl RunData {
     pub fn filled_per_frame(&self) -> Vec<usize> {
         let cell = self.scene.cell;
         let origin = self.scene.targets.first().copied().unwrap_or_default();
-        let key = |x: f64, y: f64| (((x - origin.x) / cell).round() as i64, ((y - origin.y) / cell).round() as i64);
-        let targets: std::collections::BTreeSet<(i64, i64)> = self.scene.targets.iter().map(|t| key(t.x, t.y)).collect();
+        let key = |x: f64, y: f64| {
+            (
+                ((x - origin.x) / cell).round() as i64,
+                ((y - origin.y) / cell).round() as i64,
+            )
+        };
+        let targets: std::collections::BTreeSet<(i64, i64)> =
+            self.scene.targets.iter().map(|t| key(t.x, t.y)).collect();
         self.frames
             .iter()
             .map(|fr| {

@@ -50,7 +50,11 @@ pub fn frame_indices(run: &RunData, o: &GifOptions) -> Vec<usize> {
     let step = o.speed / o.fps.max(1) as f64;
     let mut want = ((t1 - t0) / step).floor() as usize + 1;
     want = want.clamp(1, o.max_frames.max(1));
-    let step = if want > 1 { (t1 - t0) / (want - 1) as f64 } else { 0.0 };
+    let step = if want > 1 {
+        (t1 - t0) / (want - 1) as f64
+    } else {
+        0.0
+    };
     let mut out = Vec::with_capacity(want);
     let mut k = 0;
     for f in 0..want {
@@ -69,20 +73,37 @@ pub fn render_frame(run: &RunData, k: usize, size: u32, bounds: (f64, f64, f64, 
     pm.fill(Color::from_rgba8(251, 251, 250, 255));
     let (x0, x1, y0, y1) = bounds;
     let scale = (size as f64 / (x1 - x0)).min(size as f64 / (y1 - y0));
-    let to_px = |x: f64, y: f64| (((x - x0) * scale) as f32, (size as f64 - (y - y0) * scale) as f32);
-    let mut paint = Paint::default();
-    paint.anti_alias = true;
+    let to_px = |x: f64, y: f64| {
+        (
+            ((x - x0) * scale) as f32,
+            (size as f64 - (y - y0) * scale) as f32,
+        )
+    };
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Default::default()
+    };
     let cs = (run.scene.cell * scale) as f32;
     paint.set_color_rgba8(220, 220, 220, 255);
     for t in &run.scene.targets {
         let (px, py) = to_px(t.x, t.y);
-        if let Some(r) = Rect::from_xywh(px - cs / 2.0 + 1.0, py - cs / 2.0 + 1.0, cs - 2.0, cs - 2.0) {
+        if let Some(r) =
+            Rect::from_xywh(px - cs / 2.0 + 1.0, py - cs / 2.0 + 1.0, cs - 2.0, cs - 2.0)
+        {
             pm.fill_rect(r, &paint, Transform::identity(), None);
         }
     }
-    let (l, w) = ((run.scene.footprint.length * scale) as f32, (run.scene.footprint.width * scale) as f32);
+    let (l, w) = (
+        (run.scene.footprint.length * scale) as f32,
+        (run.scene.footprint.width * scale) as f32,
+    );
     for (i, s) in run.frames[k].iter().enumerate() {
-        let row = run.scene.robots.get(i).and_then(|r| r.row).unwrap_or(i as u32 + 1);
+        let row = run
+            .scene
+            .robots
+            .get(i)
+            .and_then(|r| r.row)
+            .unwrap_or(i as u32 + 1);
         let (r, g, b) = ROW_RGB[(row as usize + 9) % 10];
         paint.set_color_rgba8(r, g, b, 255);
         let (px, py) = to_px(s.x, s.y);
@@ -120,12 +141,21 @@ pub fn bounds(run: &RunData) -> (f64, f64, f64, f64) {
 }
 
 /// Writes a GIF of `run` to `path`; calls `progress(done, total)` per frame.
-pub fn write_gif(run: &RunData, path: &Path, o: &GifOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<usize, VizError> {
-    let err = |m: String| VizError::Write { path: path.to_path_buf(), message: m };
+pub fn write_gif(
+    run: &RunData,
+    path: &Path,
+    o: &GifOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<usize, VizError> {
+    let err = |m: String| VizError::Write {
+        path: path.to_path_buf(),
+        message: m,
+    };
     let file = File::create(path).map_err(|e| err(e.to_string()))?;
     let size = o.size.clamp(16, 4096) as u16;
     let mut enc = gif::Encoder::new(file, size, size, &[]).map_err(|e| err(e.to_string()))?;
-    enc.set_repeat(gif::Repeat::Infinite).map_err(|e| err(e.to_string()))?;
+    enc.set_repeat(gif::Repeat::Infinite)
+        .map_err(|e| err(e.to_string()))?;
     let idx = frame_indices(run, o);
     let b = bounds(run);
     for (f, &k) in idx.iter().enumerate() {
@@ -142,5 +172,8 @@ pub fn write_gif(run: &RunData, path: &Path, o: &GifOptions, progress: &mut dyn 
 /// Writes frame `k` as a PNG (for README pictures).
 pub fn write_png(run: &RunData, k: usize, size: u32, path: &Path) -> Result<(), VizError> {
     let pm = render_frame(run, k.min(run.frames.len() - 1), size, bounds(run));
-    pm.save_png(path).map_err(|e| VizError::Write { path: path.to_path_buf(), message: e.to_string() })
+    pm.save_png(path).map_err(|e| VizError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }

@@ -21,6 +21,9 @@ pub fn register_font() {
 /// Size of every plot, px.
 pub const SIZE: (u32, u32) = (900, 520);
 
+/// A named, coloured line of (x, y) points.
+type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// The phase colours of the replay, in [`PHASES`] order.
@@ -37,18 +40,30 @@ fn line_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     y_label: &str,
-    series: &[(&str, RGBColor, Vec<(f64, f64)>)],
+    series: &[Series<'_>],
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let x_max = series.iter().flat_map(|s| s.2.iter().map(|p| p.0)).fold(1e-9, f64::max);
-    let y_max = series.iter().flat_map(|s| s.2.iter().map(|p| p.1)).fold(1e-9, f64::max) * 1.05;
+    let x_max = series
+        .iter()
+        .flat_map(|s| s.2.iter().map(|p| p.0))
+        .fold(1e-9, f64::max);
+    let y_max = series
+        .iter()
+        .flat_map(|s| s.2.iter().map(|p| p.1))
+        .fold(1e-9, f64::max)
+        * 1.05;
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_label)
+        .label_style(("sans-serif", 14))
+        .draw()?;
     for (name, colour, pts) in series {
         let c = *colour;
         chart
@@ -57,22 +72,46 @@ fn line_chart<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
     if series.len() > 1 {
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()?;
     }
     root.present()
 }
 
-fn targets_filled<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> DrawResult<DB> {
+fn targets_filled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    run: &RunData,
+) -> DrawResult<DB> {
     let filled = run.filled_per_frame();
-    let pts = run.times.iter().zip(&filled).map(|(&t, &f)| (t, f as f64)).collect();
-    line_chart(root, "Targets filled over time", "targets filled", &[("filled", RGBColor(44, 160, 44), pts)])
+    let pts = run
+        .times
+        .iter()
+        .zip(&filled)
+        .map(|(&t, &f)| (t, f as f64))
+        .collect();
+    line_chart(
+        root,
+        "Targets filled over time",
+        "targets filled",
+        &[("filled", RGBColor(44, 160, 44), pts)],
+    )
 }
 
-fn estimation_error<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> DrawResult<DB> {
+fn estimation_error<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    run: &RunData,
+) -> DrawResult<DB> {
     let mut mean = Vec::new();
     let mut max = Vec::new();
     for (t, fr) in run.times.iter().zip(&run.frames) {
-        let e: Vec<f64> = fr.iter().map(|s| (s.ex - s.x).hypot(s.ey - s.y) * 100.0).collect();
+        let e: Vec<f64> = fr
+            .iter()
+            .map(|s| (s.ex - s.x).hypot(s.ey - s.y) * 100.0)
+            .collect();
         mean.push((*t, e.iter().sum::<f64>() / e.len().max(1) as f64));
         max.push((*t, e.iter().cloned().fold(0.0, f64::max)));
     }
@@ -80,11 +119,17 @@ fn estimation_error<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &Run
         root,
         "Estimation error (estimate against truth)",
         "error (cm)",
-        &[("mean", RGBColor(31, 119, 180), mean), ("max", RGBColor(214, 39, 40), max)],
+        &[
+            ("mean", RGBColor(31, 119, 180), mean),
+            ("max", RGBColor(214, 39, 40), max),
+        ],
     )
 }
 
-fn messages_per_second<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> DrawResult<DB> {
+fn messages_per_second<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    run: &RunData,
+) -> DrawResult<DB> {
     let end = run.times.last().copied().unwrap_or(1.0).ceil().max(1.0) as usize;
     let mut bins = vec![0u32; end + 1];
     for e in &run.events {
@@ -101,7 +146,12 @@ fn messages_per_second<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d((0u32..end as u32 + 1).into_segmented(), 0u32..y_max)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("messages").label_style(("sans-serif", 14)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("messages")
+        .label_style(("sans-serif", 14))
+        .draw()?;
     chart.draw_series(
         Histogram::vertical(&chart)
             .style(RGBColor(255, 127, 14).filled())
@@ -110,11 +160,21 @@ fn messages_per_second<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &
     root.present()
 }
 
-fn final_error_histogram<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> DrawResult<DB> {
+fn final_error_histogram<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    run: &RunData,
+) -> DrawResult<DB> {
     let last = run.frames.last().map(Vec::as_slice).unwrap_or(&[]);
     let errs: Vec<f64> = last
         .iter()
-        .map(|s| run.scene.targets.iter().map(|t| (t.x - s.x).hypot(t.y - s.y)).fold(f64::INFINITY, f64::min) * 100.0)
+        .map(|s| {
+            run.scene
+                .targets
+                .iter()
+                .map(|t| (t.x - s.x).hypot(t.y - s.y))
+                .fold(f64::INFINITY, f64::min)
+                * 100.0
+        })
         .collect();
     // 0.5 cm bins up to the worst error.
     let bins = ((errs.iter().cloned().fold(0.0, f64::max) / 0.5).ceil() as usize).max(1) + 1;
@@ -125,14 +185,25 @@ fn final_error_histogram<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run:
     root.fill(&WHITE)?;
     let y_max = counts.iter().copied().max().unwrap_or(0) + 1;
     let mut chart = ChartBuilder::on(root)
-        .caption("Final error (true position against nearest target)", ("sans-serif", 22))
+        .caption(
+            "Final error (true position against nearest target)",
+            ("sans-serif", 22),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..bins as f64 * 0.5, 0u32..y_max)?;
-    chart.configure_mesh().x_desc("error (cm)").y_desc("robots").label_style(("sans-serif", 14)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("error (cm)")
+        .y_desc("robots")
+        .label_style(("sans-serif", 14))
+        .draw()?;
     chart.draw_series(counts.iter().enumerate().map(|(i, &c)| {
-        Rectangle::new([(i as f64 * 0.5, 0), (i as f64 * 0.5 + 0.5, c)], RGBColor(31, 119, 180).filled())
+        Rectangle::new(
+            [(i as f64 * 0.5, 0), (i as f64 * 0.5 + 0.5, c)],
+            RGBColor(31, 119, 180).filled(),
+        )
     }))?;
     root.present()
 }
@@ -147,7 +218,13 @@ fn gantt<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> Dr
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..t_end, 0.0..n as f64)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("robot").disable_y_mesh().label_style(("sans-serif", 14)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("robot")
+        .disable_y_mesh()
+        .label_style(("sans-serif", 14))
+        .draw()?;
     let mut bars = Vec::new();
     for i in 0..n {
         let mut start = run.times[0];
@@ -161,7 +238,10 @@ fn gantt<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> Dr
         }
     }
     chart.draw_series(bars.into_iter().map(|(i, a, b, p)| {
-        Rectangle::new([(a, i as f64 + 0.1), (b, i as f64 + 0.9)], PHASE_RGB[p as usize % 6].filled())
+        Rectangle::new(
+            [(a, i as f64 + 0.1), (b, i as f64 + 0.9)],
+            PHASE_RGB[p as usize % 6].filled(),
+        )
     }))?;
     for (p, name) in PHASES.iter().enumerate() {
         let c = PHASE_RGB[p];
@@ -170,12 +250,23 @@ fn gantt<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> Dr
             .label(*name)
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
     root.present()
 }
 
 /// Names of the per-run plots, without extension.
-pub const RUN_PLOTS: [&str; 5] = ["targets_filled", "phases_gantt", "final_error_hist", "estimation_error", "messages_per_second"];
+pub const RUN_PLOTS: [&str; 5] = [
+    "targets_filled",
+    "phases_gantt",
+    "final_error_hist",
+    "estimation_error",
+    "messages_per_second",
+];
 
 /// Writes every per-run plot into `dir` as `NAME.svg` and `NAME.png`.
 pub fn write_run_plots(run: &RunData, dir: &Path) -> Result<Vec<PathBuf>, VizError> {
@@ -185,9 +276,14 @@ pub fn write_run_plots(run: &RunData, dir: &Path) -> Result<Vec<PathBuf>, VizErr
         ($name:expr, $f:ident) => {{
             let svg = dir.join(format!("{}.svg", $name));
             let png = dir.join(format!("{}.png", $name));
-            let err = |p: &Path, e: String| VizError::Write { path: p.to_path_buf(), message: e };
-            $f(&SVGBackend::new(&svg, SIZE).into_drawing_area(), run).map_err(|e| err(&svg, e.to_string()))?;
-            $f(&BitMapBackend::new(&png, SIZE).into_drawing_area(), run).map_err(|e| err(&png, e.to_string()))?;
+            let err = |p: &Path, e: String| VizError::Write {
+                path: p.to_path_buf(),
+                message: e,
+            };
+            $f(&SVGBackend::new(&svg, SIZE).into_drawing_area(), run)
+                .map_err(|e| err(&svg, e.to_string()))?;
+            $f(&BitMapBackend::new(&png, SIZE).into_drawing_area(), run)
+                .map_err(|e| err(&png, e.to_string()))?;
             written.push(svg);
             written.push(png);
         }};
@@ -213,24 +309,54 @@ pub struct SweepPoint {
     pub makespan_p95: f64,
 }
 
-fn sweep_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, pts: &[SweepPoint]) -> DrawResult<DB> {
+fn sweep_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    pts: &[SweepPoint],
+) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(SIZE.1 / 2);
     let n = pts.len().max(1);
-    let y_max = pts.iter().map(|p| p.makespan_p95).filter(|v| v.is_finite()).fold(1.0, f64::max) * 1.1;
+    let y_max = pts
+        .iter()
+        .map(|p| p.makespan_p95)
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+        * 1.1;
     let mut c1 = ChartBuilder::on(&top)
         .caption("Makespan per grid point (mean, p95)", ("sans-serif", 18))
         .margin(8)
         .x_label_area_size(10)
         .y_label_area_size(55)
         .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..y_max)?;
-    c1.configure_mesh().y_desc("s").disable_x_mesh().x_labels(0).label_style(("sans-serif", 12)).draw()?;
-    c1.draw_series(pts.iter().enumerate().filter(|(_, p)| p.makespan_mean.is_finite()).map(|(i, p)| {
-        Rectangle::new([(i as f64 - 0.3, 0.0), (i as f64 + 0.3, p.makespan_mean)], RGBColor(31, 119, 180).filled())
-    }))?;
-    c1.draw_series(pts.iter().enumerate().filter(|(_, p)| p.makespan_p95.is_finite()).map(|(i, p)| {
-        Circle::new((i as f64, p.makespan_p95), 4, RGBColor(214, 39, 40).filled())
-    }))?;
+    c1.configure_mesh()
+        .y_desc("s")
+        .disable_x_mesh()
+        .x_labels(0)
+        .label_style(("sans-serif", 12))
+        .draw()?;
+    c1.draw_series(
+        pts.iter()
+            .enumerate()
+            .filter(|(_, p)| p.makespan_mean.is_finite())
+            .map(|(i, p)| {
+                Rectangle::new(
+                    [(i as f64 - 0.3, 0.0), (i as f64 + 0.3, p.makespan_mean)],
+                    RGBColor(31, 119, 180).filled(),
+                )
+            }),
+    )?;
+    c1.draw_series(
+        pts.iter()
+            .enumerate()
+            .filter(|(_, p)| p.makespan_p95.is_finite())
+            .map(|(i, p)| {
+                Circle::new(
+                    (i as f64, p.makespan_p95),
+                    4,
+                    RGBColor(214, 39, 40).filled(),
+                )
+            }),
+    )?;
     let mut c2 = ChartBuilder::on(&bottom)
         .caption("Completion rate", ("sans-serif", 18))
         .margin(8)
@@ -241,11 +367,19 @@ fn sweep_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, pts: &[SweepPo
     c2.configure_mesh()
         .disable_x_mesh()
         .x_labels(n.min(20))
-        .x_label_formatter(&|x| labels.get(x.round().max(0.0) as usize).cloned().unwrap_or_default())
+        .x_label_formatter(&|x| {
+            labels
+                .get(x.round().max(0.0) as usize)
+                .cloned()
+                .unwrap_or_default()
+        })
         .label_style(("sans-serif", 11))
         .draw()?;
     c2.draw_series(pts.iter().enumerate().map(|(i, p)| {
-        Rectangle::new([(i as f64 - 0.3, 0.0), (i as f64 + 0.3, p.completion)], RGBColor(44, 160, 44).filled())
+        Rectangle::new(
+            [(i as f64 - 0.3, 0.0), (i as f64 + 0.3, p.completion)],
+            RGBColor(44, 160, 44).filled(),
+        )
     }))?;
     root.present()
 }
@@ -255,8 +389,13 @@ pub fn write_sweep_plot(pts: &[SweepPoint], dir: &Path) -> Result<Vec<PathBuf>, 
     register_font();
     let svg = dir.join("summary.svg");
     let png = dir.join("summary.png");
-    let err = |p: &Path, e: String| VizError::Write { path: p.to_path_buf(), message: e };
-    sweep_chart(&SVGBackend::new(&svg, SIZE).into_drawing_area(), pts).map_err(|e| err(&svg, e.to_string()))?;
-    sweep_chart(&BitMapBackend::new(&png, SIZE).into_drawing_area(), pts).map_err(|e| err(&png, e.to_string()))?;
+    let err = |p: &Path, e: String| VizError::Write {
+        path: p.to_path_buf(),
+        message: e,
+    };
+    sweep_chart(&SVGBackend::new(&svg, SIZE).into_drawing_area(), pts)
+        .map_err(|e| err(&svg, e.to_string()))?;
+    sweep_chart(&BitMapBackend::new(&png, SIZE).into_drawing_area(), pts)
+        .map_err(|e| err(&png, e.to_string()))?;
     Ok(vec![svg, png])
 }

@@ -26,13 +26,25 @@ pub fn html(run: &RunData) -> String {
     // 5 Int16 (10 bytes) + 1 phase byte per robot and frame.
     let max_frames = (BUDGET_BYTES / (11 * n)).max(2);
     let stride = run.frames.len().div_ceil(max_frames).max(1);
-    let keep: Vec<usize> = (0..run.frames.len()).step_by(stride).chain(std::iter::once(run.frames.len() - 1)).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let keep: Vec<usize> = (0..run.frames.len())
+        .step_by(stride)
+        .chain(std::iter::once(run.frames.len() - 1))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
     let mut pose: Vec<u8> = Vec::with_capacity(keep.len() * n * 10);
     let mut phase: Vec<u8> = Vec::with_capacity(keep.len() * n);
-    let q = |v: f64, scale: f64| ((v * scale).round().clamp(-32767.0, 32767.0) as i16).to_le_bytes();
+    let q =
+        |v: f64, scale: f64| ((v * scale).round().clamp(-32767.0, 32767.0) as i16).to_le_bytes();
     for &k in &keep {
         for s in &run.frames[k] {
-            for b in [q(s.x, 100.0), q(s.y, 100.0), q(s.theta, 10_000.0), q(s.ex, 100.0), q(s.ey, 100.0)] {
+            for b in [
+                q(s.x, 100.0),
+                q(s.y, 100.0),
+                q(s.theta, 10_000.0),
+                q(s.ex, 100.0),
+                q(s.ey, 100.0),
+            ] {
                 pose.extend_from_slice(&b);
             }
             phase.push(s.phase);
