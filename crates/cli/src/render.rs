@@ -18,6 +18,9 @@ pub struct RenderArgs {
     /// Write a PNG snapshot here.
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Write the browser replay here (`run` writes DIR/replay.html itself).
+    #[arg(long)]
+    html: Option<PathBuf>,
     /// Simulated time of the PNG snapshot, s (default: the end).
     #[arg(long)]
     at: Option<f64>,
@@ -37,8 +40,8 @@ pub struct RenderArgs {
 
 /// Runs `swarmform render`.
 pub fn render(a: RenderArgs) -> anyhow::Result<()> {
-    if a.gif.is_none() && a.png.is_none() {
-        return Err(crate::BadInput("give --gif FILE and/or --png FILE".into()).into());
+    if a.gif.is_none() && a.png.is_none() && a.html.is_none() {
+        return Err(crate::BadInput("give --gif FILE, --png FILE and/or --html FILE".into()).into());
     }
     if a.speed.is_nan() || a.speed <= 0.0 || a.fps == 0 {
         return Err(crate::BadInput("--speed and --fps must be > 0".into()).into());
@@ -73,6 +76,10 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
             gif.display(),
             s = a.size
         );
+    }
+    if let Some(html) = &a.html {
+        swarmform_viz::replay::write(&run, html)?;
+        println!("wrote {}", html.display());
     }
     if let Some(png) = &a.png {
         let t = a.at.unwrap_or(f64::INFINITY);
