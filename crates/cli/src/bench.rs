@@ -9,22 +9,46 @@ use swarmform_sim::bench_support::step_world;
 pub enum Which {
     /// One simulation step of N robots driving to a rectangle (planner direct).
     Step,
+    /// RVO2's circle example under our ORCA.
+    OrcaCircle,
+}
+
+/// Neighbour rule of `orca-circle`.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum OrcaMode {
+    /// RVO2's: the 10 nearest within the neighbour distance.
+    Rvo2,
+    /// Ours: also everyone who could touch within two steps.
+    Safe,
 }
 
 /// Arguments of `swarmform bench`.
 #[derive(Args)]
 pub struct BenchArgs {
     /// What to measure.
-    which: Which,
+    pub which: Which,
     /// Number of robots (rounded down to a square).
     #[arg(long, default_value_t = 1000)]
-    robots: usize,
-    /// Steps to time.
-    #[arg(long, default_value_t = 200)]
-    steps: usize,
+    pub robots: usize,
+    /// Steps to time (step: default 200; orca-circle: stop after this many
+    /// steps, for timing alone, instead of running until every agent arrives).
+    #[arg(long)]
+    pub steps: Option<usize>,
     /// Print one JSON object.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
+    /// orca-circle: number of agents.
+    #[arg(long, default_value_t = 100)]
+    pub agents: usize,
+    /// orca-circle: worker threads (results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// orca-circle: neighbour rule.
+    #[arg(long, value_enum, default_value_t = OrcaMode::Safe)]
+    pub mode: OrcaMode,
+    /// orca-circle: point agents (RVO2's model) instead of differential-drive robots.
+    #[arg(long)]
+    pub holonomic: bool,
 }
 
 /// Runs the benchmark.
@@ -38,8 +62,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 w.step();
             }
             w.timers = Default::default();
-            let mut samples = Vec::with_capacity(a.steps);
-            for _ in 0..a.steps {
+            let mut samples = Vec::with_capacity(a.steps.unwrap_or(200));
+            for _ in 0..a.steps.unwrap_or(200) {
                 let t0 = Instant::now();
                 w.step();
                 samples.push(t0.elapsed().as_secs_f64());
@@ -48,7 +72,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             let median = samples[samples.len() / 2];
             let per_robot_us = median / n as f64 * 1e6;
             let t = w.timers;
-            let total = a.steps as f64;
+            let total = a.steps.unwrap_or(200) as f64;
             let ms = |d: std::time::Duration| d.as_secs_f64() / total * 1e3;
             if a.json {
                 println!(
@@ -66,6 +90,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 );
             }
         }
+        Which::OrcaCircle => crate::orca_bench::circle(&a)?,
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! The `swarmform` command.
 
 mod bench;
+mod orca_bench;
 mod render;
 mod sweep;
 
@@ -60,6 +61,10 @@ enum Cmd {
     Render(render::RenderArgs),
     /// Run a scenario over many seeds and a grid of overrides, in parallel.
     Sweep(sweep::SweepArgs),
+    /// Read crowd states as JSON lines on stdin, print ORCA's new velocities
+    /// (RVO2's neighbour rule) as JSON lines: for checking against RVO2.
+    #[command(hide = true)]
+    OrcaVelocities,
 }
 
 /// Bad input (a scenario, a flag): exit status 2.
@@ -106,6 +111,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Cmd::Bench(args) => bench::bench(args),
         Cmd::Render(args) => render::render(args),
         Cmd::Sweep(args) => sweep::sweep(args),
+        Cmd::OrcaVelocities => orca_bench::velocities_from_stdin(),
     }
 }
 

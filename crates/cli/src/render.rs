@@ -41,7 +41,9 @@ pub struct RenderArgs {
 /// Runs `swarmform render`.
 pub fn render(a: RenderArgs) -> anyhow::Result<()> {
     if a.gif.is_none() && a.png.is_none() && a.html.is_none() {
-        return Err(crate::BadInput("give --gif FILE, --png FILE and/or --html FILE".into()).into());
+        return Err(
+            crate::BadInput("give --gif FILE, --png FILE and/or --html FILE".into()).into(),
+        );
     }
     if a.speed.is_nan() || a.speed <= 0.0 || a.fps == 0 {
         return Err(crate::BadInput("--speed and --fps must be > 0".into()).into());

@@ -10,6 +10,7 @@
 //! no randomness of its own.
 #![deny(missing_docs)]
 
+pub mod avoid;
 pub mod behavior;
 pub mod consensus;
 pub mod drive;

@@ -13,6 +13,7 @@
 pub mod bench_support;
 pub mod body;
 pub mod collision;
+pub mod crowd;
 pub mod event;
 pub mod metrics;
 pub mod radio;

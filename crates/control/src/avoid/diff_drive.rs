@@ -1,0 +1,58 @@
+//! From a holonomic velocity to a differential-drive command, after
+//! Alonso-Mora, Breitenmoser, Rufli, Beardsley and Siegwart, "Optimal
+//! Reciprocal Collision Avoidance for Multiple Non-Holonomic Robots" (2010):
+//! the robot tracks the holonomic velocity with a bounded error `E`, and
+//! avoidance plans with the radius inflated by `E`, so what ORCA promises the
+//! holonomic reference still holds for the robot.
+//!
+//! Tracking (ours, simpler than the paper's optimal controller): turn
+//! toward the velocity (or its opposite, driving backward) at
+//! `w = clamp(alpha / t_track)`, and drive at the velocity's projection on
+//! the heading. The projection never exceeds the reference speed, and while
+//! the heading error is alpha the robot falls behind the reference by at
+//! most `|v_h| (1 - cos alpha) t_track` per step; [`tracking_speed_limit`]
+//! caps the reference speed so that this stays under `E`.
+
+use crate::Twist;
+use swarmform_core::{wrap_angle, Vec2};
+
+/// Turns toward `v_h` and drives along its projection on the heading.
+pub fn track(v_h: Vec2, theta: f64, t_track: f64, v_max: f64, w_max: f64) -> Twist {
+    let speed = v_h.norm();
+    if speed < 1e-9 {
+        return Twist::default();
+    }
+    let mut alpha = wrap_angle(v_h.angle() - theta);
+    let mut sign = 1.0;
+    if alpha.abs() > std::f64::consts::FRAC_PI_2 {
+        alpha = wrap_angle(alpha + std::f64::consts::PI);
+        sign = -1.0;
+    }
+    Twist {
+        v: (sign * speed * alpha.cos()).clamp(-v_max, v_max),
+        w: (alpha / t_track).clamp(-w_max, w_max),
+    }
+}
+
+/// The largest reference speed whose tracking error stays under `e` (m)
+/// for a heading error `alpha` (rad) turned away in `t_track` (s).
+pub fn tracking_speed_limit(alpha: f64, e: f64, t_track: f64) -> f64 {
+    let lag = (1.0 - alpha.cos()).max(1e-12) * t_track;
+    e / lag
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drives_forward_or_backward_along_the_reference() {
+        let t = track(Vec2::new(0.2, 0.0), 0.0, 0.2, 0.22, 2.84);
+        assert!((t.v - 0.2).abs() < 1e-12 && t.w == 0.0);
+        let t = track(Vec2::new(-0.2, 0.0), 0.0, 0.2, 0.22, 2.84);
+        assert!((t.v + 0.2).abs() < 1e-12 && t.w.abs() < 1e-12);
+        let t = track(Vec2::new(0.0, 0.2), 0.0, 0.2, 0.22, 2.84);
+        assert!(t.v.abs() < 1e-12 && t.w > 0.0);
+        assert!(tracking_speed_limit(0.0, 0.02, 0.2) > 1e6);
+    }
+}

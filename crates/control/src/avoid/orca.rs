@@ -1,0 +1,371 @@
+//! ORCA: each neighbour contributes a half-plane of velocities (taking half
+//! the responsibility for avoiding it); the new velocity is the one closest
+//! to the preferred velocity inside all half-planes and the speed disk,
+//! found by an incremental 2D linear program; when the half-planes leave no
+//! room, a 3D linear program finds the velocity that violates them least.
+//!
+//! Written from the paper; the structure of the linear programs follows it
+//! (section 5). Where the paper leaves a constant open we use the values
+//! RVO2 uses, so that [`Mode::Rvo2`] reproduces RVO2's velocities (checked
+//! by `scripts/check_rvo2.py` against the `pyrvo` bindings).
+
+use super::Agent;
+use swarmform_core::Vec2;
+
+/// Gap the safety lines keep beyond touching, m (ours): agents that stop
+/// exactly in contact leave each other no room to slide past.
+pub const SAFETY_MARGIN: f64 = 0.005;
+
+/// Two directions are parallel below this |det|.
+const PARALLEL: f64 = 1e-5;
+
+/// A directed line; the permitted half-plane is to its left.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line {
+    /// A point on the line, m/s.
+    pub point: Vec2,
+    /// Unit direction.
+    pub dir: Vec2,
+}
+
+/// ORCA parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrcaParams {
+    /// Time horizon tau, s.
+    pub time_horizon: f64,
+    /// Simulation step, s (used when two agents already overlap).
+    pub dt: f64,
+    /// Speed limit, m/s.
+    pub max_speed: f64,
+    /// Ours (not in RVO2): when the half-planes leave no room, halve the
+    /// time horizon and try again, down to this, s; `None` goes straight
+    /// to the 3D program as RVO2 does.
+    pub min_time_horizon: Option<f64>,
+}
+
+/// Which neighbours count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// As RVO2: the `max_neighbors` nearest within the neighbour distance.
+    Rvo2,
+    /// Ours: as RVO2, plus every neighbour close enough to touch within
+    /// two steps at full speed, however many there are. See
+    /// `docs/results.md` ("Why RVO2's circle overlaps").
+    Safe,
+}
+
+/// The ORCA half-plane that `a` must keep to with respect to `b`.
+pub fn orca_line(a: &Agent, b: &Agent, p: &OrcaParams) -> Line {
+    let rel_p = b.p - a.p;
+    let rel_v = a.v - b.v;
+    let dist_sq = rel_p.norm_sq();
+    let rr = a.r + b.r;
+    let rr_sq = rr * rr;
+    let (dir, u);
+    if dist_sq > rr_sq {
+        let inv_tau = 1.0 / p.time_horizon;
+        // Velocity relative to the centre of the truncated cone's cap.
+        let w = rel_v - rel_p * inv_tau;
+        let w_len_sq = w.norm_sq();
+        let dot1 = w.dot(rel_p);
+        if dot1 < 0.0 && dot1 * dot1 > rr_sq * w_len_sq {
+            // Closest point is on the cap (cut-off circle).
+            let w_len = w_len_sq.sqrt();
+            let unit_w = w * (1.0 / w_len);
+            dir = Vec2::new(unit_w.y, -unit_w.x);
+            u = unit_w * (rr * inv_tau - w_len);
+        } else {
+            // Closest point is on one of the cone's legs.
+            let leg = (dist_sq - rr_sq).sqrt();
+            dir = if rel_p.cross(w) > 0.0 {
+                Vec2::new(rel_p.x * leg - rel_p.y * rr, rel_p.x * rr + rel_p.y * leg)
+                    * (1.0 / dist_sq)
+            } else {
+                -(Vec2::new(rel_p.x * leg + rel_p.y * rr, -rel_p.x * rr + rel_p.y * leg)
+                    * (1.0 / dist_sq))
+            };
+            u = dir * rel_v.dot(dir) - rel_v;
+        }
+    } else {
+        // Already overlapping: get apart within one step.
+        let inv_dt = 1.0 / p.dt;
+        let w = rel_v - rel_p * inv_dt;
+        let w_len = w.norm();
+        let unit_w = if w_len > 0.0 {
+            w * (1.0 / w_len)
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
+        dir = Vec2::new(unit_w.y, -unit_w.x);
+        u = unit_w * (rr * inv_dt - w_len);
+    }
+    Line {
+        point: a.v + u * 0.5,
+        dir,
+    }
+}
+
+/// One-dimensional LP on line `k` subject to lines `0..k` and the disk of
+/// `radius`. `Some(v)` is the optimum, `None` if infeasible.
+fn lp1(lines: &[Line], k: usize, radius: f64, opt: Vec2, dir_opt: bool) -> Option<Vec2> {
+    let l = lines[k];
+    let dot = l.point.dot(l.dir);
+    let disc = dot * dot + radius * radius - l.point.norm_sq();
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let (mut t_left, mut t_right) = (-dot - sq, -dot + sq);
+    for m in &lines[..k] {
+        let denom = l.dir.cross(m.dir);
+        let numer = m.dir.cross(l.point - m.point);
+        if denom.abs() <= PARALLEL {
+            if numer < 0.0 {
+                return None;
+            }
+            continue;
+        }
+        let t = numer / denom;
+        if denom >= 0.0 {
+            t_right = t_right.min(t);
+        } else {
+            t_left = t_left.max(t);
+        }
+        if t_left > t_right {
+            return None;
+        }
+    }
+    let t = if dir_opt {
+        if opt.dot(l.dir) > 0.0 {
+            t_right
+        } else {
+            t_left
+        }
+    } else {
+        l.dir.dot(opt - l.point).clamp(t_left, t_right)
+    };
+    Some(l.point + l.dir * t)
+}
+
+/// Two-dimensional LP: the velocity closest to `opt` (or, with `dir_opt`,
+/// farthest along the unit direction `opt`) inside every line's half-plane
+/// and the disk. Returns the result and the index of the first line that
+/// could not be satisfied (`lines.len()` if none).
+pub fn lp2(lines: &[Line], radius: f64, opt: Vec2, dir_opt: bool) -> (Vec2, usize) {
+    let mut result = if dir_opt {
+        opt * radius
+    } else if opt.norm_sq() > radius * radius {
+        opt.normalized() * radius
+    } else {
+        opt
+    };
+    for i in 0..lines.len() {
+        if lines[i].dir.cross(lines[i].point - result) > 0.0 {
+            match lp1(lines, i, radius, opt, dir_opt) {
+                Some(r) => result = r,
+                None => return (result, i),
+            }
+        }
+    }
+    (result, lines.len())
+}
+
+/// Three-dimensional LP, run when [`lp2`] fails at line `begin`: minimises
+/// the largest distance by which any line from `hard` on is violated; the
+/// first `hard` lines are never relaxed.
+pub fn lp3(lines: &[Line], hard: usize, begin: usize, radius: f64, mut result: Vec2) -> Vec2 {
+    let mut distance = 0.0;
+    let mut proj: Vec<Line> = Vec::with_capacity(lines.len());
+    for i in begin.max(hard)..lines.len() {
+        let li = lines[i];
+        if li.dir.cross(li.point - result) > distance {
+            proj.clear();
+            proj.extend_from_slice(&lines[..hard]);
+            for lj in &lines[hard..i] {
+                let det = li.dir.cross(lj.dir);
+                let point = if det.abs() <= PARALLEL {
+                    if li.dir.dot(lj.dir) > 0.0 {
+                        continue;
+                    }
+                    (li.point + lj.point) * 0.5
+                } else {
+                    li.point + li.dir * (lj.dir.cross(li.point - lj.point) / det)
+                };
+                proj.push(Line {
+                    point,
+                    dir: (lj.dir - li.dir).normalized(),
+                });
+            }
+            let before = result;
+            let (r, fail) = lp2(&proj, radius, Vec2::new(-li.dir.y, li.dir.x), true);
+            result = if fail < proj.len() { before } else { r };
+            distance = li.dir.cross(li.point - result);
+        }
+    }
+    result
+}
+
+/// Ours: the half-plane `v . n <= (d - 2r) / (2 dt)` toward a neighbour at
+/// distance `d` along unit `n`. If both agents of a pair keep to theirs,
+/// their distance cannot fall below the sum of radii within the next step,
+/// even along the way; `v = 0` always satisfies it (for `d >= 2r`), so a
+/// set of them is never infeasible.
+pub fn safety_line(a: &Agent, b: &Agent, dt: f64, max_speed: f64) -> Line {
+    let rel = b.p - a.p;
+    let d = rel.norm();
+    let n = if d > 0.0 {
+        rel * (1.0 / d)
+    } else {
+        Vec2::new(1.0, 0.0)
+    };
+    let c = ((d - a.r - b.r - SAFETY_MARGIN) / (2.0 * dt)).max(-0.5 * max_speed);
+    Line {
+        point: n * c,
+        dir: Vec2::new(-n.y, n.x),
+    }
+}
+
+/// ORCA's new velocity for `me` with preferred velocity `pref`, given its
+/// neighbours in the order they should be considered (nearest first).
+/// `lines` is scratch space. Returns the velocity and whether the 3D
+/// program had to relax the constraints.
+///
+/// With `min_time_horizon` (our safe mode), every neighbour also adds a hard
+/// [`safety_line`], and an infeasible program is retried with half the
+/// horizon (a shorter truncation of every cone, so more room) until it is
+/// feasible or the horizon reaches the minimum; the 3D program then relaxes
+/// only the ORCA lines. RVO2's 3D compromise relaxes everything, which is
+/// what lets its agents overlap.
+pub fn new_velocity(
+    me: &Agent,
+    pref: Vec2,
+    neighbours: &[Agent],
+    p: &OrcaParams,
+    lines: &mut Vec<Line>,
+) -> (Vec2, bool) {
+    let mut q = *p;
+    // Safety lines are hard (never relaxed) in our mode.
+    let hard = if p.min_time_horizon.is_some() {
+        neighbours.len()
+    } else {
+        0
+    };
+    loop {
+        lines.clear();
+        if hard > 0 {
+            lines.extend(
+                neighbours
+                    .iter()
+                    .map(|b| safety_line(me, b, q.dt, q.max_speed)),
+            );
+        }
+        lines.extend(neighbours.iter().map(|b| orca_line(me, b, &q)));
+        let (v, fail) = lp2(lines, q.max_speed, pref, false);
+        if fail == lines.len() {
+            return (v, false);
+        }
+        if fail < hard {
+            // Boxed in by touching neighbours: only standing still keeps
+            // every safety line (it satisfies all of them for d >= 2r).
+            return (Vec2::ZERO, true);
+        }
+        match q.min_time_horizon {
+            Some(m) if q.time_horizon * 0.5 >= m => q.time_horizon *= 0.5,
+            _ => return (lp3(lines, hard, fail, q.max_speed, v), true),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P: OrcaParams = OrcaParams {
+        time_horizon: 5.0,
+        dt: 0.1,
+        max_speed: 0.22,
+        min_time_horizon: None,
+    };
+
+    fn agent(x: f64, y: f64, vx: f64, vy: f64) -> Agent {
+        Agent {
+            p: Vec2::new(x, y),
+            v: Vec2::new(vx, vy),
+            r: 0.105,
+        }
+    }
+
+    #[test]
+    fn unobstructed_agent_keeps_its_preference() {
+        let me = agent(0.0, 0.0, 0.0, 0.0);
+        let far = agent(10.0, 0.0, 0.0, 0.0);
+        let (v, relaxed) = new_velocity(&me, Vec2::new(0.2, 0.0), &[far], &P, &mut Vec::new());
+        assert!((v - Vec2::new(0.2, 0.0)).norm() < 1e-12 && !relaxed);
+        // Faster than allowed: clipped to the speed disk.
+        let (v, _) = new_velocity(&me, Vec2::new(1.0, 0.0), &[], &P, &mut Vec::new());
+        assert!((v.norm() - 0.22).abs() < 1e-12);
+    }
+
+    #[test]
+    fn head_on_pair_sidesteps_symmetrically_and_never_touches() {
+        let (mut a, mut b) = (agent(-1.0, 0.001, 0.0, 0.0), agent(1.0, -0.001, 0.0, 0.0));
+        let mut lines = Vec::new();
+        let mut min_d = f64::INFINITY;
+        for _ in 0..300 {
+            let (va, _) = new_velocity(
+                &a,
+                (Vec2::new(1.0, 0.0) - a.p).normalized() * 0.22,
+                &[b],
+                &P,
+                &mut lines,
+            );
+            let (vb, _) = new_velocity(
+                &b,
+                (Vec2::new(-1.0, 0.0) - b.p).normalized() * 0.22,
+                &[a],
+                &P,
+                &mut lines,
+            );
+            a.v = va;
+            b.v = vb;
+            a.p += va * P.dt;
+            b.p += vb * P.dt;
+            min_d = min_d.min(a.p.dist(b.p));
+            // Reciprocity: the two new velocities mirror each other.
+            assert!((va + vb).norm() < 1e-9);
+        }
+        assert!(min_d >= 0.21 - 1e-9, "{min_d}");
+        assert!(
+            a.p.x > 0.9 && b.p.x < -0.9,
+            "did not pass: {:?} {:?}",
+            a.p,
+            b.p
+        );
+    }
+
+    #[test]
+    fn every_half_plane_holds_when_feasible() {
+        // A ring of neighbours moving inward: the LP's answer satisfies all
+        // lines (or the program reports relaxation).
+        let me = agent(0.0, 0.0, 0.1, 0.0);
+        let ns: Vec<Agent> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 6.0;
+                agent(
+                    0.5 * a.cos(),
+                    0.5 * a.sin(),
+                    -0.05 * a.cos(),
+                    -0.05 * a.sin(),
+                )
+            })
+            .collect();
+        let mut lines = Vec::new();
+        let (v, relaxed) = new_velocity(&me, Vec2::new(0.2, 0.0), &ns, &P, &mut lines);
+        assert!(v.norm() <= 0.22 + 1e-12);
+        if !relaxed {
+            for l in &lines {
+                assert!(l.dir.cross(l.point - v) <= 1e-9);
+            }
+        }
+    }
+}
