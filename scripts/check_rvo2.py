@@ -51,6 +51,8 @@ def count_relaxed(got):
     return sum(int(a[2]) for g in got for a in g), sum(len(g) for g in got)
 
 def report(name, got, expected):
+    if not got:
+        return
     feas = [compare(g, e, False) for g, e in zip(got, expected)]
     inf = [compare(g, e, True) for g, e in zip(got, expected)]
     r, total = count_relaxed(got)

@@ -83,8 +83,8 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
     let mut touching: Vec<(u32, u32)> = Vec::new();
     let mut rng = swarmform_sim::rng::stream(1, 0, swarmform_sim::rng::Purpose::Slip);
     for step in 0..limit {
-        for i in 0..n {
-            let p = preferred(crowd.pos[i], goals[i], burger.v_max, DT);
+        for (i, g) in goals.iter().enumerate() {
+            let p = preferred(crowd.pos[i], *g, burger.v_max, DT);
             // Safe mode breaks symmetric standoffs with a right-hand rule:
             // the preferred velocity leans KEEP_RIGHT rad to the right.
             crowd.pref[i] = if a.mode == OrcaMode::Safe {

@@ -48,6 +48,17 @@ pub struct Inputs<'a> {
     pub sensors: Sensors,
     /// Messages received since the last step, in arrival order.
     pub inbox: &'a [Envelope],
+    /// Robots its range sensor sees (empty unless avoidance is on).
+    pub neighbours: &'a [Neighbour],
+}
+
+/// One robot seen by the range sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Neighbour {
+    /// Its position relative to this robot, world axes, m.
+    pub rel_pos: Vec2,
+    /// Its velocity, world axes, m/s.
+    pub vel: Vec2,
 }
 
 /// Everything a controller returns from one step.
@@ -91,6 +102,19 @@ pub struct Status {
     pub target: Option<Vec2>,
     /// Its row (1-based), if the behaviour has rows.
     pub row: Option<u32>,
+    /// Avoidance counters, if avoidance is on.
+    pub avoid: AvoidStats,
+}
+
+/// Counters of the avoidance layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct AvoidStats {
+    /// Constraints (half-planes or cones) built.
+    pub constraints: u64,
+    /// Steps in which the constraints had to be relaxed.
+    pub relaxed: u64,
+    /// Steps in which avoidance changed the command.
+    pub overrides: u64,
 }
 
 /// A robot's controller: called once per fixed step.

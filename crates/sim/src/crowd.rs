@@ -238,8 +238,8 @@ mod tests {
             .unwrap();
         for _ in 0..200 {
             for c in [&mut a, &mut b] {
-                for i in 0..c.pos.len() {
-                    c.pref[i] = preferred(c.pos[i], goals[i], 0.22, 0.1);
+                for (i, g) in goals.iter().enumerate() {
+                    c.pref[i] = preferred(c.pos[i], *g, 0.22, 0.1);
                 }
             }
             a.step(None);
@@ -305,12 +305,10 @@ mod safe_tests {
 }
 
 #[cfg(test)]
-mod circle_debug {
+mod circle_tests {
     use super::*;
 
-    #[test]
-    #[ignore]
-    fn find_first_overlap() {
+    fn run(mode: Mode, steps: usize) -> (f64, u64) {
         let (pos, goals) = circle(100);
         let mut c = Crowd::new(
             pos,
@@ -319,50 +317,33 @@ mod circle_debug {
                 time_horizon: 5.0,
                 dt: 0.1,
                 max_speed: 0.22,
-                min_time_horizon: Some(0.1),
+                min_time_horizon: (mode == Mode::Safe).then_some(0.1),
             },
             NeighbourParams {
                 neighbor_dist: 1.5,
                 max_neighbors: 10,
-                mode: Mode::Safe,
+                mode,
             },
         );
-        for step in 0..3000 {
-            for i in 0..100 {
-                c.pref[i] = preferred(c.pos[i], goals[i], 0.22, 0.1);
+        let mut worst = f64::INFINITY;
+        for _ in 0..steps {
+            for (i, g) in goals.iter().enumerate() {
+                c.pref[i] = preferred(c.pos[i], *g, 0.22, 0.1);
             }
-            let before = c.pos.clone();
             c.step(None);
-            for i in 0..100 {
-                for j in i + 1..100 {
-                    let d = c.pos[i].dist(c.pos[j]);
-                    if d < 0.21 - 1e-9 {
-                        let mut cc = c.clone();
-                        cc.pos = before.clone();
-                        let vb: Vec<Vec2> = (0..100).map(|k| cc.pos[k]).collect();
-                        let _ = vb;
-                        let out = cc.new_velocities(None);
-                        for k in [i, j] {
-                            let other = if k == i { j } else { i };
-                            let n = (cc.pos[other] - cc.pos[k]).normalized();
-                            let dd = cc.pos[other].dist(cc.pos[k]);
-                            let cap = (dd - 0.21) / 0.2;
-                            eprintln!(
-                                "agent {k}: v {:?} relaxed {} v.n {} cap {} nbrs {:?}",
-                                out[k].0,
-                                out[k].1,
-                                out[k].0.dot(n),
-                                cap,
-                                cc.neighbours(k)
-                            );
-                        }
-                        panic!(
-                            "step {step}: {i}-{j} d {d} was {}",
-                            before[i].dist(before[j])
-                        );
-                    }
-                }
-            }
+            worst = worst.min(c.last_min_dist);
         }
+        (worst, c.lp3_agent_steps)
+    }
+
+    #[test]
+    fn rvo2_mode_overlaps_in_the_circle_and_safe_mode_does_not() {
+        let (rvo2, _) = run(Mode::Rvo2, 800);
+        assert!(
+            rvo2 < 0.21,
+            "RVO2's rule was expected to let agents overlap here: {rvo2}"
+        );
+        let (safe, _) = run(Mode::Safe, 800);
+        assert!(safe >= 0.21 - 1e-9, "safe mode overlapped: {safe}");
     }
 }

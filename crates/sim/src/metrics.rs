@@ -82,6 +82,8 @@ pub struct Metrics {
     pub targets_filled: usize,
     /// Radio counters.
     pub messages: Messages,
+    /// Avoidance: which, and its counters summed over robots.
+    pub avoidance: AvoidanceMetrics,
     /// Bottleneck-assignment distance over v_max, s.
     pub lower_bound_s: f64,
     /// Steps simulated.
@@ -89,4 +91,17 @@ pub struct Metrics {
     /// Wall-clock time of the simulation, s (the only field that varies
     /// between identical runs).
     pub wall_s: f64,
+}
+
+/// Avoidance counters of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AvoidanceMetrics {
+    /// "none", "vo" or "orca".
+    pub kind: String,
+    /// Constraints built (one per neighbour per step).
+    pub constraints: u64,
+    /// Robot-steps in which ORCA's 2D program was infeasible (3D fallback).
+    pub lp_fallbacks: u64,
+    /// Robot-steps in which avoidance changed the command.
+    pub overrides: u64,
 }

@@ -101,6 +101,15 @@ pub struct RadioConfig {
     pub latency: f64,
 }
 
+/// Collision avoidance on every robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AvoidanceConfig {
+    /// `None` when off.
+    pub avoid: Option<swarmform_control::behavior::AvoidConfig>,
+    /// Range of the range sensor, m.
+    pub neighbor_dist: f64,
+}
+
 /// What is written besides metrics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputConfig {
@@ -137,6 +146,8 @@ pub struct Scenario {
     pub radio: RadioConfig,
     /// Outputs.
     pub output: OutputConfig,
+    /// Avoidance.
+    pub avoidance: AvoidanceConfig,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -159,6 +170,19 @@ struct RawScenario {
     radio: RawRadio,
     #[serde(default)]
     output: RawOutput,
+    #[serde(default)]
+    avoidance: RawAvoidance,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawAvoidance {
+    kind: Option<String>,
+    neighbor_dist: Option<f64>,
+    max_neighbors: Option<usize>,
+    time_horizon: Option<f64>,
+    mode: Option<String>,
+    tracking_error: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -541,7 +565,61 @@ fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioErro
             raw.output.trajectory_dt.unwrap_or(0.1),
         )?,
     };
+    let av = &raw.avoidance;
+    let neighbor_dist = positive(
+        src,
+        "avoidance.neighbor_dist",
+        av.neighbor_dist.unwrap_or(1.5),
+    )?;
+    let time_horizon = positive(
+        src,
+        "avoidance.time_horizon",
+        av.time_horizon.unwrap_or(5.0),
+    )?;
+    let tracking_error = non_negative(
+        src,
+        "avoidance.tracking_error",
+        av.tracking_error.unwrap_or(0.01),
+    )?;
+    let max_neighbors = av.max_neighbors.unwrap_or(10);
+    let safe = match av.mode.as_deref().unwrap_or("safe") {
+        "safe" => true,
+        "rvo2" => false,
+        other => {
+            return Err(src.err(
+                "avoidance.mode",
+                format!("unknown mode {other:?}; known: safe, rvo2"),
+            ))
+        }
+    };
+    use swarmform_control::avoid::orca::OrcaParams;
+    use swarmform_control::behavior::{AvoidConfig, AvoidKind};
+    let kind = match av.kind.as_deref().unwrap_or("none") {
+        "none" => None,
+        "vo" => Some(AvoidKind::Vo),
+        "orca" => Some(AvoidKind::Orca(OrcaParams {
+            time_horizon,
+            dt,
+            max_speed: robot.v_max,
+            min_time_horizon: safe.then_some(dt),
+        })),
+        other => {
+            return Err(src.err(
+                "avoidance.kind",
+                format!("unknown avoidance {other:?}; known: none, vo, orca"),
+            ))
+        }
+    };
+    let avoidance = AvoidanceConfig {
+        avoid: kind.map(|kind| AvoidConfig {
+            kind,
+            max_neighbors,
+            tracking_error,
+        }),
+        neighbor_dist,
+    };
     Ok(Scenario {
+        avoidance,
         name: raw.name.clone().unwrap_or_else(|| src.file.clone()),
         seed: raw.seed.unwrap_or(1),
         dt,

@@ -71,6 +71,20 @@ pub fn direct_goals(s: &Scenario) -> Vec<Vec2> {
 
 /// One controller per robot, in id order.
 pub fn controllers(s: &Scenario) -> Result<Vec<Box<dyn Controller>>, SetupError> {
+    let inner = behaviours(s)?;
+    Ok(match s.avoidance.avoid {
+        None => inner,
+        Some(cfg) => inner
+            .into_iter()
+            .map(|c| {
+                Box::new(swarmform_control::behavior::Avoiding::new(c, cfg, s.robot))
+                    as Box<dyn Controller>
+            })
+            .collect(),
+    })
+}
+
+fn behaviours(s: &Scenario) -> Result<Vec<Box<dyn Controller>>, SetupError> {
     match s.planner.kind {
         PlannerKind::Direct => Ok(direct_goals(s)
             .into_iter()

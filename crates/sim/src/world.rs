@@ -61,6 +61,7 @@ pub struct World {
     pub recorder: Option<Recorder>,
     pub(crate) sensors: Vec<Sensors>,
     pub(crate) inboxes: Vec<Vec<Envelope>>,
+    pub(crate) neighbours: Vec<Vec<swarmform_control::Neighbour>>,
     pub(crate) outputs: Vec<Outputs>,
     pub(crate) phases: Vec<Phase>,
     pub(crate) events: Vec<Event>,
@@ -115,6 +116,7 @@ impl World {
             recorder: None,
             sensors: vec![Sensors::default(); n],
             inboxes: vec![Vec::new(); n],
+            neighbours: vec![Vec::new(); n],
             outputs: vec![Outputs::default(); n],
             phases,
             events: Vec::new(),
@@ -244,6 +246,28 @@ impl World {
                 sent: self.radio.stats.sent,
                 delivered: self.radio.stats.delivered,
                 dropped: self.radio.stats.dropped,
+            },
+            avoidance: {
+                use swarmform_control::behavior::AvoidKind;
+                let sum = self.controllers.iter().map(|c| c.status().avoid).fold(
+                    swarmform_control::AvoidStats::default(),
+                    |a, b| swarmform_control::AvoidStats {
+                        constraints: a.constraints + b.constraints,
+                        relaxed: a.relaxed + b.relaxed,
+                        overrides: a.overrides + b.overrides,
+                    },
+                );
+                crate::metrics::AvoidanceMetrics {
+                    kind: match self.scenario.avoidance.avoid.map(|a| a.kind) {
+                        None => "none",
+                        Some(AvoidKind::Vo) => "vo",
+                        Some(AvoidKind::Orca(_)) => "orca",
+                    }
+                    .to_string(),
+                    constraints: sum.constraints,
+                    lp_fallbacks: sum.relaxed,
+                    overrides: sum.overrides,
+                }
             },
             lower_bound_s,
             sim_steps: self.step_index,

@@ -56,6 +56,7 @@ impl Controller for Direct {
             estimate: self.estimate,
             target: Some(self.goal),
             row: None,
+            avoid: Default::default(),
         }
     }
 }

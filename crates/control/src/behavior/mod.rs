@@ -3,9 +3,11 @@
 //! Every behaviour owns a [`Localizer`] (odometry + estimator) and a drive
 //! controller, and talks to other robots only through its outbox.
 
+mod avoiding;
 mod direct;
 pub mod rows;
 
+pub use avoiding::{AvoidConfig, AvoidKind, Avoiding};
 pub use direct::Direct;
 pub use rows::RowRobot;
 

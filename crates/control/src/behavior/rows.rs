@@ -390,6 +390,7 @@ impl Controller for RowRobot {
             estimate: self.estimate,
             target: Some(self.plan.target_pos),
             row: Some(self.plan.row),
+            avoid: Default::default(),
         }
     }
 }
@@ -451,6 +452,7 @@ mod tests {
             dt: 0.02,
             sensors: Sensors::default(),
             inbox,
+            neighbours: &[],
         })
     }
 

@@ -13,6 +13,7 @@ pub fn control(world: &mut World) {
             dt,
             sensors: world.sensors[i],
             inbox: &world.inboxes[i],
+            neighbours: &world.neighbours[i],
         };
         world.outputs[i] = c.step(&inputs);
     }

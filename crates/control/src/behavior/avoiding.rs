@@ -1,0 +1,113 @@
+//! The avoidance layer: wraps any behaviour and bends its command around
+//! the robots the range sensor sees, with the paper's VO or with ORCA.
+//!
+//! The inner behaviour's command `(v, w)` becomes a preferred holonomic
+//! velocity `v * heading`; the avoider picks a new one; if it differs, the
+//! robot tracks it (NH-ORCA style, [`crate::avoid::diff_drive::track`]),
+//! otherwise the inner command passes through unchanged (so turning in
+//! place stays turning in place). ORCA plans with the avoidance disk
+//! inflated by the tracking allowance `E`.
+
+use crate::avoid::diff_drive::track;
+use crate::avoid::orca::{new_velocity, Line, OrcaParams};
+use crate::avoid::vo::vo_velocity;
+use crate::avoid::Agent;
+use crate::{AvoidStats, Controller, Inputs, Outputs, Status, Twist};
+use swarmform_core::{RobotParams, Vec2};
+
+/// Which avoider.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AvoidKind {
+    /// The paper's velocity obstacles.
+    Vo,
+    /// ORCA with these parameters.
+    Orca(OrcaParams),
+}
+
+/// Settings of the avoidance layer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AvoidConfig {
+    /// Which avoider.
+    pub kind: AvoidKind,
+    /// At most this many nearest neighbours.
+    pub max_neighbors: usize,
+    /// Tracking allowance E, m: the avoidance disk grows by it.
+    pub tracking_error: f64,
+}
+
+/// A behaviour with avoidance around it.
+pub struct Avoiding {
+    inner: Box<dyn Controller>,
+    cfg: AvoidConfig,
+    params: RobotParams,
+    last: Twist,
+    stats: AvoidStats,
+    lines: Vec<Line>,
+    agents: Vec<Agent>,
+}
+
+impl Avoiding {
+    /// Wraps `inner`.
+    pub fn new(inner: Box<dyn Controller>, cfg: AvoidConfig, params: RobotParams) -> Self {
+        Avoiding {
+            inner,
+            cfg,
+            params,
+            last: Twist::default(),
+            stats: AvoidStats::default(),
+            lines: Vec::new(),
+            agents: Vec::new(),
+        }
+    }
+}
+
+impl Controller for Avoiding {
+    fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
+        let mut out = self.inner.step(inputs);
+        let est = self.inner.status().estimate;
+        let heading = Vec2::from_angle(est.theta);
+        let r = self.params.radius + self.cfg.tracking_error;
+        let me = Agent {
+            p: est.p,
+            v: heading * self.last.v,
+            r,
+        };
+        self.agents.clear();
+        self.agents.extend(
+            inputs
+                .neighbours
+                .iter()
+                .take(self.cfg.max_neighbors)
+                .map(|n| Agent {
+                    p: est.p + n.rel_pos,
+                    v: n.vel,
+                    r,
+                }),
+        );
+        if !self.agents.is_empty() {
+            let pref = heading * out.cmd.v;
+            let (v_h, relaxed) = match self.cfg.kind {
+                AvoidKind::Orca(p) => new_velocity(&me, pref, &self.agents, &p, &mut self.lines),
+                AvoidKind::Vo => (
+                    vo_velocity(&me, pref, &self.agents, self.params.v_max),
+                    false,
+                ),
+            };
+            self.stats.constraints += self.agents.len() as u64;
+            self.stats.relaxed += relaxed as u64;
+            if (v_h - pref).norm() > 1e-6 {
+                self.stats.overrides += 1;
+                out.cmd = track(v_h, est.theta, 0.2, self.params.v_max, self.params.w_max);
+            }
+        }
+        self.last = out.cmd;
+        out
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            avoid: self.stats,
+            ..self.inner.status()
+        }
+    }
+}
