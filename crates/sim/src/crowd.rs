@@ -44,7 +44,91 @@ pub struct Crowd {
     pub constraints: u64,
     /// Closest centre distance among neighbour pairs in the last step, m.
     pub last_min_dist: f64,
-    cells: Vec<((i64, i64), u32)>,
+    grid: Grid,
+}
+
+/// A dense uniform grid over the crowd's bounding box, rebuilt each step by
+/// counting sort (O(n), no hashing, reused buffers).
+#[derive(Debug, Clone, Default)]
+struct Grid {
+    x0: f64,
+    y0: f64,
+    cell: f64,
+    w: i64,
+    h: i64,
+    start: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl Grid {
+    fn build(&mut self, pos: &[Vec2], reach: f64) {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in pos {
+            x0 = x0.min(p.x);
+            x1 = x1.max(p.x);
+            y0 = y0.min(p.y);
+            y1 = y1.max(p.y);
+        }
+        // Cells at least `reach` wide, and no more than about 4 per agent.
+        let extent = (x1 - x0).max(y1 - y0).max(reach);
+        let max_side = ((4 * pos.len().max(1)) as f64).sqrt().ceil().max(1.0);
+        self.cell = reach.max(extent / max_side);
+        self.x0 = x0;
+        self.y0 = y0;
+        self.w = ((x1 - x0) / self.cell).floor() as i64 + 1;
+        self.h = ((y1 - y0) / self.cell).floor() as i64 + 1;
+        let cells = (self.w * self.h) as usize;
+        self.start.clear();
+        self.start.resize(cells + 1, 0);
+        for p in pos {
+            let c = self.index(*p);
+            self.start[c + 1] += 1;
+        }
+        for c in 0..cells {
+            self.start[c + 1] += self.start[c];
+        }
+        self.order.clear();
+        self.order.resize(pos.len(), 0);
+        let mut fill = self.start.clone();
+        for (i, p) in pos.iter().enumerate() {
+            let c = self.index(*p);
+            self.order[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+    }
+
+    fn coords(&self, p: Vec2) -> (i64, i64) {
+        (
+            (((p.x - self.x0) / self.cell).floor() as i64).clamp(0, self.w - 1),
+            (((p.y - self.y0) / self.cell).floor() as i64).clamp(0, self.h - 1),
+        )
+    }
+
+    fn index(&self, p: Vec2) -> usize {
+        let (cx, cy) = self.coords(p);
+        (cy * self.w + cx) as usize
+    }
+
+    /// Calls `f` with every agent in the 3 x 3 cells around `p`.
+    fn around(&self, p: Vec2, mut f: impl FnMut(u32)) {
+        let (cx, cy) = self.coords(p);
+        for gy in (cy - 1).max(0)..=(cy + 1).min(self.h - 1) {
+            for gx in (cx - 1).max(0)..=(cx + 1).min(self.w - 1) {
+                let c = (gy * self.w + gx) as usize;
+                for &j in &self.order[self.start[c] as usize..self.start[c + 1] as usize] {
+                    f(j);
+                }
+            }
+        }
+    }
+}
+
+/// Per-thread scratch buffers of one velocity computation.
+#[derive(Debug, Default)]
+struct Scratch {
+    found: Vec<(f64, u32)>,
+    agents: Vec<Agent>,
+    lines: Vec<swarmform_control::avoid::orca::Line>,
 }
 
 impl Crowd {
@@ -61,50 +145,45 @@ impl Crowd {
             lp3_agent_steps: 0,
             constraints: 0,
             last_min_dist: f64::INFINITY,
-            cells: Vec::new(),
+            grid: Grid::default(),
         }
     }
 
-    fn key(&self, p: Vec2) -> (i64, i64) {
-        let c = self.nb.neighbor_dist.max(1e-9);
-        ((p.x / c).floor() as i64, (p.y / c).floor() as i64)
-    }
-
-    /// Neighbours of agent `i`, in the order ORCA considers them.
+    /// Neighbours of agent `i`, in the order ORCA considers them (the grid
+    /// must be built for the current positions).
     pub fn neighbours(&self, i: usize) -> Vec<(f64, u32)> {
+        let mut found = Vec::new();
+        self.neighbours_into(i, &mut found);
+        found
+    }
+
+    fn neighbours_into(&self, i: usize, found: &mut Vec<(f64, u32)>) {
+        found.clear();
         let p = self.pos[i];
-        let nd_sq = match self.nb.mode {
-            Mode::Rvo2 => ((self.nb.neighbor_dist as f32) * (self.nb.neighbor_dist as f32)) as f64,
-            Mode::Safe => self.nb.neighbor_dist * self.nb.neighbor_dist,
+        let rvo2 = self.nb.mode == Mode::Rvo2;
+        let nd_sq = if rvo2 {
+            ((self.nb.neighbor_dist as f32) * (self.nb.neighbor_dist as f32)) as f64
+        } else {
+            self.nb.neighbor_dist * self.nb.neighbor_dist
         };
-        let (cx, cy) = self.key(p);
-        let mut found: Vec<(f64, u32)> = Vec::new();
-        for gx in cx - 1..=cx + 1 {
-            for gy in cy - 1..=cy + 1 {
-                let lo = self.cells.partition_point(|&(k, _)| k < (gx, gy));
-                for &(k, j) in &self.cells[lo..] {
-                    if k != (gx, gy) {
-                        break;
-                    }
-                    if j as usize != i {
-                        let d = match self.nb.mode {
-                            // RVO2 ranks neighbours by a float32 distance:
-                            // near ties must break the way it breaks them.
-                            Mode::Rvo2 => {
-                                let q = self.pos[j as usize];
-                                let (dx, dy) = (p.x as f32 - q.x as f32, p.y as f32 - q.y as f32);
-                                (dx * dx + dy * dy) as f64
-                            }
-                            Mode::Safe => (self.pos[j as usize] - p).norm_sq(),
-                        };
-                        if d < nd_sq {
-                            found.push((d, j));
-                        }
-                    }
-                }
+        self.grid.around(p, |j| {
+            if j as usize == i {
+                return;
             }
-        }
-        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let q = self.pos[j as usize];
+            let d = if rvo2 {
+                // RVO2 ranks neighbours by a float32 distance: near ties
+                // must break the way it breaks them.
+                let (dx, dy) = (p.x as f32 - q.x as f32, p.y as f32 - q.y as f32);
+                (dx * dx + dy * dy) as f64
+            } else {
+                (q - p).norm_sq()
+            };
+            if d < nd_sq {
+                found.push((d, j));
+            }
+        });
+        found.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let keep = match self.nb.mode {
             Mode::Rvo2 => self.nb.max_neighbors,
             Mode::Safe => {
@@ -115,53 +194,48 @@ impl Crowd {
             }
         };
         found.truncate(keep);
-        found
     }
 
-    /// The new velocity of every agent, from the current state.
+    /// The new velocity of every agent, from the current state: (velocity,
+    /// relaxed, neighbours used, nearest neighbour distance).
     pub fn new_velocities(
         &mut self,
         pool: Option<&rayon::ThreadPool>,
     ) -> Vec<(Vec2, bool, usize, f64)> {
-        self.cells.clear();
-        let cells: Vec<((i64, i64), u32)> = self
-            .pos
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| (self.key(p), i as u32))
-            .collect();
-        self.cells = cells;
-        self.cells.sort_unstable();
+        let mut grid = std::mem::take(&mut self.grid);
+        grid.build(&self.pos, self.nb.neighbor_dist);
+        self.grid = grid;
         let this = &*self;
-        let one = |lines: &mut Vec<_>, i: usize| {
-            let nbrs = this.neighbours(i);
-            let agents: Vec<Agent> = nbrs
-                .iter()
-                .map(|&(_, j)| Agent {
-                    p: this.pos[j as usize],
-                    v: this.vel[j as usize],
-                    r: this.radius,
-                })
-                .collect();
+        let one = |s: &mut Scratch, i: usize| {
+            this.neighbours_into(i, &mut s.found);
+            s.agents.clear();
+            s.agents.extend(s.found.iter().map(|&(_, j)| Agent {
+                p: this.pos[j as usize],
+                v: this.vel[j as usize],
+                r: this.radius,
+            }));
             let me = Agent {
                 p: this.pos[i],
                 v: this.vel[i],
                 r: this.radius,
             };
-            let (v, relaxed) = new_velocity(&me, this.pref[i], &agents, &this.orca, lines);
-            let nearest = nbrs.first().map_or(f64::INFINITY, |n| n.0.sqrt());
-            (v, relaxed, agents.len(), nearest)
+            let (v, relaxed) = new_velocity(&me, this.pref[i], &s.agents, &this.orca, &mut s.lines);
+            let nearest = s
+                .found
+                .first()
+                .map_or(f64::INFINITY, |n| this.pos[n.1 as usize].dist(this.pos[i]));
+            (v, relaxed, s.agents.len(), nearest)
         };
         match pool {
             Some(pool) => pool.install(|| {
                 (0..this.pos.len())
                     .into_par_iter()
-                    .map_init(Vec::new, one)
+                    .map_init(Scratch::default, one)
                     .collect()
             }),
             None => {
-                let mut lines = Vec::new();
-                (0..this.pos.len()).map(|i| one(&mut lines, i)).collect()
+                let mut s = Scratch::default();
+                (0..this.pos.len()).map(|i| one(&mut s, i)).collect()
             }
         }
     }
