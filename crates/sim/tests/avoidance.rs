@@ -1,0 +1,42 @@
+//! The avoidance layer in the simulator: ORCA removes the contacts the
+//! uncoordinated `direct` planner makes.
+
+mod common;
+
+use swarmform_sim::run::run_in_memory;
+
+#[test]
+fn orca_removes_direct_planner_contacts() {
+    let (none, _) = run_in_memory(common::load("direct", &["sensors.estimator=ekf"])).unwrap();
+    assert!(none.collisions > 0, "the baseline was expected to collide");
+    let (orca, _) = run_in_memory(common::load(
+        "direct",
+        &[
+            "sensors.estimator=ekf",
+            "avoidance.kind=orca",
+            "max_time=120",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(orca.collisions, 0, "{orca:?}");
+    assert!(orca.min_separation_m >= 0.2, "{orca:?}");
+    assert_eq!(orca.avoidance.kind, "orca");
+    assert!(orca.avoidance.constraints > 0 && orca.avoidance.overrides > 0);
+}
+
+#[test]
+fn bad_avoidance_values_are_rejected() {
+    let s = swarmform_sim::Scenario::load(
+        &common::scenarios().join("direct.toml"),
+        &["avoidance.kind=rvo".into()],
+    );
+    assert!(s.unwrap_err().message.contains("known: none, vo, orca"));
+    let s = swarmform_sim::Scenario::load(
+        &common::scenarios().join("direct.toml"),
+        &["avoidance.time_horizon=0".into()],
+    );
+    assert_eq!(
+        s.unwrap_err().key.as_deref(),
+        Some("avoidance.time_horizon")
+    );
+}
