@@ -52,6 +52,10 @@ pub const LANE_MARGIN_CELLS: f64 = 1.0;
 /// (ours).
 pub const STAGING_STAGGER_S: f64 = 2.0;
 
+/// Factor by which staging widens the spacing of each line's moving robots
+/// (ours): 0.25 m becomes 0.3 m.
+pub const STAGING_SPREAD: f64 = 1.2;
+
 fn side_index(s: Side) -> usize {
     match s {
         Side::Right => 0,
@@ -156,6 +160,35 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
             }
         }
     }
+    // (ours) While sliding, spread each line's moving robots to
+    // STAGING_SPREAD x their spacing, away from the target: staged robots
+    // turn in place next to each other, and at 0.25 m two estimates 2 cm
+    // off leave less than the 0.2015 m a turning Burger needs beside one
+    // facing across.
+    if needs_staging {
+        let tcx = 0.5 * (tx0 + tx1);
+        let mut lines_dirs: std::collections::BTreeMap<(i64, i8), Vec<usize>> = Default::default();
+        for &i in &moving {
+            let x = starts[i].x + step1[i];
+            let d: i8 = if x >= tcx { 1 } else { -1 };
+            lines_dirs
+                .entry((line_of(starts[i]), d))
+                .or_default()
+                .push(i);
+        }
+        for ((_, d), members) in &lines_dirs {
+            let d = *d as f64;
+            let anchor = members
+                .iter()
+                .map(|&i| starts[i].x + step1[i])
+                .min_by(|a, b| (d * a).total_cmp(&(d * b)))
+                .unwrap_or(0.0);
+            for &i in members {
+                let x = starts[i].x + step1[i];
+                step1[i] += (x - anchor) * (STAGING_SPREAD - 1.0);
+            }
+        }
+    }
     let mut shift = 0.0;
     let after1: Vec<Vec2> = moving
         .iter()
@@ -168,6 +201,21 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         shift = if down.abs() <= up.abs() { down } else { up };
     }
     let staged_any = shift != 0.0 || step1.iter().any(|&d| d != 0.0);
+    // The step out of the target's lines spreads the lines too: the line
+    // nearest the target steps `shift`, each one farther steps a further
+    // (STAGING_SPREAD - 1) cells, so 0.25 m between lines becomes 0.3 m.
+    let mut step_lines: Vec<i64> = moving.iter().map(|&i| line_of(starts[i])).collect();
+    step_lines.sort_unstable();
+    step_lines.dedup();
+    let extra = |i: usize| -> f64 {
+        let l = line_of(starts[i]);
+        let rank = if shift < 0.0 {
+            step_lines.iter().rev().position(|&x| x == l)
+        } else {
+            step_lines.iter().position(|&x| x == l)
+        };
+        shift.signum() * rank.unwrap_or(0) as f64 * c * (STAGING_SPREAD - 1.0)
+    };
     let staging_of = |i: usize| -> Vec<Vec2> {
         if !staged_any || phase0[i] {
             return Vec::new();
@@ -175,7 +223,10 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         let p = starts[i];
         vec![
             Vec2::new(p.x + step1[i], p.y),
-            Vec2::new(p.x + step1[i], p.y + shift),
+            Vec2::new(
+                p.x + step1[i],
+                p.y + shift + if shift != 0.0 { extra(i) } else { 0.0 },
+            ),
         ]
     };
     let staged: Vec<Vec2> = (0..n)
@@ -651,12 +702,28 @@ mod tests {
         .unwrap();
         let ty0 = t.iter().map(|q| q.y).fold(f64::MAX, f64::min);
         assert!(p.shift < 0.0, "steps down: {}", p.shift);
+        // Lines are spread to 0.3 m.
+        let xs: Vec<f64> = p.robots[..6].iter().map(|r| r.staging[0].x).collect();
+        for w in xs.windows(2) {
+            assert!(((w[1] - w[0]).abs() - 0.3).abs() < 1e-9, "{xs:?}");
+        }
+        // And so are the lines, once staged.
+        let ys: Vec<f64> = (0..6).map(|row| p.robots[row * 6].staging[1].y).collect();
+        for w in ys.windows(2) {
+            assert!(((w[0] - w[1]) - 0.3).abs() < 1e-9, "{ys:?}");
+        }
         for (i, r) in p.robots.iter().enumerate() {
             assert_eq!(r.staging.len(), 2);
             assert_eq!(r.stagers, 36);
-            // Already clear of the target's columns: no slide, then straight down.
-            assert_eq!(r.staging[0], beside[i]);
-            assert_eq!(r.staging[1].x, beside[i].x);
+            // Already clear of the target's columns: it stays on its line
+            // (spread out from the robot nearest the target), then goes
+            // straight down.
+            assert_eq!(r.staging[0].y, beside[i].y);
+            assert!(
+                r.staging[0].x <= beside[i].x + 1e-12,
+                "spreads away from the target"
+            );
+            assert_eq!(r.staging[1].x, r.staging[0].x);
             assert!(r.staging[1].y + 0.25 <= ty0 + 1e-9);
             // The route starts from the staged position's line.
             assert_eq!(r.route[0].y, r.staging[1].y);
