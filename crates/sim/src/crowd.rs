@@ -230,7 +230,6 @@ impl Crowd {
             Some(pool) => pool.install(|| {
                 (0..this.pos.len())
                     .into_par_iter()
-                    .with_min_len(256)
                     .map_init(Scratch::default, one)
                     .collect()
             }),
