@@ -64,6 +64,17 @@ def report(name, got, expected):
           f"{sum(d > TOL for d in feas)} states over {TOL}; infeasible (3D program, {r} agents): worst {max(inf):.3e} m/s, "
           f"{sum(d > TOL for d in inf)} states over {TOL} (reported, not required: see docs/results.md)")
 
+def circle_sim(n):
+    """RVO2's circle example: n agents on a circle, goals at the antipodes."""
+    rad = max(10.0, 0.4 * n / (2 * math.pi))
+    sim = pyrvo.RVOSimulator(DT, ND, MAXN, TAU, TAU, R, VMAX)
+    goals = []
+    for i in range(n):
+        x, y = rad * math.cos(i * 2 * math.pi / n), rad * math.sin(i * 2 * math.pi / n)
+        sim.add_agent((x, y))
+        goals.append((-x, -y))
+    return sim, goals
+
 def pref(p, g):
     dx, dy = g[0] - p[0], g[1] - p[1]
     d = math.hypot(dx, dy)
@@ -114,13 +125,7 @@ def main():
     # 2. The circle, step by step from RVO2's own state. Required: every
     # step whose state has no overlapping pair agrees to TOL.
     n = a.circle
-    rad = max(10.0, 0.4 * n / (2 * math.pi))
-    sim = pyrvo.RVOSimulator(DT, ND, MAXN, TAU, TAU, R, VMAX)
-    goals = []
-    for i in range(n):
-        x, y = rad * math.cos(i * 2 * math.pi / n), rad * math.sin(i * 2 * math.pi / n)
-        sim.add_agent((x, y))
-        goals.append((-x, -y))
+    sim, goals = circle_sim(n)
     lines, expected = [], []
     for _ in range(a.steps):
         agents = []
@@ -145,13 +150,7 @@ def main():
 
     # 3. Timing of RVO2's step on the circle.
     for n in [int(x) for x in a.time.split(",") if x]:
-        rad = max(10.0, 0.4 * n / (2 * math.pi))
-        sim = pyrvo.RVOSimulator(DT, ND, MAXN, TAU, TAU, R, VMAX)
-        goals = []
-        for i in range(n):
-            x, y = rad * math.cos(i * 2 * math.pi / n), rad * math.sin(i * 2 * math.pi / n)
-            sim.add_agent((x, y))
-            goals.append((-x, -y))
+        sim, goals = circle_sim(n)
         times = []
         for _ in range(100):
             for i in range(n):

@@ -77,6 +77,20 @@ pub fn grid(sets: &[String]) -> Result<Vec<Vec<String>>, BadInput> {
     Ok(points)
 }
 
+/// `,v1,v2,...`: the values of a grid point's overrides, commas inside a
+/// value (an array) written as `;` so the CSV stays rectangular.
+fn override_columns(point: &[String]) -> String {
+    point
+        .iter()
+        .map(|o| {
+            format!(
+                ",{}",
+                o.split_once('=').map_or("", |(_, v)| v).replace(',', ";")
+            )
+        })
+        .collect()
+}
+
 fn pct(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -155,14 +169,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             .as_ref()
             .map_err(|e| anyhow::anyhow!("point {p} seed {seed}: {e}"))?;
         by_point[p].push(m);
-        write!(runs, "{p}")?;
-        for o in &points[p] {
-            write!(
-                runs,
-                ",{}",
-                o.split_once('=').map_or("", |(_, v)| v).replace(',', ";")
-            )?;
-        }
+        write!(runs, "{p}{}", override_columns(&points[p]))?;
         writeln!(
             runs,
             ",{seed},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -201,14 +208,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         let collision = ms.iter().filter(|m| m.collisions > 0).count() as f64 / n;
         let err_mean = ms.iter().map(|m| m.final_error_m.mean).sum::<f64>() / n;
         let err_max = ms.iter().map(|m| m.final_error_m.max).fold(0.0, f64::max);
-        write!(summary, "{p}")?;
-        for o in &points[p] {
-            write!(
-                summary,
-                ",{}",
-                o.split_once('=').map_or("", |(_, v)| v).replace(',', ";")
-            )?;
-        }
+        write!(summary, "{p}{}", override_columns(&points[p]))?;
         writeln!(
             summary,
             ",{},{},{},{},{},{},{},{}",
