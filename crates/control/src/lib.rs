@@ -87,6 +87,13 @@ pub enum Phase {
     ToTarget,
     /// Holding its target; finished.
     Done,
+    /// Alive, but gave up: its way is blocked for good (ours).
+    Blocked,
+    /// Declared failed by the swarm: stopped and silent (ours).
+    Evicted,
+    /// Crashed (set by the simulator's fault injection, never by a
+    /// controller).
+    Crashed,
 }
 
 /// What a controller reports about itself (telemetry, never used by the world).
@@ -104,6 +111,12 @@ pub struct Status {
     pub row: Option<u32>,
     /// Avoidance counters, if avoidance is on.
     pub avoid: AvoidStats,
+    /// By what it knows, no robot has anything left to do (the run can end).
+    pub terminated: bool,
+    /// How many robots it has declared failed.
+    pub known_failed: u32,
+    /// Steps in which the proximity guard held it.
+    pub guard_holds: u64,
 }
 
 /// Counters of the avoidance layer.

@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -102,6 +102,68 @@ pub enum Message {
         /// The robot's estimate of where it stands, m.
         pos: Vec2,
     },
+    /// A robot's whole protocol state, sent periodically (ours): it repeats
+    /// everything the robot's event messages said, so a lost message is
+    /// healed by the next heartbeat, and it feeds the failure detector.
+    Heartbeat(Box<Heartbeat>),
+    /// A message flooded over the local channel (ours): `origin` sent it with
+    /// its own sequence number `seq`; every robot hearing it for the first
+    /// time hands it on while `ttl` lasts.
+    Relay {
+        /// The robot that first sent `msg`.
+        origin: RobotId,
+        /// `origin`'s sequence number for it.
+        seq: u32,
+        /// Hops left.
+        ttl: u16,
+        /// The message.
+        msg: Box<Message>,
+    },
+}
+
+/// Where a robot is in the protocol, as its heartbeat reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Progress {
+    /// Stepping out of the target's lines.
+    Staging,
+    /// Waiting for its row's turn or its departure slot.
+    Waiting,
+    /// Driving to its starting point.
+    ToStart,
+    /// At its starting point.
+    AtStart,
+    /// Driving to its target (it has claimed it).
+    ToTarget,
+    /// Parked on its target.
+    Done,
+    /// Alive, but gave up: its way is blocked for good.
+    Blocked,
+}
+
+/// The body of [`Message::Heartbeat`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Heartbeat {
+    /// Sender.
+    pub robot: RobotId,
+    /// Heartbeat number, from 0; a receiver ignores one older than the
+    /// newest it has.
+    pub seq: u32,
+    /// Protocol phase.
+    pub progress: Progress,
+    /// Target it holds or drives to; `None` once blocked.
+    pub target: Option<u32>,
+    /// Its position estimate, m.
+    pub pos: Vec2,
+    /// Highest staging step reached, if any.
+    pub staged: Option<u32>,
+    /// It has sent ROW_MOVING for its row.
+    pub row_moving: bool,
+    /// It has nothing left to do by what it knows.
+    pub settled: bool,
+    /// Robots it has declared failed, ascending.
+    pub failed: Vec<RobotId>,
 }
 
 impl Message {
@@ -114,6 +176,8 @@ impl Message {
             Message::AtStart { .. } => "AT_START",
             Message::Staged { .. } => "STAGED",
             Message::Occupied { .. } => "OCCUPIED",
+            Message::Heartbeat(_) => "HEARTBEAT",
+            Message::Relay { msg, .. } => msg.kind(),
         }
     }
 }
@@ -214,6 +278,25 @@ mod tests {
                 target: 9,
                 pos: Vec2::new(0.5, -1.25),
             },
+            Message::AtStart { row: 2, robot: 5 },
+            Message::Staged { robot: 5, step: 1 },
+            Message::Heartbeat(Box::new(Heartbeat {
+                robot: 3,
+                seq: 17,
+                progress: Progress::ToTarget,
+                target: Some(4),
+                pos: Vec2::new(1.0, 2.0),
+                staged: None,
+                row_moving: false,
+                settled: false,
+                failed: vec![1, 8],
+            })),
+            Message::Relay {
+                origin: 7,
+                seq: 3,
+                ttl: 30,
+                msg: Box::new(Message::RowMoving { row: 2 }),
+            },
         ];
         for m in msgs {
             let e = Envelope {
@@ -230,20 +313,20 @@ mod tests {
         assert!(Envelope::decode(b"not json").is_err());
         assert!(matches!(
             Envelope::decode(
-                br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
+                br#"{"v":1,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
             ),
-            Err(DecodeError::Version { got: 2 })
+            Err(DecodeError::Version { got: 1 })
         ));
         assert!(Envelope::decode(
-            br#"{"v":1,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
+            br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
         )
         .is_err());
         assert!(
-            Envelope::decode(br#"{"v":1,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
+            Envelope::decode(br#"{"v":2,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
                 .is_err()
         );
         assert!(Envelope::decode(
-            br#"{"v":1,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
+            br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
         )
         .is_ok());
     }

@@ -20,6 +20,8 @@ pub struct RowAssignment {
     pub target_pos: Vec2,
     /// Every target position (for the Phase 0 checks), m.
     pub all_targets: Vec<Vec2>,
+    /// Lattice spacing of the target, m.
+    pub cell: f64,
     /// Departure slot within the row: the robot leaves `slot` staggers after
     /// its row may move.
     pub slot: usize,
@@ -43,4 +45,21 @@ pub struct RowAssignment {
     /// until it has heard STAGED for that step from all of them (itself
     /// included).
     pub stagers: usize,
+    /// Every robot's row, planned target and whether it stages, by robot
+    /// id (ours): what the recovery mechanisms need to know of the others
+    /// (whose target a failed robot leaves, which rows a failure completes).
+    pub roster: Vec<Member>,
+}
+
+/// One robot's place in the plan, as every robot knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Member {
+    /// 1-based row.
+    pub row: u32,
+    /// Planned target index.
+    pub target: u32,
+    /// Whether it takes part in staging.
+    pub stages: bool,
+    /// Whether it is its row's last robot.
+    pub is_last: bool,
 }

@@ -5,7 +5,7 @@
 //! `docs/protocol.md`; each is marked "(ours)" below.
 
 use swarmform_core::paper::START_LINE_OFFSET;
-use swarmform_core::{RowAssignment, Side, Vec2};
+use swarmform_core::{Member, RowAssignment, Side, Vec2};
 
 /// Why a scenario cannot be planned with rows.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -376,6 +376,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                     target: t as u32,
                     target_pos: tp,
                     all_targets: targets.to_vec(),
+                    cell: c,
                     slot,
                     is_last: slot + 1 == members.len(),
                     route,
@@ -383,6 +384,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                     staging: staging_of(i),
                     staging_delays: staging_delays(i),
                     stagers: if staged_any { moving.len() } else { 0 },
+                    roster: Vec::new(),
                 });
             }
         }
@@ -417,6 +419,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                 target: t as u32,
                 target_pos: targets[t],
                 all_targets: targets.to_vec(),
+                cell: c,
                 slot: 0,
                 is_last: !any_moving && members.last() == Some(&i),
                 route: Vec::new(),
@@ -424,15 +427,29 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                 staging: Vec::new(),
                 staging_delays: Vec::new(),
                 stagers: 0,
+                roster: Vec::new(),
             });
         }
     }
+    let mut robots: Vec<RowAssignment> = robots
+        .into_iter()
+        .map(|r| r.expect("every robot planned"))
+        .collect();
+    let roster: Vec<Member> = robots
+        .iter()
+        .map(|a| Member {
+            row: a.row,
+            target: a.target,
+            stages: !a.staging.is_empty(),
+            is_last: a.is_last,
+        })
+        .collect();
+    for a in &mut robots {
+        a.roster = roster.clone();
+    }
     Ok(RowsPlan {
         shift,
-        robots: robots
-            .into_iter()
-            .map(|r| r.expect("every robot planned"))
-            .collect(),
+        robots,
         phase0,
         start_lines,
         lanes,

@@ -66,4 +66,32 @@ pub enum Event {
         /// Time, s.
         t: f64,
     },
+    /// An injected fault started or ended.
+    Fault {
+        /// Time, s.
+        t: f64,
+        /// Robot.
+        robot: RobotId,
+        /// crash, stall, gps_outage, gps_bias or slip_burst.
+        fault: String,
+        /// Whether it started (or ended).
+        started: bool,
+    },
+    /// A robot's count of robots it has declared failed went up.
+    Declared {
+        /// Time, s.
+        t: f64,
+        /// The robot that declared.
+        robot: RobotId,
+        /// How many it now holds failed.
+        failed: u32,
+    },
+    /// Every live robot reports nothing left to do, but the formation is
+    /// not complete: the run ends as infeasible.
+    Ended {
+        /// Time, s.
+        t: f64,
+        /// Why.
+        reason: String,
+    },
 }

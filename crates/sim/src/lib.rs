@@ -15,6 +15,7 @@ pub mod body;
 pub mod collision;
 pub mod crowd;
 pub mod event;
+pub mod fault;
 pub mod metrics;
 pub mod radio;
 pub mod recorder;

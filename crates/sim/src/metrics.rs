@@ -9,6 +9,9 @@ use serde::Serialize;
 pub enum Outcome {
     /// Every target held by exactly one robot, every robot stopped.
     Completed,
+    /// Every live robot knows it has nothing left to do, yet some target
+    /// is empty (robots crashed or blocked).
+    Infeasible,
     /// `max_time` passed first.
     Timeout,
 }
@@ -47,6 +50,25 @@ pub struct Messages {
     pub delivered: u64,
     /// Deliveries lost.
     pub dropped: u64,
+    /// Extra copies the medium made.
+    pub duplicated: u64,
+    /// Heartbeats among `sent` (not in the event log).
+    pub heartbeats: u64,
+    /// Relays handed on among `sent` (local-only radio).
+    pub relayed: u64,
+}
+
+/// Injected faults and what became of the robots.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct FaultMetrics {
+    /// Faults injected (one robot each).
+    pub injected: usize,
+    /// Robots crashed, by id.
+    pub crashed: Vec<u32>,
+    /// Robots the swarm declared failed that stopped themselves.
+    pub evicted: Vec<u32>,
+    /// Live robots that gave up because their way was blocked.
+    pub blocked: Vec<u32>,
 }
 
 /// Everything `metrics.json` holds.
@@ -68,6 +90,8 @@ pub struct Metrics {
     pub completed: bool,
     /// How the run ended.
     pub outcome: Outcome,
+    /// Why it did not complete; null when it did.
+    pub reason: Option<String>,
     /// Simulated time to completion, s; null if not completed.
     pub makespan_s: Option<f64>,
     /// Simulated time when the run stopped, s.
@@ -82,6 +106,10 @@ pub struct Metrics {
     pub targets_filled: usize,
     /// Radio counters.
     pub messages: Messages,
+    /// Faults and their consequences.
+    pub faults: FaultMetrics,
+    /// Robot-steps in which the proximity guard held a robot.
+    pub guard_holds: u64,
     /// Avoidance: which, and its counters summed over robots.
     pub avoidance: AvoidanceMetrics,
     /// Bottleneck-assignment distance over v_max, s.

@@ -88,5 +88,8 @@ pub fn phase_name(p: swarmform_control::Phase) -> &'static str {
         AtStart => "at_start",
         ToTarget => "to_target",
         Done => "done",
+        Blocked => "blocked",
+        Evicted => "evicted",
+        Crashed => "crashed",
     }
 }

@@ -16,6 +16,10 @@ pub enum Purpose {
     Gps = 2,
     /// Radio losses of messages sent by one robot.
     Radio = 3,
+    /// Burst state of the radio link to one robot.
+    Link = 4,
+    /// Which robots a fault picks, and when (stream = fault entry).
+    Faults = 5,
 }
 
 /// The stream for `robot` and `purpose` under `seed`.

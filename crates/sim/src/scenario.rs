@@ -97,8 +97,102 @@ pub struct RadioConfig {
     pub local_range: f64,
     /// Probability that one delivery (one message to one receiver) is lost.
     pub loss: f64,
+    /// Loss on the global channel (default `loss`).
+    pub loss_global: f64,
+    /// Loss on the local channel (default `loss`).
+    pub loss_local: f64,
     /// Delivery delay, s (rounded up to whole steps, at least one step).
     pub latency: f64,
+    /// Extra delay, uniform in `[0, jitter]`, s.
+    pub jitter: f64,
+    /// Probability that a delivery is held back by `reorder_delay`.
+    pub reorder: f64,
+    /// How long a held-back delivery waits, s.
+    pub reorder_delay: f64,
+    /// Probability that a delivery arrives twice.
+    pub duplicate: f64,
+    /// Bursty (Gilbert-Elliott) loss: per-second rates of entering and
+    /// leaving the bad state, and the loss in it.
+    pub burst: Option<BurstConfig>,
+    /// Whether the global channel exists; without it robots talk only
+    /// within `local_range` and relay messages hop by hop.
+    pub global: bool,
+    /// Hops a relayed message may take.
+    pub relay_ttl: u16,
+}
+
+/// The Gilbert-Elliott model, in rates per second.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BurstConfig {
+    /// Rate of good-to-bad transitions, 1/s.
+    pub enter_rate: f64,
+    /// Rate of bad-to-good transitions, 1/s (mean burst 1 / exit_rate s).
+    pub exit_rate: f64,
+    /// Loss probability while bad.
+    pub loss_bad: f64,
+}
+
+/// Which robots a fault strikes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaultRobots {
+    /// These robots.
+    List(Vec<u32>),
+    /// Every robot.
+    All,
+    /// This many distinct robots, drawn from the fault's seeded stream.
+    Random(usize),
+}
+
+/// When a fault starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultTime {
+    /// At this time, s.
+    At(f64),
+    /// At a time drawn uniformly in `[a, b]` for each robot, s.
+    Between(f64, f64),
+}
+
+/// What a fault does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// The robot stops where it is for good: its controller stops, it falls
+    /// silent, and its body stays as an obstacle.
+    Crash,
+    /// The wheels are held still for the duration; the controller runs on
+    /// and keeps talking.
+    Stall,
+    /// No GPS fixes for the duration.
+    GpsOutage,
+    /// Every GPS fix is off by this much, m, for the duration.
+    GpsBias(Vec2),
+    /// Wheel slip variance multiplied by this factor for the duration.
+    SlipBurst(f64),
+}
+
+impl FaultKind {
+    /// Name as written in scenario files and events.
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::Crash => "crash",
+            FaultKind::Stall => "stall",
+            FaultKind::GpsOutage => "gps_outage",
+            FaultKind::GpsBias(_) => "gps_bias",
+            FaultKind::SlipBurst(_) => "slip_burst",
+        }
+    }
+}
+
+/// One `[[faults]]` entry, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultSpec {
+    /// What it does.
+    pub kind: FaultKind,
+    /// Whom.
+    pub robots: FaultRobots,
+    /// When it starts.
+    pub time: FaultTime,
+    /// How long it lasts, s (infinite for a crash or a bias without one).
+    pub duration: f64,
 }
 
 /// Collision avoidance on every robot.
@@ -148,6 +242,8 @@ pub struct Scenario {
     pub output: OutputConfig,
     /// Avoidance.
     pub avoidance: AvoidanceConfig,
+    /// Injected faults.
+    pub faults: Vec<FaultSpec>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -172,6 +268,29 @@ struct RawScenario {
     output: RawOutput,
     #[serde(default)]
     avoidance: RawAvoidance,
+    #[serde(default)]
+    faults: Vec<RawFault>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFault {
+    kind: String,
+    robot: Option<u32>,
+    robots: Option<RawRobots>,
+    count: Option<usize>,
+    at: Option<f64>,
+    between: Option<[f64; 2]>,
+    duration: Option<f64>,
+    bias: Option<[f64; 2]>,
+    factor: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawRobots {
+    List(Vec<u32>),
+    Word(String),
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -242,7 +361,24 @@ struct RawSensors {
 struct RawRadio {
     local_range: Option<f64>,
     loss: Option<f64>,
+    loss_global: Option<f64>,
+    loss_local: Option<f64>,
     latency: Option<f64>,
+    jitter: Option<f64>,
+    reorder: Option<f64>,
+    reorder_delay: Option<f64>,
+    duplicate: Option<f64>,
+    global: Option<bool>,
+    relay_ttl: Option<u16>,
+    burst: Option<RawBurst>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBurst {
+    enter_rate: f64,
+    exit_rate: f64,
+    loss_bad: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -269,7 +405,27 @@ impl Source<'_> {
         let doc = self.doc.as_ref()?;
         let mut item = doc.as_item();
         for part in key.split('.') {
-            item = item.get(part)?;
+            item = match part.split_once('[') {
+                Some((name, idx)) => {
+                    let i: usize = idx.trim_end_matches(']').parse().ok()?;
+                    let arr = item.get(name)?;
+                    match arr.as_array_of_tables() {
+                        Some(a) => {
+                            let t = a.get(i)?;
+                            if let Some(rest) = key.split_once('.').map(|(_, r)| r) {
+                                return t
+                                    .get(rest)
+                                    .and_then(|v| v.span())
+                                    .or_else(|| t.span())
+                                    .map(|sp| self.line_of_offset(sp.start));
+                            }
+                            return t.span().map(|sp| self.line_of_offset(sp.start));
+                        }
+                        None => arr.get(i)?,
+                    }
+                }
+                None => item.get(part)?,
+            };
         }
         let span = item
             .span()
@@ -549,15 +705,44 @@ fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioErro
         k1: non_negative(src, "sensors.k1", s.k1.unwrap_or(1e-4))?,
         k2: non_negative(src, "sensors.k2", s.k2.unwrap_or(1e-4))?,
     };
+    let rr = &raw.radio;
+    let loss = unit(src, "radio.loss", rr.loss.unwrap_or(0.0))?;
+    let burst = match &rr.burst {
+        None => None,
+        Some(b) => Some(BurstConfig {
+            enter_rate: non_negative(src, "radio.burst.enter_rate", b.enter_rate)?,
+            exit_rate: positive(src, "radio.burst.exit_rate", b.exit_rate)?,
+            loss_bad: unit(src, "radio.burst.loss_bad", b.loss_bad.unwrap_or(1.0))?,
+        }),
+    };
     let radio = RadioConfig {
         local_range: non_negative(
             src,
             "radio.local_range",
-            raw.radio.local_range.unwrap_or(paper::LOCAL_RANGE),
+            rr.local_range.unwrap_or(paper::LOCAL_RANGE),
         )?,
-        loss: unit(src, "radio.loss", raw.radio.loss.unwrap_or(0.0))?,
-        latency: non_negative(src, "radio.latency", raw.radio.latency.unwrap_or(0.0))?,
+        loss,
+        loss_global: unit(src, "radio.loss_global", rr.loss_global.unwrap_or(loss))?,
+        loss_local: unit(src, "radio.loss_local", rr.loss_local.unwrap_or(loss))?,
+        latency: non_negative(src, "radio.latency", rr.latency.unwrap_or(0.0))?,
+        jitter: non_negative(src, "radio.jitter", rr.jitter.unwrap_or(0.0))?,
+        reorder: unit(src, "radio.reorder", rr.reorder.unwrap_or(0.0))?,
+        reorder_delay: non_negative(src, "radio.reorder_delay", rr.reorder_delay.unwrap_or(0.2))?,
+        duplicate: unit(src, "radio.duplicate", rr.duplicate.unwrap_or(0.0))?,
+        burst,
+        global: rr.global.unwrap_or(true),
+        relay_ttl: match rr.relay_ttl {
+            Some(0) => return Err(src.err("radio.relay_ttl", "0 hops: must be >= 1")),
+            Some(t) => t,
+            None => 64,
+        },
     };
+    let faults = raw
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(i, f)| fault_of(src, i, f, start.len()))
+        .collect::<Result<Vec<_>, _>>()?;
     let output = OutputConfig {
         trajectory_dt: non_negative(
             src,
@@ -633,6 +818,118 @@ fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioErro
         sensors,
         radio,
         output,
+        faults,
+    })
+}
+
+fn fault_of(
+    src: &Source<'_>,
+    i: usize,
+    f: &RawFault,
+    n: usize,
+) -> Result<FaultSpec, ScenarioError> {
+    let key = |k: &str| format!("faults[{i}].{k}");
+    let duration = match f.duration {
+        Some(d) => Some(positive(src, &key("duration"), d)?),
+        None => None,
+    };
+    let needs_duration = |what: &str| {
+        duration.ok_or_else(|| src.err(&key("duration"), format!("a {what} needs a duration, s")))
+    };
+    let kind = match f.kind.as_str() {
+        "crash" => FaultKind::Crash,
+        "stall" => FaultKind::Stall,
+        "gps_outage" => FaultKind::GpsOutage,
+        "gps_bias" => {
+            let b = f
+                .bias
+                .ok_or_else(|| src.err(&key("bias"), "a gps_bias needs bias = [x, y], m"))?;
+            FaultKind::GpsBias(Vec2::new(b[0], b[1]))
+        }
+        "slip_burst" => FaultKind::SlipBurst(non_negative(
+            src,
+            &key("factor"),
+            f.factor.unwrap_or(100.0),
+        )?),
+        other => {
+            return Err(src.err(
+                &key("kind"),
+                format!(
+                    "unknown fault {other:?}; known: crash, stall, gps_outage, gps_bias, slip_burst"
+                ),
+            ))
+        }
+    };
+    let duration = match kind {
+        FaultKind::Crash => {
+            if duration.is_some() {
+                return Err(src.err(&key("duration"), "a crash lasts for good: no duration"));
+            }
+            f64::INFINITY
+        }
+        FaultKind::GpsBias(_) => duration.unwrap_or(f64::INFINITY),
+        FaultKind::Stall => needs_duration("stall")?,
+        FaultKind::GpsOutage => needs_duration("gps_outage")?,
+        FaultKind::SlipBurst(_) => needs_duration("slip_burst")?,
+    };
+    let robots = match (f.robot, &f.robots, f.count) {
+        (Some(r), None, None) => FaultRobots::List(vec![r]),
+        (None, Some(RawRobots::List(l)), None) => FaultRobots::List(l.clone()),
+        (None, Some(RawRobots::Word(w)), None) if w == "all" => FaultRobots::All,
+        (None, Some(RawRobots::Word(w)), None) => {
+            return Err(src.err(
+                &key("robots"),
+                format!("{w:?}: expected a list of robot ids or \"all\""),
+            ))
+        }
+        (None, None, Some(c)) => {
+            if c == 0 || c > n {
+                return Err(src.err(
+                    &key("count"),
+                    format!("{c} robots: must be in 1..={n} (the scenario has {n})"),
+                ));
+            }
+            FaultRobots::Random(c)
+        }
+        (None, None, None) => {
+            return Err(src.err(
+                &key("kind"),
+                "say whom it strikes: robot = id, robots = [ids] or \"all\", or count = N",
+            ))
+        }
+        _ => return Err(src.err(&key("robot"), "give only one of robot, robots and count")),
+    };
+    if let FaultRobots::List(l) = &robots {
+        if let Some(&bad) = l.iter().find(|&&r| r as usize >= n) {
+            return Err(src.err(
+                &key(if f.robot.is_some() { "robot" } else { "robots" }),
+                format!("robot {bad} does not exist (ids are 0..{n})"),
+            ));
+        }
+    }
+    let time = match (f.at, f.between) {
+        (Some(t), None) => FaultTime::At(non_negative(src, &key("at"), t)?),
+        (None, Some([a, b])) => {
+            let a = non_negative(src, &key("between"), a)?;
+            let b = non_negative(src, &key("between"), b)?;
+            if b < a {
+                return Err(src.err(
+                    &key("between"),
+                    format!("[{a}, {b}]: the end is before the start"),
+                ));
+            }
+            FaultTime::Between(a, b)
+        }
+        (None, None) => {
+            return Err(src.err(&key("kind"), "say when: at = t or between = [a, b], s"))
+        }
+        _ => return Err(src.err(&key("at"), "give only one of at and between")),
+    };
+    Ok(FaultSpec {
+        kind,
+        robots,
+        time,
+        duration,
     })
 }
 

@@ -3,7 +3,7 @@
 //! plan.
 
 use crate::scenario::{PlannerKind, Scenario};
-use swarmform_control::behavior::{Direct, RobotConfig};
+use swarmform_control::behavior::{Direct, Relaying, RobotConfig};
 use swarmform_control::estimation::EkfNoise;
 use swarmform_control::Controller;
 use swarmform_core::Vec2;
@@ -71,7 +71,16 @@ pub fn direct_goals(s: &Scenario) -> Vec<Vec2> {
 
 /// One controller per robot, in id order.
 pub fn controllers(s: &Scenario) -> Result<Vec<Box<dyn Controller>>, SetupError> {
-    let inner = behaviours(s)?;
+    let mut inner = behaviours(s)?;
+    if !s.radio.global {
+        inner = inner
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| {
+                Box::new(Relaying::new(c, i as u32, s.radio.relay_ttl)) as Box<dyn Controller>
+            })
+            .collect();
+    }
     Ok(match s.avoidance.avoid {
         None => inner,
         Some(cfg) => inner

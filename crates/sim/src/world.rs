@@ -3,8 +3,9 @@
 
 use crate::body::Body;
 use crate::event::Event;
-use crate::metrics::{ErrorStats, Messages, Metrics, Outcome};
-use crate::radio::Radio;
+use crate::fault::{Effects, Fault};
+use crate::metrics::{ErrorStats, FaultMetrics, Messages, Metrics, Outcome};
+use crate::radio::{Burst, MediumModel, Radio};
 use crate::recorder::Recorder;
 use crate::rng::{stream, Purpose};
 use crate::scenario::Scenario;
@@ -55,6 +56,13 @@ pub struct World {
     pub min_separation: f64,
     /// When the formation was completed, s.
     pub completed_at: Option<f64>,
+    /// When every live robot reported nothing left to do short of
+    /// completion, s, and why.
+    pub ended: Option<(f64, String)>,
+    /// The faults of the run, resolved to robots and times.
+    pub faults: Vec<Fault>,
+    /// What the faults do now.
+    pub effects: Effects,
     /// Per-stage wall time.
     pub timers: StageTimers,
     /// The recorder, if outputs are written.
@@ -69,6 +77,11 @@ pub struct World {
     pub(crate) slip_rng: Vec<ChaCha8Rng>,
     pub(crate) gps_rng: Vec<ChaCha8Rng>,
     pub(crate) radio_rng: Vec<ChaCha8Rng>,
+    pub(crate) link_rng: Vec<ChaCha8Rng>,
+    pub(crate) known_failed: Vec<u32>,
+    /// Heartbeats sent, and relays handed on.
+    pub(crate) heartbeats: u64,
+    pub(crate) relayed: u64,
     pub(crate) touching: Vec<(u32, u32)>,
     pub(crate) touching_next: Vec<(u32, u32)>,
     pub(crate) scratch_cells: Vec<((i64, i64), u32)>,
@@ -89,9 +102,24 @@ impl World {
                 .collect::<Vec<_>>()
         };
         let gps_period = ((1.0 / (scenario.sensors.gps_rate * scenario.dt)).round() as u64).max(1);
-        let latency_steps = (scenario.radio.latency / scenario.dt - 1e-9)
-            .ceil()
-            .max(1.0) as u64;
+        let steps = |s: f64| (s / scenario.dt - 1e-9).ceil().max(0.0) as u64;
+        let r = &scenario.radio;
+        let medium = MediumModel {
+            local_range: r.local_range,
+            loss_global: r.loss_global,
+            loss_local: r.loss_local,
+            latency_steps: steps(r.latency).max(1),
+            jitter_steps: steps(r.jitter),
+            reorder: r.reorder,
+            reorder_steps: steps(r.reorder_delay).max(1),
+            duplicate: r.duplicate,
+            burst: r.burst.map(|b| Burst {
+                p_enter: (b.enter_rate * scenario.dt).min(1.0),
+                p_exit: (b.exit_rate * scenario.dt).min(1.0),
+                loss_bad: b.loss_bad,
+            }),
+        };
+        let faults = crate::fault::resolve(&scenario.faults, n, seed);
         let target_index = scenario
             .target
             .cells
@@ -102,16 +130,15 @@ impl World {
         let phases = controllers.iter().map(|c| c.status().phase).collect();
         World {
             bodies: scenario.start.iter().map(|&p| Body::at(p)).collect(),
-            radio: Radio::new(
-                scenario.radio.local_range,
-                scenario.radio.loss,
-                latency_steps,
-            ),
+            radio: Radio::new(medium, n),
             step_index: 0,
             gps_period,
             collisions: 0,
             min_separation: f64::INFINITY,
             completed_at: None,
+            ended: None,
+            faults,
+            effects: Effects::none(n),
             timers: StageTimers::default(),
             recorder: None,
             sensors: vec![Sensors::default(); n],
@@ -124,6 +151,10 @@ impl World {
             slip_rng: per(Purpose::Slip),
             gps_rng: per(Purpose::Gps),
             radio_rng: per(Purpose::Radio),
+            link_rng: per(Purpose::Link),
+            known_failed: vec![0; n],
+            heartbeats: 0,
+            relayed: 0,
             touching: Vec::new(),
             touching_next: Vec::new(),
             scratch_cells: Vec::new(),
@@ -150,6 +181,7 @@ impl World {
                 self.timers.$field += t0.elapsed();
             }};
         }
+        stage::faults::faults(self);
         timed!(sense, stage::sense::sense);
         timed!(deliver, stage::deliver::deliver);
         timed!(control, stage::control::control);
@@ -164,7 +196,7 @@ impl World {
     pub fn run(&mut self, progress: &mut dyn FnMut(f64)) {
         let max_steps = (self.scenario.max_time / self.scenario.dt).round() as u64;
         let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
-        while self.completed_at.is_none() && self.step_index < max_steps {
+        while self.completed_at.is_none() && self.ended.is_none() && self.step_index < max_steps {
             self.step();
             if self.step_index.is_multiple_of(every) {
                 progress(self.now());
@@ -219,6 +251,13 @@ impl World {
             held[idx] += 1;
         }
         let completed = self.completed_at.is_some();
+        let (outcome, reason) = if completed {
+            (Outcome::Completed, None)
+        } else if let Some((_, why)) = &self.ended {
+            (Outcome::Infeasible, Some(why.clone()))
+        } else {
+            (Outcome::Timeout, Some(self.timeout_reason()))
+        };
         Metrics {
             name: self.scenario.name.clone(),
             seed: self.scenario.seed,
@@ -227,11 +266,8 @@ impl World {
             robots: self.bodies.len(),
             targets: t.len(),
             completed,
-            outcome: if completed {
-                Outcome::Completed
-            } else {
-                Outcome::Timeout
-            },
+            outcome,
+            reason,
             makespan_s: self.completed_at,
             end_time_s: self.now(),
             collisions: self.collisions,
@@ -246,7 +282,16 @@ impl World {
                 sent: self.radio.stats.sent,
                 delivered: self.radio.stats.delivered,
                 dropped: self.radio.stats.dropped,
+                duplicated: self.radio.stats.duplicated,
+                heartbeats: self.heartbeats,
+                relayed: self.relayed,
             },
+            faults: self.fault_metrics(),
+            guard_holds: self
+                .controllers
+                .iter()
+                .map(|c| c.status().guard_holds)
+                .sum(),
             avoidance: {
                 use swarmform_control::behavior::AvoidKind;
                 let sum = self.controllers.iter().map(|c| c.status().avoid).fold(
@@ -273,5 +318,82 @@ impl World {
             sim_steps: self.step_index,
             wall_s,
         }
+    }
+
+    /// Robots in each end phase, by id.
+    fn in_phase(&self, phase: Phase) -> Vec<u32> {
+        self.controllers
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.status().phase == phase)
+            .map(|(i, _)| i as u32)
+            .collect()
+    }
+
+    fn fault_metrics(&self) -> FaultMetrics {
+        FaultMetrics {
+            injected: self.faults.len(),
+            crashed: self.in_phase(Phase::Crashed),
+            evicted: self.in_phase(Phase::Evicted),
+            blocked: self.in_phase(Phase::Blocked),
+        }
+    }
+
+    /// Why the run is over short of completion, in numbers.
+    pub fn end_reason(&self) -> String {
+        let f = self.fault_metrics();
+        let live = self.bodies.len() - f.crashed.len() - f.evicted.len();
+        let unfilled = self.scenario.target.len()
+            - self
+                .holding()
+                .into_iter()
+                .flatten()
+                .collect::<std::collections::BTreeSet<_>>()
+                .len();
+        let mut parts = Vec::new();
+        for (name, ids) in [
+            ("crashed", &f.crashed),
+            ("evicted", &f.evicted),
+            ("blocked", &f.blocked),
+        ] {
+            if !ids.is_empty() {
+                parts.push(format!("{name} {}", id_list(ids)));
+            }
+        }
+        format!(
+            "{live} live robots for {} targets ({}); {unfilled} targets unfilled",
+            self.scenario.target.len(),
+            if parts.is_empty() {
+                "no faults".to_string()
+            } else {
+                parts.join("; ")
+            }
+        )
+    }
+
+    fn timeout_reason(&self) -> String {
+        let busy: Vec<u32> = self
+            .controllers
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| !c.status().terminated)
+            .map(|(i, _)| i as u32)
+            .collect();
+        format!(
+            "max_time {} s passed with robots {} still busy; {}",
+            self.scenario.max_time,
+            id_list(&busy),
+            self.end_reason()
+        )
+    }
+}
+
+/// `[1, 2, 3]`, or the first ten and a count.
+fn id_list(ids: &[u32]) -> String {
+    let shown: Vec<String> = ids.iter().take(10).map(u32::to_string).collect();
+    if ids.len() > 10 {
+        format!("[{}, ... {} in all]", shown.join(", "), ids.len())
+    } else {
+        format!("[{}]", shown.join(", "))
     }
 }

@@ -36,13 +36,16 @@ pub enum VizError {
 }
 
 /// Phase names in the order of their codes.
-pub const PHASES: [&str; 6] = [
+pub const PHASES: [&str; 9] = [
     "staging",
     "waiting",
     "to_start",
     "at_start",
     "to_target",
     "done",
+    "blocked",
+    "evicted",
+    "crashed",
 ];
 
 /// One robot at one recorded time.

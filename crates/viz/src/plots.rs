@@ -27,13 +27,16 @@ type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// The phase colours of the replay, in [`PHASES`] order.
-pub const PHASE_RGB: [RGBColor; 6] = [
+pub const PHASE_RGB: [RGBColor; PHASES.len()] = [
     RGBColor(154, 160, 166),
     RGBColor(127, 127, 127),
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(44, 160, 44),
+    RGBColor(227, 119, 194),
+    RGBColor(140, 86, 75),
+    RGBColor(214, 39, 40),
 ];
 
 fn line_chart<DB: DrawingBackend>(
@@ -240,10 +243,16 @@ fn gantt<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunData) -> Dr
     chart.draw_series(bars.into_iter().map(|(i, a, b, p)| {
         Rectangle::new(
             [(a, i as f64 + 0.1), (b, i as f64 + 0.9)],
-            PHASE_RGB[p as usize % 6].filled(),
+            PHASE_RGB[p as usize % PHASES.len()].filled(),
         )
     }))?;
-    for (p, name) in PHASES.iter().enumerate() {
+    // A legend of the phases that occur.
+    let seen: std::collections::BTreeSet<usize> = run
+        .frames
+        .iter()
+        .flat_map(|fr| fr.iter().map(|s| s.phase as usize))
+        .collect();
+    for (p, name) in PHASES.iter().enumerate().filter(|(p, _)| seen.contains(p)) {
         let c = PHASE_RGB[p];
         chart
             .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?

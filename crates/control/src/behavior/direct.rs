@@ -57,6 +57,10 @@ impl Controller for Direct {
             target: Some(self.goal),
             row: None,
             avoid: Default::default(),
+            // Nothing to recover: done once at its goal.
+            terminated: self.done,
+            known_failed: 0,
+            guard_holds: 0,
         }
     }
 }

@@ -5,10 +5,12 @@
 
 mod avoiding;
 mod direct;
+pub mod relay;
 pub mod rows;
 
 pub use avoiding::{AvoidConfig, AvoidKind, Avoiding};
 pub use direct::Direct;
+pub use relay::Relaying;
 pub use rows::RowRobot;
 
 use crate::drive::{AxisAligned, AxisOrder, PdGains, PdGoto};

@@ -1,5 +1,6 @@
 //! The paper's distributed part of "Row-Based Formation with Distributed
-//! Completion Tracking", run by each robot on its own.
+//! Completion Tracking", run by each robot on its own, hardened against lost
+//! messages and dead robots.
 //!
 //! A robot knows only its [`RowAssignment`] (from the centralised plan), what
 //! its own sensors say and what it has received. Everything it learns of the
@@ -8,13 +9,26 @@
 //! robot of a row re-checks completion every second and sends ROW_MOVING once
 //! (`row_start_broadcast`), CLAIM reserves a target and OCCUPIED announces a
 //! parked robot. See `docs/protocol.md` for the mapping to the paper.
+//!
+//! Recovery (ours, `docs/protocol.md`, "Faults"): every robot repeats its
+//! whole state in a HEARTBEAT every [`HEARTBEAT_PERIOD_S`], so a lost event
+//! message is healed; a robot unheard for [`FAIL_TIMEOUT_S`] is declared
+//! failed (only by a robot that hears a majority of the swarm), and a robot
+//! declared failed stops for good (eviction); failed and blocked robots count
+//! as finished for their row; a robot whose way is blocked by a failed or
+//! blocked robot gives up; parked robots move inward along their line into a
+//! target a failed robot left; and every robot reports when, by what it
+//! knows, nobody has anything left to do.
 
 use super::{Localizer, RobotConfig};
+use crate::drive::guard::guard;
 use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use swarmform_core::paper::{COMPLETION_CHECK_PERIOD_S, DELAY_BASE_S, DELAY_STEP_S};
-use swarmform_core::{Channel, Message, Pose, RobotId, RowAssignment};
+use swarmform_core::{
+    Channel, Heartbeat, Message, Pose, Progress, RobotId, RowAssignment, Side, Vec2,
+};
 
 /// Seconds between departures of consecutive robots of one row (ours). The
 /// paper staggers only the final approach (Phase 2); robots that leave the
@@ -37,6 +51,24 @@ pub const ALIGN_ALLOWANCE_S: f64 = 1.5;
 /// epsilon leaves each axis within 1 cm.
 pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 
+/// Seconds between heartbeats (ours).
+pub const HEARTBEAT_PERIOD_S: f64 = 0.5;
+
+/// A robot unheard for this long is declared failed, s (ours): 30
+/// heartbeats in a row lost. At 50 % independent loss that happens to a
+/// given live pair about once in 10^9 windows.
+pub const FAIL_TIMEOUT_S: f64 = 15.0;
+
+/// A robot held by the proximity guard this long without a break gives up
+/// as blocked, s (ours): twice the failure timeout, so a robot held by one
+/// that died is normally told first.
+pub const GUARD_GIVE_UP_S: f64 = 2.0 * FAIL_TIMEOUT_S;
+
+/// A failed or blocked robot closer than this to what is left of a robot's
+/// route blocks it, m (ours): the proximity guard's corridor, less a cm for
+/// the estimates.
+pub const BLOCK_CLEARANCE_M: f64 = 0.19;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum State {
     /// Staging: stepping out of the target's lines, then waiting for every
@@ -52,10 +84,34 @@ enum State {
     ToStart { leg: usize },
     /// Phase 2, at the starting point with arrival order `order`.
     AtStart { release_at: f64 },
-    /// Phase 2, driving to the target.
+    /// Phase 2, driving to the target (or, recovering, inward along its
+    /// line to a target a failed robot left).
     ToTarget,
     /// Parked on the target.
     Done,
+    /// Gave up: the way is blocked for good (ours).
+    Blocked,
+    /// Declared failed by the swarm: stopped and silent for good (ours).
+    Evicted,
+}
+
+/// What a robot knows of another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Peer {
+    /// When it was last heard from, s.
+    last_heard: f64,
+    /// Newest heartbeat number seen.
+    seq: Option<u32>,
+    /// Phase from its newest heartbeat.
+    progress: Option<Progress>,
+    /// Target from its newest heartbeat (its planned one until then).
+    target: Option<u32>,
+    /// Position from its newest heartbeat or OCCUPIED.
+    pos: Option<Vec2>,
+    /// Its newest heartbeat said it has nothing left to do.
+    settled: bool,
+    /// Declared failed (by this robot or by anyone it heard).
+    failed: bool,
 }
 
 /// One robot running the row protocol.
@@ -82,11 +138,42 @@ pub struct RowRobot {
     claimed: BTreeSet<u32>,
     occupied: BTreeSet<u32>,
     staged: BTreeMap<u32, BTreeSet<RobotId>>,
+    /// Target held now (the plan's, until recovery moves the robot inward).
+    target: u32,
+    target_pos: Vec2,
+    /// The others, by id (empty without a roster).
+    peers: Vec<Peer>,
+    /// Planned holder of each target.
+    planned_holder: Vec<Option<RobotId>>,
+    heartbeat_seq: u32,
+    next_heartbeat: f64,
+    /// Since when the proximity guard has held the robot without a break.
+    held_since: Option<f64>,
+    guard_holds: u64,
 }
 
 impl RowRobot {
     /// A robot with its share of the plan.
     pub fn new(cfg: RobotConfig, plan: RowAssignment) -> Self {
+        let mut planned_holder = vec![None; plan.all_targets.len()];
+        for (id, m) in plan.roster.iter().enumerate() {
+            if let Some(h) = planned_holder.get_mut(m.target as usize) {
+                *h = Some(id as RobotId);
+            }
+        }
+        let peers = plan
+            .roster
+            .iter()
+            .map(|m| Peer {
+                last_heard: 0.0,
+                seq: None,
+                progress: None,
+                target: Some(m.target),
+                pos: None,
+                settled: false,
+                failed: false,
+            })
+            .collect();
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
@@ -103,7 +190,6 @@ impl RowRobot {
             estimate: cfg.initial,
             // Rows 1 and 2 have no row n - 2 to wait for.
             can_my_row_move: plan.row <= 2,
-            cfg,
             state: if !plan.staging.is_empty() {
                 State::Staging {
                     step: 0,
@@ -121,15 +207,39 @@ impl RowRobot {
             claimed: BTreeSet::new(),
             occupied: BTreeSet::new(),
             staged: BTreeMap::new(),
+            target: plan.target,
+            target_pos: plan.target_pos,
+            peers,
+            planned_holder,
+            heartbeat_seq: 0,
+            next_heartbeat: 0.0,
+            held_since: None,
+            guard_holds: 0,
+            cfg,
             plan,
         }
     }
 
+    fn row_of(&self, id: RobotId) -> Option<u32> {
+        self.plan.roster.get(id as usize).map(|m| m.row)
+    }
+
     fn hear(&mut self, inputs: &Inputs<'_>) {
+        let now = inputs.now;
         for env in inputs.inbox {
-            match env.msg {
+            if let Some(p) = self.peers.get_mut(env.from as usize) {
+                if p.failed {
+                    // Failure is final: a robot declared failed is ignored.
+                    continue;
+                }
+                p.last_heard = now;
+            }
+            match &env.msg {
                 Message::RowRobotDone { row, robot } => {
-                    self.completed_robots.entry(row).or_default().insert(robot);
+                    self.completed_robots
+                        .entry(*row)
+                        .or_default()
+                        .insert(*robot);
                 }
                 Message::RowMoving { row } => {
                     if row + 2 == self.plan.row {
@@ -137,26 +247,318 @@ impl RowRobot {
                     }
                 }
                 Message::AtStart { row, robot } => {
-                    if row == self.plan.row && !matches!(self.state, State::AtStart { .. }) {
-                        self.arrived_before.insert(robot);
+                    if *row == self.plan.row && !self.arrived() {
+                        self.arrived_before.insert(*robot);
                     }
                 }
                 Message::Claim { target, .. } => {
-                    self.claimed.insert(target);
+                    self.claimed.insert(*target);
                 }
-                Message::Occupied { target, .. } => {
-                    self.occupied.insert(target);
+                Message::Occupied { robot, target, pos } => {
+                    self.occupied.insert(*target);
+                    if let Some(p) = self.peers.get_mut(*robot as usize) {
+                        p.pos = Some(*pos);
+                    }
                 }
                 Message::Staged { robot, step } => {
-                    self.staged.entry(step).or_default().insert(robot);
+                    self.staged.entry(*step).or_default().insert(*robot);
                 }
+                Message::Heartbeat(hb) => self.hear_heartbeat(hb),
+                // Relays are unwrapped by `Relaying` before they get here.
+                Message::Relay { .. } => {}
             }
         }
     }
 
+    /// Folds a heartbeat in: everything its sender's event messages said,
+    /// and what it knows of failures.
+    fn hear_heartbeat(&mut self, hb: &Heartbeat) {
+        let me = self.cfg.id;
+        for &f in &hb.failed {
+            if f == me {
+                self.state = State::Evicted;
+            } else if let Some(p) = self.peers.get_mut(f as usize) {
+                p.failed = true;
+            }
+        }
+        let Some(row) = self.row_of(hb.robot) else {
+            return;
+        };
+        let Some(p) = self.peers.get_mut(hb.robot as usize) else {
+            return;
+        };
+        if p.seq.is_some_and(|s| s >= hb.seq) {
+            return;
+        }
+        p.seq = Some(hb.seq);
+        p.progress = Some(hb.progress);
+        p.target = hb.target;
+        p.pos = Some(hb.pos);
+        p.settled = hb.settled;
+        if let Some(s) = hb.staged {
+            for step in 0..=s {
+                self.staged.entry(step).or_default().insert(hb.robot);
+            }
+        }
+        let beyond = |q: Progress| hb.progress >= q && hb.progress != Progress::Blocked;
+        if row == self.plan.row && beyond(Progress::AtStart) && !self.arrived() {
+            self.arrived_before.insert(hb.robot);
+        }
+        if let (true, Some(t)) = (beyond(Progress::ToTarget), hb.target) {
+            self.claimed.insert(t);
+        }
+        if hb.progress == Progress::Done {
+            self.completed_robots
+                .entry(row)
+                .or_default()
+                .insert(hb.robot);
+            if let Some(t) = hb.target {
+                self.occupied.insert(t);
+            }
+        }
+        if hb.row_moving && row + 2 == self.plan.row {
+            self.can_my_row_move = true;
+        }
+    }
+
+    fn arrived(&self) -> bool {
+        matches!(
+            self.state,
+            State::AtStart { .. } | State::ToTarget | State::Done
+        )
+    }
+
+    fn failed(&self, id: RobotId) -> bool {
+        self.peers.get(id as usize).is_some_and(|p| p.failed)
+    }
+
+    fn blocked(&self, id: RobotId) -> bool {
+        if id == self.cfg.id {
+            return self.state == State::Blocked;
+        }
+        self.peers
+            .get(id as usize)
+            .is_some_and(|p| p.progress == Some(Progress::Blocked))
+    }
+
+    fn done(&self, id: RobotId, row: u32) -> bool {
+        self.completed_robots
+            .get(&row)
+            .is_some_and(|s| s.contains(&id))
+    }
+
+    /// Done, failed or blocked: nothing more will come of it for its row.
+    fn accounted(&self, id: RobotId, row: u32) -> bool {
+        self.done(id, row) || self.failed(id) || self.blocked(id)
+    }
+
+    fn members(&self, row: u32) -> impl Iterator<Item = RobotId> + '_ {
+        self.plan
+            .roster
+            .iter()
+            .enumerate()
+            .filter(move |(_, m)| m.row == row)
+            .map(|(i, _)| i as RobotId)
+    }
+
+    /// The failure detector: declares failed every robot unheard for
+    /// [`FAIL_TIMEOUT_S`], but only while this robot hears a majority of
+    /// the swarm (a robot cut off from the others must not accuse them).
+    fn detect_failures(&mut self, now: f64) {
+        let n = self.peers.len();
+        if n == 0 || now < FAIL_TIMEOUT_S {
+            return;
+        }
+        let me = self.cfg.id as usize;
+        let fresh = |p: &Peer| !p.failed && now - p.last_heard <= FAIL_TIMEOUT_S;
+        let heard = 1 + self
+            .peers
+            .iter()
+            .enumerate()
+            .filter(|&(j, p)| j != me && fresh(p))
+            .count();
+        if 2 * heard <= n {
+            return;
+        }
+        for (j, p) in self.peers.iter_mut().enumerate() {
+            if j != me && !p.failed && now - p.last_heard > FAIL_TIMEOUT_S {
+                p.failed = true;
+            }
+        }
+    }
+
+    /// Positions of robots that will not move again and are not parked on
+    /// targets out of everyone's way: failed ones and blocked ones.
+    fn obstacles(&self) -> Vec<Vec2> {
+        self.peers
+            .iter()
+            .enumerate()
+            .filter(|&(j, p)| {
+                j != self.cfg.id as usize && (p.failed || p.progress == Some(Progress::Blocked))
+            })
+            .filter_map(|(_, p)| p.pos)
+            .collect()
+    }
+
+    /// What is left of the robot's way: from where it is through the
+    /// remaining waypoints to its target.
+    fn remaining_way(&self) -> Vec<Vec2> {
+        let mut way = vec![self.estimate.p];
+        match self.state {
+            State::Waiting { .. } => way.extend(self.plan.route.iter().copied()),
+            State::ToStart { leg } => way.extend(self.plan.route.iter().skip(leg).copied()),
+            State::AtStart { .. } | State::ToTarget => {}
+            _ => return Vec::new(),
+        }
+        way.push(self.target_pos);
+        way
+    }
+
+    /// Whether a failed or blocked robot stands on what is left of the way.
+    fn way_blocked(&self) -> bool {
+        if !self
+            .peers
+            .iter()
+            .any(|p| p.failed || p.progress == Some(Progress::Blocked))
+        {
+            return false;
+        }
+        let way = self.remaining_way();
+        if way.len() < 2 {
+            return false;
+        }
+        let obstacles = self.obstacles();
+        way.windows(2).any(|seg| {
+            obstacles
+                .iter()
+                .any(|&o| dist_to_segment(o, seg[0], seg[1]) < BLOCK_CLEARANCE_M)
+        })
+    }
+
+    /// The target a robot holds now, by what this robot knows.
+    fn holder_target(&self, id: RobotId) -> Option<u32> {
+        if id == self.cfg.id {
+            return (self.state != State::Blocked).then_some(self.target);
+        }
+        self.peers.get(id as usize).and_then(|p| p.target)
+    }
+
+    /// A target nobody holds: its robots are failed before reaching it,
+    /// blocked, or have moved on.
+    fn free(&self, t: u32) -> bool {
+        (0..self.peers.len() as RobotId).all(|j| {
+            if self.holder_target(j) != Some(t) {
+                return true;
+            }
+            let parked = self
+                .peers
+                .get(j as usize)
+                .is_some_and(|p| p.progress == Some(Progress::Done))
+                || self.row_of(j).is_some_and(|r| self.done(j, r));
+            j != self.cfg.id && self.failed(j) && !parked
+        })
+    }
+
+    /// Recovery: the target next inward on this robot's line, if a failed
+    /// robot left it and it belongs to the same side, with the way clear.
+    fn hole_inward(&self) -> Option<u32> {
+        if !self.peers.iter().any(|p| p.failed) {
+            return None;
+        }
+        let side = Side::of_row(self.plan.row);
+        let want = self.target_pos - Vec2::new(side.sign() * self.plan.cell, 0.0);
+        let h = self
+            .plan
+            .all_targets
+            .iter()
+            .position(|&p| p.dist(want) < 1e-6 * self.plan.cell.max(1.0))? as u32;
+        let planned = self.planned_holder.get(h as usize).copied().flatten()?;
+        let planned_side = Side::of_row(self.row_of(planned)?);
+        if planned_side != side || !self.free(h) {
+            return None;
+        }
+        let to = self.plan.all_targets[h as usize];
+        let clear = self
+            .obstacles()
+            .iter()
+            .all(|&o| dist_to_segment(o, self.estimate.p, to) >= BLOCK_CLEARANCE_M);
+        clear.then_some(h)
+    }
+
+    /// Nothing left to do, by what this robot knows.
+    fn settled(&self) -> bool {
+        match self.state {
+            State::Evicted => true,
+            State::Done | State::Blocked => {
+                let duty = self.plan.is_last && !self.row_start_broadcast;
+                !duty && (self.state == State::Blocked || self.hole_inward().is_none())
+            }
+            _ => false,
+        }
+    }
+
+    /// Settled, and every other robot failed or settled.
+    fn terminated(&self) -> bool {
+        self.settled()
+            && self
+                .peers
+                .iter()
+                .enumerate()
+                .all(|(j, p)| j == self.cfg.id as usize || p.failed || p.settled)
+    }
+
+    fn heartbeat(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) {
+        if now + 1e-9 < self.next_heartbeat {
+            return;
+        }
+        self.next_heartbeat = now + HEARTBEAT_PERIOD_S;
+        let progress = match self.state {
+            State::Staging { .. } => Progress::Staging,
+            State::Waiting { .. } => Progress::Waiting,
+            State::ToStart { .. } => Progress::ToStart,
+            State::AtStart { .. } => Progress::AtStart,
+            State::ToTarget => Progress::ToTarget,
+            State::Done => Progress::Done,
+            State::Blocked | State::Evicted => Progress::Blocked,
+        };
+        let staged = match self.state {
+            State::Staging { step, arrived, .. } => {
+                if arrived {
+                    Some(step as u32)
+                } else {
+                    step.checked_sub(1).map(|s| s as u32)
+                }
+            }
+            _ if self.plan.staging.is_empty() => None,
+            _ => Some(self.plan.staging.len() as u32 - 1),
+        };
+        let failed = self
+            .peers
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.failed)
+            .map(|(j, _)| j as RobotId)
+            .collect();
+        out.push((
+            Channel::Global,
+            Message::Heartbeat(Box::new(Heartbeat {
+                robot: self.cfg.id,
+                seq: self.heartbeat_seq,
+                progress,
+                target: (self.state != State::Blocked).then_some(self.target),
+                pos: self.estimate.p,
+                staged,
+                row_moving: self.row_start_broadcast,
+                settled: self.settled(),
+                failed,
+            })),
+        ));
+        self.heartbeat_seq += 1;
+    }
+
     /// Phase 0: within epsilon of the assigned target already.
     fn on_target(&self) -> bool {
-        self.estimate.p.dist(self.plan.target_pos) <= self.cfg.epsilon
+        self.estimate.p.dist(self.target_pos) <= self.cfg.epsilon
     }
 
     fn finish(&mut self, out: &mut Vec<(Channel, Message)>) {
@@ -165,7 +567,7 @@ impl RowRobot {
             Channel::Global,
             Message::Occupied {
                 robot: id,
-                target: self.plan.target,
+                target: self.target,
                 pos: self.estimate.p,
             },
         ));
@@ -180,33 +582,87 @@ impl RowRobot {
             .entry(self.plan.row)
             .or_default()
             .insert(id);
-        self.occupied.insert(self.plan.target);
+        self.occupied.insert(self.target);
         self.state = State::Done;
     }
 
     /// The last robot's periodic verification: every second after it is
-    /// done, ROW_MOVING once the whole row is known to be done.
+    /// done, ROW_MOVING once the whole row is known to be done (a failed or
+    /// blocked robot counts as finished, ours).
     fn verify_row(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) {
         if !self.plan.is_last || self.row_start_broadcast || now + 1e-9 < self.next_check {
             return;
         }
         self.next_check = now + COMPLETION_CHECK_PERIOD_S;
-        let done = self
-            .completed_robots
-            .get(&self.plan.row)
-            .map_or(0, BTreeSet::len);
+        let row = self.plan.row;
+        let done = if self.plan.roster.is_empty() {
+            self.completed_robots.get(&row).map_or(0, BTreeSet::len)
+        } else {
+            self.members(row)
+                .filter(|&j| self.accounted(j, row))
+                .count()
+        };
         if done >= self.plan.row_size {
-            out.push((Channel::Global, Message::RowMoving { row: self.plan.row }));
+            out.push((Channel::Global, Message::RowMoving { row }));
             self.row_start_broadcast = true;
         }
     }
+
+    /// (ours) Row n - 2 finished without its last robot to say so: every
+    /// robot of it is accounted for and the last one has failed.
+    fn row_before_finished_silently(&self) -> bool {
+        let Some(r) = self.plan.row.checked_sub(2).filter(|&r| r >= 1) else {
+            return false;
+        };
+        let mut members = self.members(r).peekable();
+        if members.peek().is_none() {
+            return false;
+        }
+        let last_failed = self
+            .plan
+            .roster
+            .iter()
+            .enumerate()
+            .any(|(j, m)| m.row == r && m.is_last && self.failed(j as RobotId));
+        last_failed && self.members(r).all(|j| self.accounted(j, r))
+    }
+
+    /// Everyone who stages has staged `step`, or failed or gave up.
+    fn all_staged(&self, step: u32) -> bool {
+        let heard = self.staged.get(&step);
+        if self.plan.roster.is_empty() {
+            return heard.map_or(0, BTreeSet::len) >= self.plan.stagers;
+        }
+        self.plan.roster.iter().enumerate().all(|(j, m)| {
+            let j = j as RobotId;
+            !m.stages || heard.is_some_and(|s| s.contains(&j)) || self.failed(j) || self.blocked(j)
+        })
+    }
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+fn dist_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = b - a;
+    let len_sq = ab.norm_sq();
+    if len_sq == 0.0 {
+        return p.dist(a);
+    }
+    let t = ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0);
+    p.dist(a + ab * t)
 }
 
 impl Controller for RowRobot {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
+        if self.state == State::Evicted {
+            return Outputs::default();
+        }
         self.estimate = self.loc.update(inputs);
         self.hear(inputs);
         let now = inputs.now;
+        self.detect_failures(now);
+        if self.state == State::Evicted {
+            return Outputs::default();
+        }
         let mut out = Vec::new();
         if !self.started {
             self.started = true;
@@ -214,6 +670,16 @@ impl Controller for RowRobot {
             if self.on_target() {
                 self.finish(&mut out);
             }
+        }
+        if !self.can_my_row_move && self.row_before_finished_silently() {
+            self.can_my_row_move = true;
+        }
+        if matches!(
+            self.state,
+            State::Waiting { .. } | State::ToStart { .. } | State::AtStart { .. } | State::ToTarget
+        ) && self.way_blocked()
+        {
+            self.state = State::Blocked;
         }
         let mut cmd = Twist::default();
         loop {
@@ -255,8 +721,7 @@ impl Controller for RowRobot {
                     arrived: true,
                     ..
                 } => {
-                    let heard = self.staged.get(&(step as u32)).map_or(0, BTreeSet::len);
-                    if heard >= self.plan.stagers {
+                    if self.all_staged(step as u32) {
                         self.stage_axis.reset();
                         self.state = if step + 1 < self.plan.staging.len() {
                             State::Staging {
@@ -338,10 +803,17 @@ impl Controller for RowRobot {
                     cmd = c;
                 }
                 State::AtStart { release_at } => {
-                    let leader_gone = self
-                        .plan
-                        .leader_target
-                        .is_none_or(|t| self.claimed.contains(&t));
+                    // The robot ahead in the queue has claimed its target,
+                    // or it will never move again (ours).
+                    let leader_gone = self.plan.leader_target.is_none_or(|t| {
+                        self.claimed.contains(&t)
+                            || self
+                                .planned_holder
+                                .get(t as usize)
+                                .copied()
+                                .flatten()
+                                .is_some_and(|j| self.failed(j) || self.blocked(j))
+                    });
                     if now + 1e-9 >= release_at && leader_gone {
                         // Phase 0, late check.
                         if self.on_target() {
@@ -352,28 +824,67 @@ impl Controller for RowRobot {
                             Channel::Global,
                             Message::Claim {
                                 robot: self.cfg.id,
-                                target: self.plan.target,
+                                target: self.target,
                             },
                         ));
-                        self.claimed.insert(self.plan.target);
+                        self.claimed.insert(self.target);
                         self.axis.reset();
                         self.state = State::ToTarget;
                         continue;
                     }
                 }
                 State::ToTarget => {
-                    let (c, arrived) = self.axis.command(self.estimate, self.plan.target_pos);
+                    let (c, arrived) = self.axis.command(self.estimate, self.target_pos);
                     if arrived {
                         self.finish(&mut out);
                         continue;
                     }
                     cmd = c;
                 }
-                State::Done => self.verify_row(now, &mut out),
+                State::Done => {
+                    self.verify_row(now, &mut out);
+                    if let Some(h) = self.hole_inward() {
+                        // (ours) Move inward along the line into the target
+                        // a failed robot left, and announce it.
+                        self.target = h;
+                        self.target_pos = self.plan.all_targets[h as usize];
+                        out.push((
+                            Channel::Global,
+                            Message::Claim {
+                                robot: self.cfg.id,
+                                target: h,
+                            },
+                        ));
+                        self.claimed.insert(h);
+                        self.axis.reset();
+                        self.state = State::ToTarget;
+                        continue;
+                    }
+                }
+                State::Blocked => self.verify_row(now, &mut out),
+                State::Evicted => {}
             }
             break;
         }
-        Outputs { cmd, outbox: out }
+        let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours);
+        if held {
+            self.guard_holds += 1;
+            let since = *self.held_since.get_or_insert(now);
+            if now - since >= GUARD_GIVE_UP_S {
+                self.state = State::Blocked;
+            }
+        } else {
+            self.held_since = None;
+        }
+        self.heartbeat(now, &mut out);
+        Outputs {
+            cmd: if self.state == State::Blocked {
+                Twist::default()
+            } else {
+                cmd
+            },
+            outbox: out,
+        }
     }
 
     fn status(&self) -> Status {
@@ -386,11 +897,16 @@ impl Controller for RowRobot {
                 State::AtStart { .. } => Phase::AtStart,
                 State::ToTarget => Phase::ToTarget,
                 State::Done => Phase::Done,
+                State::Blocked => Phase::Blocked,
+                State::Evicted => Phase::Evicted,
             },
             estimate: self.estimate,
-            target: Some(self.plan.target_pos),
+            target: Some(self.target_pos),
             row: Some(self.plan.row),
             avoid: Default::default(),
+            terminated: self.terminated(),
+            known_failed: self.peers.iter().filter(|p| p.failed).count() as u32,
+            guard_holds: self.guard_holds,
         }
     }
 }
@@ -436,6 +952,7 @@ mod tests {
             target: 0,
             target_pos: target,
             all_targets: vec![target],
+            cell: 0.25,
             slot: 0,
             is_last,
             route,
@@ -443,6 +960,7 @@ mod tests {
             staging: Vec::new(),
             staging_delays: Vec::new(),
             stagers: 0,
+            roster: Vec::new(),
         }
     }
 
@@ -456,8 +974,13 @@ mod tests {
         })
     }
 
+    /// The kinds of the event messages sent (heartbeats left out).
     fn kinds(o: &Outputs) -> Vec<&'static str> {
-        o.outbox.iter().map(|(_, m)| m.kind()).collect()
+        o.outbox
+            .iter()
+            .map(|(_, m)| m.kind())
+            .filter(|&k| k != "HEARTBEAT")
+            .collect()
     }
 
     fn env(msg: Message) -> Envelope {
@@ -515,14 +1038,14 @@ mod tests {
         assert!(!kinds(&o).contains(&"ROW_MOVING"));
         let done = |robot| env(Message::RowRobotDone { row: 1, robot });
         let o = step(&mut r, 0.5, &[done(3)]);
-        assert!(o.outbox.is_empty());
+        assert!(kinds(&o).is_empty());
         // The third arrives at 0.6 s; the next check is at 1.0 s.
         let o = step(&mut r, 0.6, &[done(4)]);
-        assert!(o.outbox.is_empty(), "checked before its period");
+        assert!(kinds(&o).is_empty(), "checked before its period");
         let o = step(&mut r, 1.0, &[]);
         assert_eq!(kinds(&o), ["ROW_MOVING"]);
         let o = step(&mut r, 2.0, &[]);
-        assert!(o.outbox.is_empty(), "ROW_MOVING twice");
+        assert!(kinds(&o).is_empty(), "ROW_MOVING twice");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! [`PdGains`] and [`PdGoto`] are the paper's PD formation control law.
 
 mod axis;
+pub mod guard;
 mod pd;
 
 pub use axis::{AxisAligned, AxisOrder, Leg};

@@ -1,5 +1,6 @@
 //! The fixed pipeline of one simulation step, one stage per file:
-//! sense -> deliver -> control -> transmit -> integrate -> collide -> record.
+//! faults -> sense -> deliver -> control -> transmit -> integrate -> collide ->
+//! record.
 //!
 //! Every stage reads the state the previous one left and every robot's new
 //! command is computed from the same old state (two-phase update), so the
@@ -8,6 +9,7 @@
 pub mod collide;
 pub mod control;
 pub mod deliver;
+pub mod faults;
 pub mod integrate;
 pub mod record;
 pub mod sense;

@@ -19,9 +19,33 @@ pub fn record(world: &mut World) {
             world.phases[i] = phase;
         }
     }
+    for (i, c) in world.controllers.iter().enumerate() {
+        let failed = c.status().known_failed;
+        if failed > world.known_failed[i] {
+            world.known_failed[i] = failed;
+            world.events.push(Event::Declared {
+                t,
+                robot: i as u32,
+                failed,
+            });
+        }
+    }
     if world.completed_at.is_none() && world.formation_complete() {
         world.completed_at = Some(t);
         world.events.push(Event::Completed { t });
+    } else if world.completed_at.is_none()
+        && world.ended.is_none()
+        && world.controllers.iter().all(|c| c.status().terminated)
+        && world.bodies.iter().all(crate::body::Body::stopped)
+    {
+        // Every robot still running says nobody has anything left to do
+        // (a crashed robot's frozen status says so too).
+        let reason = world.end_reason();
+        world.events.push(Event::Ended {
+            t,
+            reason: reason.clone(),
+        });
+        world.ended = Some((t, reason));
     }
     if let Some(rec) = world.recorder.as_mut() {
         rec.step(

@@ -12,10 +12,10 @@ pub fn sense(world: &mut World) {
     let sigma = world.scenario.sensors.gps_sigma;
     let noise = Normal::new(0.0, sigma).ok().filter(|_| sigma > 0.0);
     for (i, body) in world.bodies.iter().enumerate() {
-        let gps = gps_due.then(|| {
+        let gps = (gps_due && !world.effects.gps_off[i]).then(|| {
             let rng = &mut world.gps_rng[i];
             let n = noise.map_or(Vec2::ZERO, |n| Vec2::new(n.sample(rng), n.sample(rng)));
-            body.pose.p + n
+            body.pose.p + n + world.effects.gps_bias[i]
         });
         world.sensors[i] = Sensors {
             ticks: body.ticks(&world.scenario.robot),
@@ -25,13 +25,16 @@ pub fn sense(world: &mut World) {
 }
 
 /// The range sensor: every robot within the neighbour distance, nearest
-/// first (ties by id), as true relative position and velocity. Only run
-/// when avoidance is on.
+/// first (ties by id), as true relative position and velocity. Run when
+/// avoidance is on, and for the row protocol's proximity guard (out to
+/// `GUARD_RANGE_M`).
 pub fn range(world: &mut World) {
-    if world.scenario.avoidance.avoid.is_none() {
-        return;
-    }
-    let reach = world.scenario.avoidance.neighbor_dist;
+    let guarded = world.scenario.planner.kind == crate::scenario::PlannerKind::Rows;
+    let reach = match (world.scenario.avoidance.avoid, guarded) {
+        (Some(_), _) => world.scenario.avoidance.neighbor_dist,
+        (None, true) => swarmform_control::drive::guard::GUARD_RANGE_M,
+        (None, false) => return,
+    };
     world.positions.clear();
     world
         .positions
