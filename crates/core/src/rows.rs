@@ -52,7 +52,7 @@ pub struct RowAssignment {
 }
 
 /// One robot's place in the plan, as every robot knows it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Member {
     /// 1-based row.
     pub row: u32,
@@ -62,4 +62,8 @@ pub struct Member {
     pub stages: bool,
     /// Whether it is its row's last robot.
     pub is_last: bool,
+    /// Its departure slot within its row.
+    pub slot: usize,
+    /// Where it starts, m.
+    pub start: Vec2,
 }

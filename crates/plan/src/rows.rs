@@ -437,11 +437,14 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         .collect();
     let roster: Vec<Member> = robots
         .iter()
-        .map(|a| Member {
+        .zip(starts)
+        .map(|(a, &start)| Member {
             row: a.row,
             target: a.target,
             stages: !a.staging.is_empty(),
             is_last: a.is_last,
+            slot: a.slot,
+            start,
         })
         .collect();
     for a in &mut robots {

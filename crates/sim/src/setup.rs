@@ -36,6 +36,7 @@ pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
         initial_sigma: 0.01,
         epsilon: s.epsilon,
         drive: s.planner.drive,
+        radio_range: (!s.radio.global).then_some(s.radio.local_range),
     }
 }
 

@@ -360,7 +360,7 @@ impl World {
                 parts.push(format!("{name} {}", id_list(ids)));
             }
         }
-        format!(
+        let mut why = format!(
             "{live} live robots for {} targets ({}); {unfilled} targets unfilled",
             self.scenario.target.len(),
             if parts.is_empty() {
@@ -368,7 +368,45 @@ impl World {
             } else {
                 parts.join("; ")
             }
-        )
+        );
+        if !self.scenario.radio.global {
+            let k = self.radio_parts();
+            if k > 1 {
+                why.push_str(&format!(
+                    "; the local radio graph of the live robots is split into {k} parts"
+                ));
+            }
+        }
+        why
+    }
+
+    /// Connected parts of the local radio graph among robots not crashed.
+    fn radio_parts(&self) -> usize {
+        let alive: Vec<usize> = (0..self.bodies.len())
+            .filter(|&i| !self.effects.crashed[i])
+            .collect();
+        let r = self.scenario.radio.local_range;
+        let mut part = vec![usize::MAX; self.bodies.len()];
+        let mut parts = 0;
+        for &s in &alive {
+            if part[s] != usize::MAX {
+                continue;
+            }
+            part[s] = parts;
+            let mut stack = vec![s];
+            while let Some(i) = stack.pop() {
+                for &j in &alive {
+                    if part[j] == usize::MAX
+                        && self.bodies[i].pose.p.dist(self.bodies[j].pose.p) <= r
+                    {
+                        part[j] = parts;
+                        stack.push(j);
+                    }
+                }
+            }
+            parts += 1;
+        }
+        parts
     }
 
     fn timeout_reason(&self) -> String {

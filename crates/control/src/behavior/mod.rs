@@ -48,6 +48,8 @@ pub struct RobotConfig {
     pub epsilon: f64,
     /// Drive controller.
     pub drive: DriveKind,
+    /// Range of its radio, m; `None` when a global channel reaches everyone.
+    pub radio_range: Option<f64>,
 }
 
 /// Odometry plus the chosen estimator: turns [`Inputs`] into a pose estimate.

@@ -64,6 +64,21 @@ pub const FAIL_TIMEOUT_S: f64 = 15.0;
 /// that died is normally told first.
 pub const GUARD_GIVE_UP_S: f64 = 2.0 * FAIL_TIMEOUT_S;
 
+/// A robot waiting on others that has heard no news from anyone for this
+/// long gives up as stranded, s (ours): nothing in its part of the swarm
+/// moves, so nothing it waits for can come (a partitioned local radio).
+pub const STRANDED_TIMEOUT_S: f64 = 60.0;
+
+/// With only the local channel, a robot heard this recently vouches for
+/// the radio reaching where it stands, s (ours).
+pub const LOCAL_EVIDENCE_S: f64 = 2.0;
+
+/// Slack on the departure spacing, s (ours): a robot may start turning
+/// to leave once the robot of the slot before has been heard to leave at
+/// least `DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S` ago, so it
+/// drives off at least 2.9 s after it, however late the news came.
+pub const DEPART_SLACK_S: f64 = 0.1;
+
 /// A failed or blocked robot closer than this to what is left of a robot's
 /// route blocks it, m (ours): the proximity guard's corridor, less a cm for
 /// the estimates.
@@ -150,6 +165,14 @@ pub struct RowRobot {
     /// Since when the proximity guard has held the robot without a break.
     held_since: Option<f64>,
     guard_holds: u64,
+    /// When each robot was first heard to have left its place.
+    departed_seen: Vec<Option<f64>>,
+    /// Phase in the last heartbeat sent.
+    last_progress: Option<Progress>,
+    /// When anything last changed, by what this robot heard.
+    last_news: f64,
+    /// Time of the last step, s.
+    now: f64,
 }
 
 impl RowRobot {
@@ -215,6 +238,10 @@ impl RowRobot {
             next_heartbeat: 0.0,
             held_since: None,
             guard_holds: 0,
+            departed_seen: vec![None; plan.roster.len()],
+            last_progress: None,
+            last_news: 0.0,
+            now: 0.0,
             cfg,
             plan,
         }
@@ -233,6 +260,24 @@ impl RowRobot {
                     continue;
                 }
                 p.last_heard = now;
+            }
+            let left = match &env.msg {
+                Message::AtStart { robot, .. } | Message::Claim { robot, .. } => Some(*robot),
+                Message::Heartbeat(hb)
+                    if matches!(
+                        hb.progress,
+                        Progress::ToStart | Progress::AtStart | Progress::ToTarget
+                    ) =>
+                {
+                    Some(hb.robot)
+                }
+                _ => None,
+            };
+            if let Some(d) = left.and_then(|r| self.departed_seen.get_mut(r as usize)) {
+                d.get_or_insert(now);
+            }
+            if !matches!(env.msg, Message::Heartbeat(_)) {
+                self.last_news = now;
             }
             match &env.msg {
                 Message::RowRobotDone { row, robot } => {
@@ -263,7 +308,11 @@ impl RowRobot {
                 Message::Staged { robot, step } => {
                     self.staged.entry(*step).or_default().insert(*robot);
                 }
-                Message::Heartbeat(hb) => self.hear_heartbeat(hb),
+                Message::Heartbeat(hb) => {
+                    if self.hear_heartbeat(hb) {
+                        self.last_news = now;
+                    }
+                }
                 // Relays are unwrapped by `Relaying` before they get here.
                 Message::Relay { .. } => {}
             }
@@ -271,25 +320,28 @@ impl RowRobot {
     }
 
     /// Folds a heartbeat in: everything its sender's event messages said,
-    /// and what it knows of failures.
-    fn hear_heartbeat(&mut self, hb: &Heartbeat) {
+    /// and what it knows of failures. Returns whether it told anything new.
+    fn hear_heartbeat(&mut self, hb: &Heartbeat) -> bool {
         let me = self.cfg.id;
+        let mut news = false;
         for &f in &hb.failed {
             if f == me {
                 self.state = State::Evicted;
             } else if let Some(p) = self.peers.get_mut(f as usize) {
+                news |= !p.failed;
                 p.failed = true;
             }
         }
         let Some(row) = self.row_of(hb.robot) else {
-            return;
+            return news;
         };
         let Some(p) = self.peers.get_mut(hb.robot as usize) else {
-            return;
+            return news;
         };
         if p.seq.is_some_and(|s| s >= hb.seq) {
-            return;
+            return news;
         }
+        news |= p.progress != Some(hb.progress) || p.target != hb.target;
         p.seq = Some(hb.seq);
         p.progress = Some(hb.progress);
         p.target = hb.target;
@@ -319,6 +371,7 @@ impl RowRobot {
         if hb.row_moving && row + 2 == self.plan.row {
             self.can_my_row_move = true;
         }
+        news
     }
 
     fn arrived(&self) -> bool {
@@ -361,29 +414,60 @@ impl RowRobot {
             .map(|(i, _)| i as RobotId)
     }
 
-    /// The failure detector: declares failed every robot unheard for
-    /// [`FAIL_TIMEOUT_S`], but only while this robot hears a majority of
-    /// the swarm (a robot cut off from the others must not accuse them).
+    /// The failure detector: declares failed a robot unheard for
+    /// [`FAIL_TIMEOUT_S`] whose silence cannot be a partition. With a global
+    /// channel that is any robot, as long as this one still hears someone.
+    /// With only the local channel it is a robot last known to be parked or
+    /// blocked within radio range of this robot or of a robot heard in the
+    /// last [`LOCAL_EVIDENCE_S`]: that robot would relay it if it were
+    /// alive. Any other robot may have moved on out of range since it was
+    /// last heard; one that died in the way is found by the proximity guard
+    /// instead ([`GUARD_GIVE_UP_S`]), and a row it leaves unfinished by
+    /// quiescence ([`STRANDED_TIMEOUT_S`]).
     fn detect_failures(&mut self, now: f64) {
-        let n = self.peers.len();
-        if n == 0 || now < FAIL_TIMEOUT_S {
+        if self.peers.is_empty() || now < FAIL_TIMEOUT_S {
             return;
         }
         let me = self.cfg.id as usize;
-        let fresh = |p: &Peer| !p.failed && now - p.last_heard <= FAIL_TIMEOUT_S;
-        let heard = 1 + self
+        let range = self.cfg.radio_range;
+        let recent = if range.is_some() {
+            LOCAL_EVIDENCE_S
+        } else {
+            FAIL_TIMEOUT_S
+        };
+        let pos = |j: usize, p: &Peer| p.pos.unwrap_or(self.plan.roster[j].start);
+        let lively: Vec<Vec2> = self
             .peers
             .iter()
             .enumerate()
-            .filter(|&(j, p)| j != me && fresh(p))
-            .count();
-        if 2 * heard <= n {
-            return;
-        }
-        for (j, p) in self.peers.iter_mut().enumerate() {
-            if j != me && !p.failed && now - p.last_heard > FAIL_TIMEOUT_S {
-                p.failed = true;
-            }
+            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard <= recent)
+            .map(|(j, p)| pos(j, p))
+            .collect();
+        let mine = self.estimate.p;
+        let silent: Vec<usize> = self
+            .peers
+            .iter()
+            .enumerate()
+            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard > FAIL_TIMEOUT_S)
+            .filter(|&(j, p)| match range {
+                None => !lively.is_empty(),
+                Some(r) => {
+                    // Only a parked or blocked robot cannot have moved on
+                    // since it was last heard.
+                    let still = matches!(p.progress, Some(Progress::Done | Progress::Blocked));
+                    // A robot heard lately may have driven on since its
+                    // last heartbeat: its reach is cut by how far it can go.
+                    let reach = r - self.cfg.params.v_max * LOCAL_EVIDENCE_S;
+                    let at = pos(j, p);
+                    still
+                        && (mine.dist(at) <= 0.9 * r || lively.iter().any(|&q| q.dist(at) <= reach))
+                }
+            })
+            .map(|(j, _)| j)
+            .collect();
+        for j in silent {
+            self.peers[j].failed = true;
+            self.last_news = now;
         }
     }
 
@@ -490,28 +574,37 @@ impl RowRobot {
         match self.state {
             State::Evicted => true,
             State::Done | State::Blocked => {
-                let duty = self.plan.is_last && !self.row_start_broadcast;
+                // The last robot's duty stays open while news may come;
+                // once nothing has changed for the stranding timeout it
+                // cannot complete (its row is cut off).
+                let duty = self.plan.is_last
+                    && !self.row_start_broadcast
+                    && self.now - self.last_news <= STRANDED_TIMEOUT_S;
                 !duty && (self.state == State::Blocked || self.hole_inward().is_none())
             }
             _ => false,
         }
     }
 
-    /// Settled, and every other robot failed or settled.
+    /// Settled, and every other robot failed, settled, or out of reach
+    /// (unheard for longer than the failure timeout without being
+    /// declarable: a partition it cannot learn anything from).
     fn terminated(&self) -> bool {
+        if self.state == State::Evicted {
+            return true;
+        }
         self.settled()
-            && self
-                .peers
-                .iter()
-                .enumerate()
-                .all(|(j, p)| j == self.cfg.id as usize || p.failed || p.settled)
+            && self.peers.iter().enumerate().all(|(j, p)| {
+                j == self.cfg.id as usize
+                    || p.failed
+                    || p.settled
+                    || self.now - p.last_heard > FAIL_TIMEOUT_S
+            })
     }
 
+    /// Sends a heartbeat when one is due, and at once when the phase
+    /// changes.
     fn heartbeat(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) {
-        if now + 1e-9 < self.next_heartbeat {
-            return;
-        }
-        self.next_heartbeat = now + HEARTBEAT_PERIOD_S;
         let progress = match self.state {
             State::Staging { .. } => Progress::Staging,
             State::Waiting { .. } => Progress::Waiting,
@@ -521,6 +614,11 @@ impl RowRobot {
             State::Done => Progress::Done,
             State::Blocked | State::Evicted => Progress::Blocked,
         };
+        if now + 1e-9 < self.next_heartbeat && self.last_progress == Some(progress) {
+            return;
+        }
+        self.next_heartbeat = now + HEARTBEAT_PERIOD_S;
+        self.last_progress = Some(progress);
         let staged = match self.state {
             State::Staging { step, arrived, .. } => {
                 if arrived {
@@ -627,6 +725,31 @@ impl RowRobot {
         last_failed && self.members(r).all(|j| self.accounted(j, r))
     }
 
+    /// (ours) The robot of the slot before in this row has been heard to
+    /// leave long enough ago (or never will), so leaving now keeps the
+    /// stagger however late the news of the row's release came.
+    fn predecessor_clear(&self, now: f64) -> bool {
+        let Some(slot) = self.plan.slot.checked_sub(1) else {
+            return true;
+        };
+        let row = self.plan.row;
+        let Some(j) = self
+            .plan
+            .roster
+            .iter()
+            .position(|m| m.row == row && m.slot == slot)
+        else {
+            return true;
+        };
+        let j = j as RobotId;
+        if self.accounted(j, row) {
+            return true;
+        }
+        self.departed_seen[j as usize].is_some_and(|t| {
+            now + 1e-9 >= t + DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S
+        })
+    }
+
     /// Everyone who stages has staged `step`, or failed or gave up.
     fn all_staged(&self, step: u32) -> bool {
         let heard = self.staged.get(&step);
@@ -659,6 +782,7 @@ impl Controller for RowRobot {
         self.estimate = self.loc.update(inputs);
         self.hear(inputs);
         let now = inputs.now;
+        self.now = now;
         self.detect_failures(now);
         if self.state == State::Evicted {
             return Outputs::default();
@@ -679,6 +803,16 @@ impl Controller for RowRobot {
             State::Waiting { .. } | State::ToStart { .. } | State::AtStart { .. } | State::ToTarget
         ) && self.way_blocked()
         {
+            self.state = State::Blocked;
+        }
+        let waiting_on_news = matches!(
+            self.state,
+            State::Staging { arrived: true, .. }
+                | State::Waiting { depart_at: None }
+                | State::AtStart { .. }
+        );
+        if waiting_on_news && now - self.last_news > STRANDED_TIMEOUT_S {
+            // (ours) Stranded: treated as blocked by everyone.
             self.state = State::Blocked;
         }
         let mut cmd = Twist::default();
@@ -750,7 +884,7 @@ impl Controller for RowRobot {
                     }
                 }
                 State::Waiting { depart_at: Some(t) } => {
-                    if now + 1e-9 < t {
+                    if now + 1e-9 < t || !self.predecessor_clear(now) {
                         break;
                     }
                     // (ours) At its departure time a robot first turns along
@@ -935,6 +1069,7 @@ mod tests {
             initial_sigma: 0.01,
             epsilon: 0.05,
             drive: DriveKind::Axis,
+            radio_range: None,
         }
     }
 
