@@ -252,3 +252,77 @@ fn stale_metrics_are_removed_on_failure() {
         "stale metrics.json survived a failed run"
     );
 }
+
+#[test]
+fn bad_faults_name_their_entry_key_and_line() {
+    let with = |fault: &str| {
+        format!(
+            "{GOOD}\n[[faults]]\nkind = \"crash\"\nrobot = 0\nat = 1.0\n\n[[faults]]\n{fault}\n"
+        )
+    };
+    // The second entry's first key: after GOOD, a blank, the first entry
+    // (four lines), a blank and its header.
+    let kind_line = GOOD.lines().count() + 8;
+    expect_bad(
+        "fault-kind",
+        Some(&with("kind = \"meteor\"\nrobot = 1\nat = 2.0")),
+        &[],
+        &["faults[1].kind", &format!(":{kind_line}:"), "unknown fault"],
+    );
+    expect_bad(
+        "fault-robot",
+        Some(&with("kind = \"crash\"\nrobot = 9\nat = 2.0")),
+        &[],
+        &["faults[1].robot", "robot 9 does not exist"],
+    );
+    expect_bad(
+        "fault-duration",
+        Some(&with("kind = \"stall\"\nrobot = 1\nat = 2.0")),
+        &[],
+        &["faults[1].duration", "needs a duration"],
+    );
+    expect_bad(
+        "fault-count",
+        Some(&with("kind = \"crash\"\ncount = 5\nbetween = [0.0, 1.0]")),
+        &[],
+        &["faults[1].count", "1..=4"],
+    );
+    expect_bad(
+        "fault-window",
+        Some(&with(
+            "kind = \"crash\"\nrobots = \"all\"\nbetween = [5.0, 1.0]",
+        )),
+        &[],
+        &["faults[1].between", "before the start"],
+    );
+    expect_bad(
+        "fault-who",
+        Some(&with("kind = \"gps_outage\"\nat = 1.0\nduration = 2.0")),
+        &[],
+        &["faults[1].kind", "whom"],
+    );
+}
+
+#[test]
+fn bad_radio_keys() {
+    expect_bad(
+        "radio-jitter",
+        Some(&format!("{GOOD}[radio]\njitter = -1.0\n")),
+        &[],
+        &["radio.jitter", ">= 0"],
+    );
+    expect_bad(
+        "radio-burst",
+        Some(&format!(
+            "{GOOD}[radio.burst]\nenter_rate = 0.1\nexit_rate = 0.0\n"
+        )),
+        &[],
+        &["radio.burst.exit_rate", "> 0"],
+    );
+    expect_bad(
+        "radio-dup",
+        Some(&format!("{GOOD}[radio]\nduplicate = 2.0\n")),
+        &[],
+        &["radio.duplicate", "in [0, 1]"],
+    );
+}

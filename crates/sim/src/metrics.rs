@@ -104,6 +104,8 @@ pub struct Metrics {
     pub final_error_m: ErrorStats,
     /// Targets with at least one robot within half a cell at the end.
     pub targets_filled: usize,
+    /// Indices of the targets nobody holds at the end.
+    pub unfilled_targets: Vec<usize>,
     /// Radio counters.
     pub messages: Messages,
     /// Faults and their consequences.

@@ -278,6 +278,7 @@ impl World {
             },
             final_error_m: ErrorStats::of(&errors),
             targets_filled: held.iter().filter(|&&h| h >= 1).count(),
+            unfilled_targets: (0..held.len()).filter(|&i| held[i] == 0).collect(),
             messages: Messages {
                 sent: self.radio.stats.sent,
                 delivered: self.radio.stats.delivered,

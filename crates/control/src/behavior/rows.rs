@@ -21,7 +21,7 @@
 //! knows, nobody has anything left to do.
 
 use super::{Localizer, RobotConfig};
-use crate::drive::guard::guard;
+use crate::drive::guard::{guard, GUARD_AHEAD_M, GUARD_AHEAD_ROUTE_M};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use std::collections::{BTreeMap, BTreeSet};
@@ -1000,7 +1000,14 @@ impl Controller for RowRobot {
             }
             break;
         }
-        let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours);
+        // Legs that end in a corner, where the robot ahead may be turning in
+        // place, keep a cell's distance; the last leg ends a cell behind the
+        // robot ahead in a queue, and the final approach next to parked ones.
+        let ahead = match self.state {
+            State::ToStart { leg } if leg + 1 < self.plan.route.len() => GUARD_AHEAD_ROUTE_M,
+            _ => GUARD_AHEAD_M,
+        };
+        let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
         if held {
             self.guard_holds += 1;
             let since = *self.held_since.get_or_insert(now);
