@@ -169,7 +169,18 @@ fn run(
         "{}: {} robots, {} ({}), makespan {makespan} (lower bound {:.2} s), {} collisions, min separation {:.3} m, final error mean {:.3} m max {:.3} m, {} messages; wrote {}",
         m.name,
         m.robots,
-        if m.completed { "completed" } else { "INCOMPLETE" },
+        match &m.reason {
+            None => "completed".to_string(),
+            Some(why) => format!(
+                "{} after {:.2} s: {why}",
+                if m.outcome == swarmform_sim::metrics::Outcome::Timeout {
+                    "TIMEOUT"
+                } else {
+                    "INFEASIBLE"
+                },
+                m.end_time_s
+            ),
+        },
         m.planner,
         m.lower_bound_s,
         m.collisions,

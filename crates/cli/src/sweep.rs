@@ -162,7 +162,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     for k in &keys {
         write!(runs, ",{k}")?;
     }
-    runs.push_str(",seed,completed,outcome,makespan_s,end_time_s,collisions,min_separation_m,final_error_mean_m,final_error_max_m,targets_filled,sent,delivered,dropped,lower_bound_s,sim_steps\n");
+    runs.push_str(",seed,completed,outcome,makespan_s,end_time_s,collisions,min_separation_m,final_error_mean_m,final_error_max_m,targets_filled,sent,delivered,dropped,lower_bound_s,sim_steps,reason\n");
     let mut by_point: Vec<Vec<&Metrics>> = vec![Vec::new(); points.len()];
     for (&(p, seed), r) in jobs.iter().zip(&results) {
         let m = r
@@ -172,7 +172,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         write!(runs, "{p}{}", override_columns(&points[p]))?;
         writeln!(
             runs,
-            ",{seed},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{}",
+            ",{seed},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.completed,
             m.outcome,
             m.makespan_s.map_or(String::new(), num),
@@ -186,7 +186,10 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             m.messages.delivered,
             m.messages.dropped,
             num(m.lower_bound_s),
-            m.sim_steps
+            m.sim_steps,
+            m.reason
+                .as_deref()
+                .map_or(String::new(), |r| format!("\"{}\"", r.replace('"', "\"\"")))
         )?;
     }
     let mut summary = String::from("point");

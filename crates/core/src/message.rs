@@ -164,6 +164,10 @@ pub struct Heartbeat {
     pub settled: bool,
     /// Robots it has declared failed, ascending.
     pub failed: Vec<RobotId>,
+    /// For every robot, by id, the newest heartbeat number it has of it,
+    /// plus one (0: none yet): gossip for the failure detector, so that a
+    /// robot is suspected only when nobody has heard from it.
+    pub heard: Vec<u32>,
 }
 
 impl Message {
@@ -290,6 +294,7 @@ mod tests {
                 row_moving: false,
                 settled: false,
                 failed: vec![1, 8],
+                heard: vec![0, 4, 18],
             })),
             Message::Relay {
                 origin: 7,

@@ -54,9 +54,10 @@ pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 /// Seconds between heartbeats (ours).
 pub const HEARTBEAT_PERIOD_S: f64 = 0.5;
 
-/// A robot unheard for this long is declared failed, s (ours): 30
-/// heartbeats in a row lost. At 50 % independent loss that happens to a
-/// given live pair about once in 10^9 windows.
+/// A robot nobody has had news of for this long is declared failed, s
+/// (ours): 30 of its heartbeats in a row lost to every robot this one hears
+/// (heartbeats gossip the newest heartbeat number of every robot). At 50 %
+/// independent loss that is 0.5^30, about 10^-9, for one receiver alone.
 pub const FAIL_TIMEOUT_S: f64 = 15.0;
 
 /// A robot held by the proximity guard this long without a break gives up
@@ -115,8 +116,11 @@ enum State {
 struct Peer {
     /// When it was last heard from, s.
     last_heard: f64,
-    /// Newest heartbeat number seen.
+    /// Newest heartbeat number seen from it directly.
     seq: Option<u32>,
+    /// Newest heartbeat number of it known to anyone this robot heard, plus
+    /// one (0: none): it goes up only when it has sent something new.
+    gossip: u32,
     /// Phase from its newest heartbeat.
     progress: Option<Progress>,
     /// Target from its newest heartbeat (its planned one until then).
@@ -190,6 +194,7 @@ impl RowRobot {
             .map(|m| Peer {
                 last_heard: 0.0,
                 seq: None,
+                gossip: 0,
                 progress: None,
                 target: Some(m.target),
                 pos: None,
@@ -332,6 +337,19 @@ impl RowRobot {
                 p.failed = true;
             }
         }
+        // Gossip: a heartbeat number newer than any known proves its robot
+        // alive since this robot last had news of it.
+        for (j, &g) in hb.heard.iter().enumerate() {
+            if j == me as usize {
+                continue;
+            }
+            if let Some(p) = self.peers.get_mut(j) {
+                if !p.failed && g > p.gossip {
+                    p.gossip = g;
+                    p.last_heard = self.now;
+                }
+            }
+        }
         let Some(row) = self.row_of(hb.robot) else {
             return news;
         };
@@ -343,6 +361,7 @@ impl RowRobot {
         }
         news |= p.progress != Some(hb.progress) || p.target != hb.target;
         p.seq = Some(hb.seq);
+        p.gossip = p.gossip.max(hb.seq + 1);
         p.progress = Some(hb.progress);
         p.target = hb.target;
         p.pos = Some(hb.pos);
@@ -637,6 +656,19 @@ impl RowRobot {
             .filter(|(_, p)| p.failed)
             .map(|(j, _)| j as RobotId)
             .collect();
+        let me = self.cfg.id as usize;
+        let heard = self
+            .peers
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                if j == me {
+                    self.heartbeat_seq + 1
+                } else {
+                    p.gossip
+                }
+            })
+            .collect();
         out.push((
             Channel::Global,
             Message::Heartbeat(Box::new(Heartbeat {
@@ -649,6 +681,7 @@ impl RowRobot {
                 row_moving: self.row_start_broadcast,
                 settled: self.settled(),
                 failed,
+                heard,
             })),
         ));
         self.heartbeat_seq += 1;
@@ -779,10 +812,10 @@ impl Controller for RowRobot {
         if self.state == State::Evicted {
             return Outputs::default();
         }
-        self.estimate = self.loc.update(inputs);
-        self.hear(inputs);
         let now = inputs.now;
         self.now = now;
+        self.estimate = self.loc.update(inputs);
+        self.hear(inputs);
         self.detect_failures(now);
         if self.state == State::Evicted {
             return Outputs::default();
