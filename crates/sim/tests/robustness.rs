@@ -281,3 +281,13 @@ fn local_only_radio_relays_and_ends_honestly_when_split() {
     let r = m.reason.unwrap();
     assert!(r.contains("split into"), "{r}");
 }
+
+#[test]
+fn the_shipped_fault_scenario_ends_as_its_comment_says() {
+    let s = Scenario::load(&common::scenarios().join("paper-faults.toml"), &[]).unwrap();
+    let m = run_in_memory(s).unwrap().0;
+    ended_honestly(&m, "paper-faults.toml");
+    assert_eq!(m.outcome, Outcome::Infeasible);
+    assert_eq!(m.targets_filled, 35, "{:?}", m.reason);
+    assert!(m.messages.duplicated > 0 && m.messages.dropped > 0);
+}

@@ -157,6 +157,99 @@ impl Controller for Relaying {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Phase, Sensors};
+    use swarmform_core::Pose;
+
+    /// Sends one ROW_MOVING at its first step; remembers what it hears.
+    struct Talker {
+        id: RobotId,
+        sent: bool,
+        heard: Vec<(RobotId, Message)>,
+    }
+
+    impl Controller for Talker {
+        fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
+            self.heard
+                .extend(inputs.inbox.iter().map(|e| (e.from, e.msg.clone())));
+            let mut out = Outputs::default();
+            if !self.sent {
+                self.sent = true;
+                out.outbox
+                    .push((Channel::Global, Message::RowMoving { row: self.id }));
+            }
+            out
+        }
+
+        fn status(&self) -> Status {
+            Status {
+                id: self.id,
+                phase: Phase::Waiting,
+                estimate: Pose::default(),
+                target: None,
+                row: Some(self.heard.len() as u32),
+                avoid: Default::default(),
+                terminated: false,
+                known_failed: 0,
+                guard_holds: 0,
+            }
+        }
+    }
+
+    #[test]
+    fn floods_along_a_chain_once_each() {
+        // 0 - 1 - 2 in a line: 0 and 2 are out of each other's range.
+        let mut robots: Vec<Relaying> = (0..3)
+            .map(|id| {
+                Relaying::new(
+                    Box::new(Talker {
+                        id,
+                        sent: false,
+                        heard: Vec::new(),
+                    }),
+                    id,
+                    8,
+                )
+            })
+            .collect();
+        let links = [vec![1usize], vec![0, 2], vec![1]];
+        let mut inboxes: Vec<Vec<Envelope>> = vec![Vec::new(); 3];
+        for step in 0..6 {
+            let mut next: Vec<Vec<Envelope>> = vec![Vec::new(); 3];
+            for (i, r) in robots.iter_mut().enumerate() {
+                let out = r.step(&Inputs {
+                    now: step as f64 * 0.02,
+                    dt: 0.02,
+                    sensors: Sensors::default(),
+                    inbox: &inboxes[i],
+                    neighbours: &[],
+                });
+                for (channel, msg) in out.outbox {
+                    assert_eq!(channel, Channel::Local);
+                    for &j in &links[i] {
+                        // Every delivery twice: duplicates must be dropped.
+                        for _ in 0..2 {
+                            next[j].push(Envelope {
+                                from: i as RobotId,
+                                channel,
+                                msg: msg.clone(),
+                            });
+                        }
+                    }
+                }
+            }
+            inboxes = next;
+        }
+        // Each robot heard each of the other two exactly once, as from its
+        // origin, unwrapped.
+        for (i, r) in robots.iter().enumerate() {
+            assert_eq!(r.status().row, Some(2), "robot {i}");
+            assert!(r.duplicates > 0);
+        }
+        assert!(
+            robots[1].forwarded >= 2,
+            "the middle robot relays both ends"
+        );
+    }
 
     #[test]
     fn seen_window_tells_new_from_repeated() {

@@ -70,6 +70,11 @@ pub const GUARD_GIVE_UP_S: f64 = 2.0 * FAIL_TIMEOUT_S;
 /// moves, so nothing it waits for can come (a partitioned local radio).
 pub const STRANDED_TIMEOUT_S: f64 = 60.0;
 
+/// A driving robot that has come no closer to its goal (by a cm) for this
+/// long gives up, s (ours): nothing else ends a robot pinned against
+/// another or dithering short of its target.
+pub const PROGRESS_TIMEOUT_S: f64 = 30.0;
+
 /// With only the local channel, a robot heard this recently vouches for
 /// the radio reaching where it stands, s (ours).
 pub const LOCAL_EVIDENCE_S: f64 = 2.0;
@@ -177,6 +182,8 @@ pub struct RowRobot {
     last_news: f64,
     /// Time of the last step, s.
     now: f64,
+    /// The goal being driven to, the closest it has come, and when.
+    progress: Option<(Vec2, f64, f64)>,
 }
 
 impl RowRobot {
@@ -247,6 +254,7 @@ impl RowRobot {
             last_progress: None,
             last_news: 0.0,
             now: 0.0,
+            progress: None,
             cfg,
             plan,
         }
@@ -783,6 +791,39 @@ impl RowRobot {
         })
     }
 
+    /// The progress watchdog: whether the goal being driven to has come no
+    /// closer for [`PROGRESS_TIMEOUT_S`].
+    fn stuck(&mut self, now: f64) -> bool {
+        let goal = match self.state {
+            State::Staging {
+                step,
+                arrived: false,
+                go_at,
+            } if now >= go_at => self.plan.staging.get(step).copied(),
+            State::ToStart { leg } => self.plan.route.get(leg).copied(),
+            State::ToTarget => Some(self.target_pos),
+            _ => None,
+        };
+        let Some(goal) = goal else {
+            self.progress = None;
+            return false;
+        };
+        let d = self.estimate.p.dist(goal);
+        match &mut self.progress {
+            Some((g, best, since)) if *g == goal => {
+                if d < *best - 0.01 {
+                    *best = d;
+                    *since = now;
+                }
+                now - *since > PROGRESS_TIMEOUT_S
+            }
+            _ => {
+                self.progress = Some((goal, d, now));
+                false
+            }
+        }
+    }
+
     /// Everyone who stages has staged `step`, or failed or gave up.
     fn all_staged(&self, step: u32) -> bool {
         let heard = self.staged.get(&step);
@@ -1041,6 +1082,9 @@ impl Controller for RowRobot {
             _ => GUARD_AHEAD_M,
         };
         let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
+        if self.stuck(now) {
+            self.state = State::Blocked;
+        }
         if held {
             self.guard_holds += 1;
             let since = *self.held_since.get_or_insert(now);
