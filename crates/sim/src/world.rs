@@ -361,6 +361,29 @@ impl World {
                 parts.push(format!("{name} {}", id_list(ids)));
             }
         }
+        // Robots standing further than half a cell from every target (an
+        // estimate far off, or a push).
+        let off: Vec<u32> = self
+            .holding()
+            .iter()
+            .enumerate()
+            .filter(|(i, h)| h.is_none() && !self.effects.crashed[*i])
+            .map(|(i, _)| i as u32)
+            .filter(|i| !f.blocked.contains(i) && !f.evicted.contains(i))
+            .collect();
+        if !off.is_empty() {
+            parts.push(format!("off every target {}", id_list(&off)));
+        }
+        let mut count = vec![0u32; self.scenario.target.len()];
+        for t in self.holding().into_iter().flatten() {
+            count[t] += 1;
+        }
+        let shared: Vec<u32> = (0..count.len() as u32)
+            .filter(|&t| count[t as usize] > 1)
+            .collect();
+        if !shared.is_empty() {
+            parts.push(format!("targets held by two robots {}", id_list(&shared)));
+        }
         let mut why = format!(
             "{live} live robots for {} targets ({}); {unfilled} targets unfilled",
             self.scenario.target.len(),
