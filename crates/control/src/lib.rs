@@ -117,6 +117,8 @@ pub struct Status {
     pub known_failed: u32,
     /// Steps in which the proximity guard held it.
     pub guard_holds: u64,
+    /// Times it took a detour round a robot in its way.
+    pub detours: u32,
 }
 
 /// Counters of the avoidance layer.

@@ -112,6 +112,8 @@ pub struct Metrics {
     pub faults: FaultMetrics,
     /// Robot-steps in which the proximity guard held a robot.
     pub guard_holds: u64,
+    /// Detours taken round robots in the way.
+    pub detours: u32,
     /// Avoidance: which, and its counters summed over robots.
     pub avoidance: AvoidanceMetrics,
     /// Bottleneck-assignment distance over v_max, s.

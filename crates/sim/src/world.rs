@@ -293,6 +293,7 @@ impl World {
                 .iter()
                 .map(|c| c.status().guard_holds)
                 .sum(),
+            detours: self.controllers.iter().map(|c| c.status().detours).sum(),
             avoidance: {
                 use swarmform_control::behavior::AvoidKind;
                 let sum = self.controllers.iter().map(|c| c.status().avoid).fold(

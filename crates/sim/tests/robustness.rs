@@ -291,3 +291,19 @@ fn the_shipped_fault_scenario_ends_as_its_comment_says() {
     assert_eq!(m.targets_filled, 35, "{:?}", m.reason);
     assert!(m.messages.duplicated > 0 && m.messages.dropped > 0);
 }
+
+#[test]
+fn robots_drive_round_a_robot_dead_in_their_lane() {
+    // Over seeds, crashes at random times put dead robots in lanes; the
+    // robots behind take the lane two cells further out, never touching.
+    let mut detours = 0;
+    for seed in 1..=12 {
+        let m = run(
+            seed,
+            &["faults=[{kind=\"crash\",count=3,between=[20.0,120.0]}]"],
+        );
+        ended_honestly(&m, &format!("seed {seed}"));
+        detours += m.detours;
+    }
+    assert!(detours > 0, "no detour in 12 runs");
+}

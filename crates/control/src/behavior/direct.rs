@@ -61,6 +61,7 @@ impl Controller for Direct {
             terminated: self.done,
             known_failed: 0,
             guard_holds: 0,
+            detours: 0,
         }
     }
 }

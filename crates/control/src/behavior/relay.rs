@@ -191,6 +191,7 @@ mod tests {
                 terminated: false,
                 known_failed: 0,
                 guard_holds: 0,
+                detours: 0,
             }
         }
     }

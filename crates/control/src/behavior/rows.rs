@@ -70,6 +70,10 @@ pub const GUARD_GIVE_UP_S: f64 = 2.0 * FAIL_TIMEOUT_S;
 /// moves, so nothing it waits for can come (a partitioned local radio).
 pub const STRANDED_TIMEOUT_S: f64 = 60.0;
 
+/// A robot whose lane is blocked by a failed or blocked robot takes a lane
+/// this many cells further out (ours): two cells clear the guard's 0.30 m.
+pub const DETOUR_CELLS: f64 = 2.0;
+
 /// A driving robot that has come no closer to its goal (by a cm) for this
 /// long gives up, s (ours): nothing else ends a robot pinned against
 /// another or dithering short of its target.
@@ -184,6 +188,9 @@ pub struct RowRobot {
     now: f64,
     /// The goal being driven to, the closest it has come, and when.
     progress: Option<(Vec2, f64, f64)>,
+    /// Phase 1 waypoints still to drive (the plan's, until a detour).
+    route: Vec<Vec2>,
+    detours: u32,
 }
 
 impl RowRobot {
@@ -255,6 +262,8 @@ impl RowRobot {
             last_news: 0.0,
             now: 0.0,
             progress: None,
+            route: plan.route.clone(),
+            detours: 0,
             cfg,
             plan,
         }
@@ -516,8 +525,8 @@ impl RowRobot {
     fn remaining_way(&self) -> Vec<Vec2> {
         let mut way = vec![self.estimate.p];
         match self.state {
-            State::Waiting { .. } => way.extend(self.plan.route.iter().copied()),
-            State::ToStart { leg } => way.extend(self.plan.route.iter().skip(leg).copied()),
+            State::Waiting { .. } => way.extend(self.route.iter().copied()),
+            State::ToStart { leg } => way.extend(self.route.iter().skip(leg).copied()),
             State::AtStart { .. } | State::ToTarget => {}
             _ => return Vec::new(),
         }
@@ -544,6 +553,52 @@ impl RowRobot {
                 .iter()
                 .any(|&o| dist_to_segment(o, seg[0], seg[1]) < BLOCK_CLEARANCE_M)
         })
+    }
+
+    /// (ours) A way round a failed or blocked robot standing on the lane:
+    /// the lane leg moved `DETOUR_CELLS` further out (with a side step onto
+    /// it if the robot is on the lane already), if that way is clear.
+    /// Returns the new remaining waypoints.
+    fn detour(&self) -> Option<Vec<Vec2>> {
+        let leg = match self.state {
+            State::Waiting { .. } => 0,
+            State::ToStart { leg } => leg,
+            _ => return None,
+        };
+        // The lane leg: the vertical leg ending at waypoint k.
+        let k = (1..self.route.len()).find(|&k| {
+            (self.route[k].x - self.route[k - 1].x).abs() < 1e-9
+                && (self.route[k].y - self.route[k - 1].y).abs() > 1e-9
+        })?;
+        if leg > k {
+            return None;
+        }
+        let shift = Side::of_row(self.plan.row).sign() * DETOUR_CELLS * self.plan.cell;
+        let lane = self.route[k].x + shift;
+        let mut way: Vec<Vec2> = Vec::new();
+        if leg == k {
+            // On the lane: step sideways onto the new one first.
+            way.push(Vec2::new(lane, self.estimate.p.y));
+        }
+        for (i, &w) in self.route.iter().enumerate().skip(leg) {
+            way.push(if i == k || i + 1 == k {
+                Vec2::new(lane, w.y)
+            } else {
+                w
+            });
+        }
+        let obstacles = self.obstacles();
+        let mut from = self.estimate.p;
+        for &w in way.iter().chain(std::iter::once(&self.target_pos)) {
+            if obstacles
+                .iter()
+                .any(|&o| dist_to_segment(o, from, w) < BLOCK_CLEARANCE_M)
+            {
+                return None;
+            }
+            from = w;
+        }
+        Some(way)
     }
 
     /// The target a robot holds now, by what this robot knows.
@@ -800,7 +855,7 @@ impl RowRobot {
                 arrived: false,
                 go_at,
             } if now >= go_at => self.plan.staging.get(step).copied(),
-            State::ToStart { leg } => self.plan.route.get(leg).copied(),
+            State::ToStart { leg } => self.route.get(leg).copied(),
             State::ToTarget => Some(self.target_pos),
             _ => None,
         };
@@ -877,7 +932,17 @@ impl Controller for RowRobot {
             State::Waiting { .. } | State::ToStart { .. } | State::AtStart { .. } | State::ToTarget
         ) && self.way_blocked()
         {
-            self.state = State::Blocked;
+            match self.detour() {
+                Some(way) => {
+                    self.detours += 1;
+                    self.route = way;
+                    self.route_axis.reset();
+                    if let State::ToStart { .. } = self.state {
+                        self.state = State::ToStart { leg: 0 };
+                    }
+                }
+                None => self.state = State::Blocked,
+            }
         }
         let waiting_on_news = matches!(
             self.state,
@@ -965,7 +1030,7 @@ impl Controller for RowRobot {
                     // its first leg, then leaves at `t + ALIGN_ALLOWANCE_S`
                     // whatever turn it needed, so the 3 s between departures
                     // stay 3 s on the way. Its neighbours stand still then.
-                    let aligned = match self.plan.route.first() {
+                    let aligned = match self.route.first() {
                         Some(&first) => {
                             let leg = if (first.x - self.estimate.p.x).abs()
                                 >= (first.y - self.estimate.p.y).abs()
@@ -987,7 +1052,7 @@ impl Controller for RowRobot {
                     }
                 }
                 State::ToStart { leg } => {
-                    let Some(&goal) = self.plan.route.get(leg) else {
+                    let Some(&goal) = self.route.get(leg) else {
                         // Reached the starting point: arrival order is the
                         // number of row-mates heard arriving before.
                         let order = self.arrived_before.len();
@@ -1078,7 +1143,7 @@ impl Controller for RowRobot {
         // place, keep a cell's distance; the last leg ends a cell behind the
         // robot ahead in a queue, and the final approach next to parked ones.
         let ahead = match self.state {
-            State::ToStart { leg } if leg + 1 < self.plan.route.len() => GUARD_AHEAD_ROUTE_M,
+            State::ToStart { leg } if leg + 1 < self.route.len() => GUARD_AHEAD_ROUTE_M,
             _ => GUARD_AHEAD_M,
         };
         let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
@@ -1125,6 +1190,7 @@ impl Controller for RowRobot {
             terminated: self.terminated(),
             known_failed: self.peers.iter().filter(|p| p.failed).count() as u32,
             guard_holds: self.guard_holds,
+            detours: self.detours,
         }
     }
 }

@@ -16,10 +16,11 @@ use swarmform_core::{Pose, Vec2};
 pub const GUARD_AHEAD_M: f64 = 0.19;
 
 /// On route legs a robot never needs to come closer to another than a
-/// lattice cell, and the robot ahead may have to turn in place at a corner:
-/// a turning Burger sweeps 0.113 m, a follower's nose sits 0.069 m ahead of
-/// its centre, so it is held this far back, m.
-pub const GUARD_AHEAD_ROUTE_M: f64 = 0.26;
+/// lattice cell, and the robot ahead may have to turn in place at a corner,
+/// or both may turn to step aside onto a detour: two Burgers turning side
+/// by side need 0.225 m, and a held robot stops up to 3 cm inside the
+/// threshold (braking, heading error), so it is held this far back, m.
+pub const GUARD_AHEAD_ROUTE_M: f64 = 0.30;
 
 /// Half-width of the corridor ahead, m: the Burger is 0.178 m wide; robots
 /// on the next line stand 0.25 m to the side and do not hold it.
