@@ -15,27 +15,11 @@ pub fn transmit(world: &mut World) {
         .extend(world.bodies.iter().map(|b| b.pose.p));
     for i in 0..world.outputs.len() {
         for (channel, msg) in std::mem::take(&mut world.outputs[i].outbox) {
-            // The log shows protocol messages: a relay's first hop as the
-            // message it carries; heartbeats and relays handed on are only
-            // counted.
-            let (logged, quiet) = match &msg {
-                Message::Heartbeat(_) => (None, true),
-                Message::Relay {
-                    origin, msg: inner, ..
-                } => {
-                    if *origin != i as u32 {
-                        world.relayed += 1;
-                        (None, true)
-                    } else if matches!(**inner, Message::Heartbeat(_)) {
-                        (None, true)
-                    } else {
-                        (Some((**inner).clone()), false)
-                    }
-                }
-                m => (Some(m.clone()), false),
-            };
-            if quiet && logged.is_none() && !is_forward(&msg, i as u32) {
-                world.heartbeats += 1;
+            let kind = classify(&msg, i as u32);
+            match kind {
+                Kind::Heartbeat => world.heartbeats += 1,
+                Kind::Forwarded => world.relayed += 1,
+                Kind::Logged(_) => {}
             }
             // Without a global channel everything goes out locally.
             let channel = if world.scenario.radio.global {
@@ -50,9 +34,9 @@ pub fn transmit(world: &mut World) {
                 msg,
                 &world.positions,
                 &mut world.radio_rng[i],
-                quiet,
+                !matches!(kind, Kind::Logged(_)),
             );
-            let Some(msg) = logged else {
+            let Kind::Logged(msg) = kind else {
                 continue;
             };
             world.events.push(Event::Sent {
@@ -74,7 +58,22 @@ pub fn transmit(world: &mut World) {
     }
 }
 
-/// A relay this robot hands on for another.
-fn is_forward(msg: &Message, me: u32) -> bool {
-    matches!(msg, Message::Relay { origin, .. } if *origin != me)
+/// What an outgoing message is, for the log and the counters.
+enum Kind {
+    /// A protocol message, logged as itself (a relay's first hop as the
+    /// message it carries).
+    Logged(Message),
+    /// A heartbeat, own or in a relay's first hop: counted, not logged.
+    Heartbeat,
+    /// A relay handed on for another robot: counted, not logged.
+    Forwarded,
+}
+
+fn classify(msg: &Message, me: u32) -> Kind {
+    match msg {
+        Message::Relay { origin, .. } if *origin != me => Kind::Forwarded,
+        Message::Relay { msg: inner, .. } => classify(inner, me),
+        Message::Heartbeat(_) => Kind::Heartbeat,
+        m => Kind::Logged(m.clone()),
+    }
 }
