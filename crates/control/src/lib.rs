@@ -119,6 +119,11 @@ pub struct Status {
     pub guard_holds: u64,
     /// Times it took a detour round a robot in its way.
     pub detours: u32,
+    /// Its consensus value of the swarm's heartbeat-loss rate, if the
+    /// behaviour has a failure detector.
+    pub agreed_loss: Option<f64>,
+    /// Its failure timeout now, s, if it has a failure detector.
+    pub fail_timeout_s: Option<f64>,
 }
 
 /// Counters of the avoidance layer.

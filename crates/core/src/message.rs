@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -168,6 +168,9 @@ pub struct Heartbeat {
     /// plus one (0: none yet): gossip for the failure detector, so that a
     /// robot is suspected only when nobody has heard from it.
     pub heard: Vec<u32>,
+    /// Its value of the swarm's agreed heartbeat-loss rate, in [0, 1]: the
+    /// paper's consensus variable, from which the failure timeout is sized.
+    pub loss: f64,
 }
 
 impl Message {
@@ -295,6 +298,7 @@ mod tests {
                 settled: false,
                 failed: vec![1, 8],
                 heard: vec![0, 4, 18],
+                loss: 0.125,
             })),
             Message::Relay {
                 origin: 7,
@@ -323,15 +327,15 @@ mod tests {
             Err(DecodeError::Version { got: 1 })
         ));
         assert!(Envelope::decode(
-            br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
+            br#"{"v":3,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
         )
         .is_err());
         assert!(
-            Envelope::decode(br#"{"v":2,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
+            Envelope::decode(br#"{"v":3,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
                 .is_err()
         );
         assert!(Envelope::decode(
-            br#"{"v":2,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
+            br#"{"v":3,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
         )
         .is_ok());
     }

@@ -114,6 +114,8 @@ pub struct Metrics {
     pub guard_holds: u64,
     /// Detours taken round robots in the way.
     pub detours: u32,
+    /// The failure detector at the end of the run; null without one.
+    pub failure_detector: Option<DetectorMetrics>,
     /// Avoidance: which, and its counters summed over robots.
     pub avoidance: AvoidanceMetrics,
     /// Bottleneck-assignment distance over v_max, s.
@@ -123,6 +125,18 @@ pub struct Metrics {
     /// Wall-clock time of the simulation, s (the only field that varies
     /// between identical runs).
     pub wall_s: f64,
+}
+
+/// The failure detector's state at the end of a run, over the robots still
+/// running it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DetectorMetrics {
+    /// Smallest consensus value of the heartbeat-loss rate.
+    pub agreed_loss_min: f64,
+    /// Largest consensus value of the heartbeat-loss rate.
+    pub agreed_loss_max: f64,
+    /// Longest failure timeout, s.
+    pub timeout_s_max: f64,
 }
 
 /// Avoidance counters of a run.

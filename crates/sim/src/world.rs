@@ -294,6 +294,7 @@ impl World {
                 .map(|c| c.status().guard_holds)
                 .sum(),
             detours: self.controllers.iter().map(|c| c.status().detours).sum(),
+            failure_detector: self.detector_metrics(),
             avoidance: {
                 use swarmform_control::behavior::AvoidKind;
                 let sum = self.controllers.iter().map(|c| c.status().avoid).fold(
@@ -330,6 +331,27 @@ impl World {
             .filter(|(_, c)| c.status().phase == phase)
             .map(|(i, _)| i as u32)
             .collect()
+    }
+
+    fn detector_metrics(&self) -> Option<crate::metrics::DetectorMetrics> {
+        let live: Vec<(f64, f64)> = self
+            .controllers
+            .iter()
+            .map(|c| c.status())
+            .filter(|s| !matches!(s.phase, Phase::Crashed | Phase::Evicted))
+            .filter_map(|s| Some((s.agreed_loss?, s.fail_timeout_s?)))
+            .collect();
+        if live.is_empty() {
+            return None;
+        }
+        let fold = |f: fn(f64, f64) -> f64, init: f64, pick: fn(&(f64, f64)) -> f64| {
+            live.iter().map(pick).fold(init, f)
+        };
+        Some(crate::metrics::DetectorMetrics {
+            agreed_loss_min: fold(f64::min, f64::INFINITY, |l| l.0),
+            agreed_loss_max: fold(f64::max, f64::NEG_INFINITY, |l| l.0),
+            timeout_s_max: fold(f64::max, f64::NEG_INFINITY, |l| l.1),
+        })
     }
 
     fn fault_metrics(&self) -> FaultMetrics {

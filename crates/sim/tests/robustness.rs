@@ -307,3 +307,51 @@ fn robots_drive_round_a_robot_dead_in_their_lane() {
     }
     assert!(detours > 0, "no detour in 12 runs");
 }
+
+/// When the first robot declared another failed, s.
+fn first_declared(dir: &std::path::Path) -> f64 {
+    events(dir)
+        .iter()
+        .filter(|e| e["kind"] == "declared")
+        .filter_map(|e| e["t"].as_f64())
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn the_swarm_agrees_on_the_loss_rate_and_times_out_by_it() {
+    // The robots agree on the heartbeat-loss rate with the paper's
+    // consensus update and size the failure timeout from it: a crash is
+    // declared within 5 s on a clean radio, and only after 15 s at 50 %
+    // loss, where a shorter timeout would risk declaring live robots.
+    for (loss, lo, hi, declared_after) in [
+        ("0.0", 0.0, 0.01, 4.0..=5.5),
+        ("0.3", 0.27, 0.33, 9.0..=12.0),
+        ("0.5", 0.45, 0.55, 14.0..=18.0),
+    ] {
+        let dir = common::temp_dir(&format!("agreed-{loss}"));
+        let set = format!("radio.loss={loss}");
+        let s = paper(1, &[&set, "faults=[{kind=\"crash\",robot=5,at=60.0}]"]);
+        let m = run_to_dir(s, "paper", &dir, &mut |_| {}).unwrap();
+        let what = format!("loss {loss}");
+        ended_honestly(&m, &what);
+        assert_eq!(
+            m.faults.evicted,
+            Vec::<u32>::new(),
+            "{what}: a live robot declared"
+        );
+        let fd = m
+            .failure_detector
+            .clone()
+            .expect("rows has a failure detector");
+        assert!(
+            fd.agreed_loss_min >= lo && fd.agreed_loss_max <= hi,
+            "{what}: agreed {fd:?}"
+        );
+        let after = first_declared(&dir) - 60.0;
+        assert!(
+            declared_after.contains(&after),
+            "{what}: declared {after} s after the crash"
+        );
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

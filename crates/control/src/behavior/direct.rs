@@ -62,6 +62,8 @@ impl Controller for Direct {
             known_failed: 0,
             guard_holds: 0,
             detours: 0,
+            agreed_loss: None,
+            fail_timeout_s: None,
         }
     }
 }

@@ -192,6 +192,8 @@ mod tests {
                 known_failed: 0,
                 guard_holds: 0,
                 detours: 0,
+                agreed_loss: None,
+                fail_timeout_s: None,
             }
         }
     }

@@ -12,9 +12,11 @@
 //!
 //! Recovery (ours, `docs/protocol.md`, "Faults"): every robot repeats its
 //! whole state in a HEARTBEAT every [`HEARTBEAT_PERIOD_S`], so a lost event
-//! message is healed; a robot unheard for [`FAIL_TIMEOUT_S`] is declared
-//! failed (only by a robot that hears a majority of the swarm), and a robot
-//! declared failed stops for good (eviction); failed and blocked robots count
+//! message is healed; a robot nobody has had news of for the failure
+//! timeout is declared failed, and a robot declared failed stops for good
+//! (eviction). The timeout is sized from the swarm's heartbeat-loss rate,
+//! on which the robots agree with the paper's consensus update
+//! ([`crate::consensus`]); failed and blocked robots count
 //! as finished for their row; a robot whose way is blocked by a failed or
 //! blocked robot gives up; parked robots move inward along their line into a
 //! target a failed robot left; and every robot reports when, by what it
@@ -54,16 +56,45 @@ pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 /// Seconds between heartbeats (ours).
 pub const HEARTBEAT_PERIOD_S: f64 = 0.5;
 
-/// A robot nobody has had news of for this long is declared failed, s
-/// (ours): 30 of its heartbeats in a row lost to every robot this one hears
-/// (heartbeats gossip the newest heartbeat number of every robot). At 50 %
-/// independent loss that is 0.5^30, about 10^-9, for one receiver alone.
-pub const FAIL_TIMEOUT_S: f64 = 15.0;
+/// No robot is declared failed before this time, s (ours): the detector
+/// needs the others' first heartbeats and a settled loss estimate.
+pub const DETECTOR_WARMUP_S: f64 = 15.0;
+
+/// The failure timeout is never shorter than this, s (ours): 10
+/// heartbeats, room for the radio's latency and jitter.
+pub const FAIL_TIMEOUT_MIN_S: f64 = 5.0;
+
+/// The failure timeout is sized so that a live robot's heartbeats are all
+/// lost for that long with at most this probability, at the swarm's agreed
+/// loss rate (ours): at 50 % loss that is 30 heartbeats, 15 s.
+pub const FALSE_SUSPICION_P: f64 = 1e-9;
+
+/// The loss rate every robot assumes before it has measured any (ours):
+/// the failure timeout starts at 15.5 s and shortens as the swarm agrees
+/// on less loss.
+pub const PRIOR_LOSS: f64 = 0.5;
+
+/// Weight of the newest heartbeat-loss sample in a robot's own loss
+/// measurement, per heartbeat period (ours): a memory of about 10 s.
+pub const LOSS_MEMORY: f64 = 0.95;
 
 /// A robot held by the proximity guard this long without a break gives up
-/// as blocked, s (ours): twice the failure timeout, so a robot held by one
-/// that died is normally told first.
-pub const GUARD_GIVE_UP_S: f64 = 2.0 * FAIL_TIMEOUT_S;
+/// as blocked, s (ours): twice the failure timeout at 50 % loss, so a robot
+/// held by one that died is normally told first.
+pub const GUARD_GIVE_UP_S: f64 = 30.0;
+
+/// The failure timeout at an agreed heartbeat-loss rate `loss`: the time in
+/// which `m` heartbeats in a row are lost with probability
+/// [`FALSE_SUSPICION_P`], and at least [`FAIL_TIMEOUT_MIN_S`].
+pub fn fail_timeout(loss: f64) -> f64 {
+    let loss = loss.clamp(0.0, 0.99);
+    let beats = if loss > 0.0 {
+        (FALSE_SUSPICION_P.ln() / loss.ln()).ceil() + 1.0
+    } else {
+        0.0
+    };
+    (beats * HEARTBEAT_PERIOD_S).max(FAIL_TIMEOUT_MIN_S)
+}
 
 /// A robot waiting on others that has heard no news from anyone for this
 /// long gives up as stranded, s (ours): nothing in its part of the swarm
@@ -140,6 +171,10 @@ struct Peer {
     settled: bool,
     /// Declared failed (by this robot or by anyone it heard).
     failed: bool,
+    /// Its consensus value of the loss rate, from its newest heartbeat.
+    loss: Option<f64>,
+    /// A heartbeat of it came since the last consensus update.
+    loss_fresh: bool,
 }
 
 /// One robot running the row protocol.
@@ -191,6 +226,14 @@ pub struct RowRobot {
     /// Phase 1 waypoints still to drive (the plan's, until a detour).
     route: Vec<Vec2>,
     detours: u32,
+    /// Own measurement of heartbeat loss: heartbeats missed and received,
+    /// each with memory [`LOSS_MEMORY`] per period.
+    missed: f64,
+    received: f64,
+    /// The measurement folded into the consensus at the last update.
+    measured_loss: f64,
+    /// This robot's consensus value of the swarm's heartbeat-loss rate.
+    agreed_loss: f64,
 }
 
 impl RowRobot {
@@ -214,6 +257,8 @@ impl RowRobot {
                 pos: None,
                 settled: false,
                 failed: false,
+                loss: None,
+                loss_fresh: false,
             })
             .collect();
         RowRobot {
@@ -264,6 +309,10 @@ impl RowRobot {
             progress: None,
             route: plan.route.clone(),
             detours: 0,
+            missed: 0.0,
+            received: 0.0,
+            measured_loss: PRIOR_LOSS,
+            agreed_loss: PRIOR_LOSS,
             cfg,
             plan,
         }
@@ -376,6 +425,15 @@ impl RowRobot {
         if p.seq.is_some_and(|s| s >= hb.seq) {
             return news;
         }
+        // Heartbeat numbers skipped since the newest one were lost (or are
+        // late, which counts the same for the detector).
+        let skipped = p.seq.map_or(0, |s| hb.seq - s - 1);
+        self.missed += f64::from(skipped);
+        self.received += 1.0;
+        if hb.loss.is_finite() {
+            p.loss = Some(hb.loss.clamp(0.0, 1.0));
+            p.loss_fresh = true;
+        }
         news |= p.progress != Some(hb.progress) || p.target != hb.target;
         p.seq = Some(hb.seq);
         p.gossip = p.gossip.max(hb.seq + 1);
@@ -450,8 +508,8 @@ impl RowRobot {
             .map(|(i, _)| i as RobotId)
     }
 
-    /// The failure detector: declares failed a robot unheard for
-    /// [`FAIL_TIMEOUT_S`] whose silence cannot be a partition. With a global
+    /// The failure detector: declares failed a robot nobody has had news of
+    /// for the failure timeout ([`RowRobot::fail_timeout`]) whose silence cannot be a partition. With a global
     /// channel that is any robot, as long as this one still hears someone.
     /// With only the local channel it is a robot last known to be parked or
     /// blocked within radio range of this robot or of a robot heard in the
@@ -461,15 +519,16 @@ impl RowRobot {
     /// instead ([`GUARD_GIVE_UP_S`]), and a row it leaves unfinished by
     /// quiescence ([`STRANDED_TIMEOUT_S`]).
     fn detect_failures(&mut self, now: f64) {
-        if self.peers.is_empty() || now < FAIL_TIMEOUT_S {
+        if self.peers.is_empty() || now < DETECTOR_WARMUP_S {
             return;
         }
+        let timeout = self.fail_timeout();
         let me = self.cfg.id as usize;
         let range = self.cfg.radio_range;
         let recent = if range.is_some() {
             LOCAL_EVIDENCE_S
         } else {
-            FAIL_TIMEOUT_S
+            timeout
         };
         let pos = |j: usize, p: &Peer| p.pos.unwrap_or(self.plan.roster[j].start);
         let lively: Vec<Vec2> = self
@@ -484,7 +543,7 @@ impl RowRobot {
             .peers
             .iter()
             .enumerate()
-            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard > FAIL_TIMEOUT_S)
+            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard > timeout)
             .filter(|&(j, p)| match range {
                 None => !lively.is_empty(),
                 Some(r) => {
@@ -680,8 +739,45 @@ impl RowRobot {
                 j == self.cfg.id as usize
                     || p.failed
                     || p.settled
-                    || self.now - p.last_heard > FAIL_TIMEOUT_S
+                    || self.now - p.last_heard > self.fail_timeout()
             })
+    }
+
+    /// The failure timeout: at the swarm's agreed loss rate, or at the
+    /// loss this robot measures itself where that is higher (a robot in a
+    /// bad spell of its own waits longer).
+    fn fail_timeout(&self) -> f64 {
+        fail_timeout(self.agreed_loss.max(self.measured_loss))
+    }
+
+    /// Step size of the loss consensus: the roster has `n` robots, so a
+    /// robot has at most `n - 1` neighbours, one more term for its own
+    /// measurement, and `1 / (n + 1)` is below the paper's `1 / d_max`.
+    fn consensus_eps(&self) -> f64 {
+        1.0 / (self.plan.roster.len() as f64 + 1.0)
+    }
+
+    /// One round of the paper's consensus update on the heartbeat-loss
+    /// rate, once per heartbeat period: `x_i += eps * sum_j (x_j - x_i)`
+    /// over the robots heard since the last round, with the robot's own
+    /// measurement as one more neighbour, so every value stays a convex
+    /// combination of measurements (in [0, 1]). Agreement matters because
+    /// the first robot to time out declares for everyone.
+    fn agree_on_loss(&mut self) {
+        let total = self.missed + self.received;
+        if total > 0.0 {
+            self.measured_loss = self.missed / total;
+        }
+        self.missed *= LOSS_MEMORY;
+        self.received *= LOSS_MEMORY;
+        let eps = self.consensus_eps();
+        let x = self.agreed_loss;
+        let mut pull = self.measured_loss - x;
+        for p in self.peers.iter_mut().filter(|p| p.loss_fresh) {
+            p.loss_fresh = false;
+            pull += p.loss.unwrap_or(x) - x;
+        }
+        self.agreed_loss = (x + eps * pull).clamp(0.0, 1.0);
     }
 
     /// Sends a heartbeat when one is due, and at once when the phase
@@ -698,6 +794,9 @@ impl RowRobot {
         };
         if now + 1e-9 < self.next_heartbeat && self.last_progress == Some(progress) {
             return;
+        }
+        if now + 1e-9 >= self.next_heartbeat {
+            self.agree_on_loss();
         }
         self.next_heartbeat = now + HEARTBEAT_PERIOD_S;
         self.last_progress = Some(progress);
@@ -745,6 +844,7 @@ impl RowRobot {
                 settled: self.settled(),
                 failed,
                 heard,
+                loss: self.agreed_loss,
             })),
         ));
         self.heartbeat_seq += 1;
@@ -1191,6 +1291,8 @@ impl Controller for RowRobot {
             known_failed: self.peers.iter().filter(|p| p.failed).count() as u32,
             guard_holds: self.guard_holds,
             detours: self.detours,
+            agreed_loss: Some(self.agreed_loss),
+            fail_timeout_s: Some(self.fail_timeout()),
         }
     }
 }
@@ -1201,7 +1303,7 @@ mod tests {
     use crate::behavior::DriveKind;
     use crate::estimation::{EkfNoise, EstimatorKind};
     use crate::Sensors;
-    use swarmform_core::{Envelope, RobotParams, Side, Vec2};
+    use swarmform_core::{Envelope, Member, RobotParams, Side, Vec2};
 
     fn cfg(id: RobotId, at: Vec2) -> RobotConfig {
         RobotConfig {
@@ -1273,6 +1375,42 @@ mod tests {
             from: 99,
             channel: Channel::Global,
             msg,
+        }
+    }
+
+    #[test]
+    fn failure_timeout_grows_with_loss_from_its_floor() {
+        assert_eq!(fail_timeout(0.0), FAIL_TIMEOUT_MIN_S);
+        assert_eq!(fail_timeout(-1.0), FAIL_TIMEOUT_MIN_S);
+        // 0.5^31 < 1e-9 <= 0.5^30: 31 periods.
+        assert_eq!(fail_timeout(0.5), 15.5);
+        let mut last = 0.0;
+        for k in 0..=100 {
+            let t = fail_timeout(k as f64 / 100.0);
+            assert!(t >= last && t.is_finite(), "{k}: {t}");
+            last = t;
+        }
+    }
+
+    #[test]
+    fn loss_consensus_step_meets_the_papers_condition() {
+        // Every robot may hear all n - 1 others and folds in its own
+        // measurement as one more neighbour.
+        for n in [1, 2, 36, 1000] {
+            let mut p = plan(1, Vec2::new(0.0, 0.0), Vec::new(), false, 1);
+            p.roster = vec![
+                Member {
+                    row: 1,
+                    target: 0,
+                    stages: false,
+                    is_last: false,
+                    slot: 0,
+                    start: Vec2::new(0.0, 0.0),
+                };
+                n
+            ];
+            let r = RowRobot::new(cfg(0, Vec2::new(0.0, 0.0)), p);
+            assert!(crate::consensus::step_size_is_stable(r.consensus_eps(), n));
         }
     }
 
