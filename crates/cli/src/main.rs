@@ -1,6 +1,7 @@
 //! The `swarmform` command.
 
 mod bench;
+mod distributed;
 mod orca_bench;
 mod render;
 mod sweep;
@@ -61,6 +62,16 @@ enum Cmd {
     Render(render::RenderArgs),
     /// Run a scenario over many seeds and a grid of overrides, in parallel.
     Sweep(sweep::SweepArgs),
+    /// Run a scenario distributed: a Zenoh router, the world and one process
+    /// per robot on loopback; writes what `run` writes.
+    Launch(distributed::LaunchArgs),
+    /// The simulator as a process, its robots' controllers in `robot`
+    /// processes over Zenoh.
+    World(distributed::WorldArgs),
+    /// One robot's controller as a process, over Zenoh.
+    Robot(distributed::RobotArgs),
+    /// A Zenoh router (what `launch` starts).
+    Router(distributed::RouterArgs),
     /// Read crowd states as JSON lines on stdin, print ORCA's new velocities
     /// (RVO2's neighbour rule) as JSON lines: for checking against RVO2.
     #[command(hide = true)]
@@ -112,6 +123,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Cmd::Render(args) => render::render(args),
         Cmd::Sweep(args) => sweep::sweep(args),
         Cmd::OrcaVelocities => orca_bench::velocities_from_stdin(),
+        Cmd::Launch(args) => distributed::launch(args),
+        Cmd::World(args) => distributed::world(args),
+        Cmd::Robot(args) => distributed::robot(args),
+        Cmd::Router(args) => distributed::router(args),
     }
 }
 
@@ -132,7 +147,44 @@ fn run(
     if let Some(s) = seed {
         scenario.seed = s;
     }
-    let max_time = scenario.max_time;
+    let name = file.display().to_string();
+    let bar = progress_bar(scenario.max_time);
+    let mut progress = |t: f64| bar.show(t);
+    let m = run_to_dir(scenario, &name, &out, &mut progress).map_err(run_error)?;
+    bar.done();
+    finish(&m, &out, no_viz)
+}
+
+/// Setup errors are bad input (exit 2), the rest are not.
+pub(crate) fn run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Setup { .. } => anyhow::Error::new(BadInput(e.to_string())),
+        other => anyhow::Error::new(other),
+    }
+}
+
+/// Simulated-time progress on a terminal.
+pub(crate) struct SimProgress {
+    bar: Option<ProgressBar>,
+    max_time: f64,
+}
+
+impl SimProgress {
+    pub(crate) fn show(&self, t: f64) {
+        if let Some(b) = &self.bar {
+            b.set_position((t * 10.0) as u64);
+            b.set_message(format!("{t:.1} s of at most {:.0} s", self.max_time));
+        }
+    }
+
+    pub(crate) fn done(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+pub(crate) fn progress_bar(max_time: f64) -> SimProgress {
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new((max_time * 10.0).round() as u64);
         b.set_style(
@@ -143,24 +195,19 @@ fn run(
     } else {
         None
     };
-    let mut progress = |t: f64| {
-        if let Some(b) = &bar {
-            b.set_position((t * 10.0) as u64);
-            b.set_message(format!("{t:.1} s of at most {max_time:.0} s"));
-        }
-    };
-    let name = file.display().to_string();
-    let m = run_to_dir(scenario, &name, &out, &mut progress).map_err(|e| match e {
-        RunError::Setup { .. } => anyhow::Error::new(BadInput(e.to_string())),
-        other => anyhow::Error::new(other),
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    SimProgress { bar, max_time }
+}
+
+/// The viewer, the plots and the one-line summary of a finished run.
+pub(crate) fn finish(
+    m: &swarmform_sim::Metrics,
+    out: &std::path::Path,
+    no_viz: bool,
+) -> anyhow::Result<()> {
     if !no_viz {
-        let data = swarmform_viz::RunData::load(&out)?;
+        let data = swarmform_viz::RunData::load(out)?;
         swarmform_viz::replay::write(&data, &out.join("replay.html"))?;
-        swarmform_viz::plots::write_run_plots(&data, &out)?;
+        swarmform_viz::plots::write_run_plots(&data, out)?;
     }
     let makespan = m
         .makespan_s

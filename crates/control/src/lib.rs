@@ -29,7 +29,8 @@ pub struct Twist {
 }
 
 /// One step's sensor readings, as the robot's own devices report them.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Sensors {
     /// Cumulative encoder counts of the left and right wheels, ticks.
     pub ticks: [i64; 2],
@@ -53,7 +54,8 @@ pub struct Inputs<'a> {
 }
 
 /// One robot seen by the range sensor.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Neighbour {
     /// Its position relative to this robot, world axes, m.
     pub rel_pos: Vec2,
@@ -62,7 +64,8 @@ pub struct Neighbour {
 }
 
 /// Everything a controller returns from one step.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Outputs {
     /// Velocity command for the base.
     pub cmd: Twist,
@@ -97,7 +100,8 @@ pub enum Phase {
 }
 
 /// What a controller reports about itself (telemetry, never used by the world).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Status {
     /// The robot's id.
     pub id: RobotId,
@@ -127,7 +131,8 @@ pub struct Status {
 }
 
 /// Counters of the avoidance layer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AvoidStats {
     /// Constraints (half-planes or cones) built.
     pub constraints: u64,
@@ -143,4 +148,13 @@ pub trait Controller: Send {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs;
     /// Telemetry about the controller's state after the last step.
     fn status(&self) -> Status;
+    /// Hands this step's inputs to a controller that runs elsewhere (in
+    /// another process) and returns at once; the following `step` with the
+    /// same inputs then collects its outputs. The world posts to every
+    /// controller before stepping any, so remote robots compute in
+    /// parallel. Returns whether it posted; an in-process controller (the
+    /// default) does nothing here and all its work in `step`.
+    fn post(&mut self, _inputs: &Inputs<'_>) -> bool {
+        false
+    }
 }

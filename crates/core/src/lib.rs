@@ -16,7 +16,9 @@ pub mod scene;
 pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};
-pub use message::{Channel, Envelope, Heartbeat, Message, Progress, RobotId, Side};
+pub use message::{
+    Channel, Envelope, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
+};
 pub use robot::{Footprint, RobotParams};
 pub use rows::{Member, RowAssignment};
 pub use shape::{Shape, ShapeError};

@@ -9,6 +9,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
 
 /// Why a run did not produce outputs.
@@ -22,6 +23,9 @@ pub enum RunError {
         /// The planning error.
         err: SetupError,
     },
+    /// The controllers could not be handed to their robot processes.
+    #[error("{0}")]
+    Remote(String),
     /// An output could not be written.
     #[error("cannot write {path}: {err}")]
     Io {
@@ -41,6 +45,24 @@ pub fn run_to_dir(
     out: &Path,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Metrics, RunError> {
+    run_to_dir_with(scenario, file, out, progress, None)
+}
+
+/// Swaps planned controllers for proxies of controllers that run in other
+/// processes (the distributed world), or says why it cannot.
+pub type Remote<'a> =
+    &'a mut dyn FnMut(Vec<Box<dyn Controller>>) -> Result<Vec<Box<dyn Controller>>, String>;
+
+/// [`run_to_dir`], with the planned controllers handed to `remote` first
+/// when it is given; the world then posts inputs to every controller before
+/// stepping any ([`Controller::post`]).
+pub fn run_to_dir_with(
+    scenario: Scenario,
+    file: &str,
+    out: &Path,
+    progress: &mut dyn FnMut(f64),
+    remote: Option<Remote<'_>>,
+) -> Result<Metrics, RunError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |err| RunError::Io { path, err }
@@ -51,6 +73,11 @@ pub fn run_to_dir(
         file: file.to_string(),
         err,
     })?;
+    let is_remote = remote.is_some();
+    let ctrls = match remote {
+        None => ctrls,
+        Some(swap) => swap(ctrls).map_err(RunError::Remote)?,
+    };
     std::fs::create_dir_all(out).map_err(io(out))?;
     let scene_path = out.join("scene.json");
     let scene = serde_json::to_string(&scene_of(&scenario)).unwrap_or_default();
@@ -64,6 +91,7 @@ pub fn run_to_dir(
         .max(1.0) as u64;
     let lower = lower_bound_s(&scenario);
     let mut world = World::new(scenario, ctrls);
+    world.remote = is_remote;
     world.recorder = Some(Recorder::new(
         Box::new(BufWriter::new(traj)),
         Box::new(BufWriter::new(events)),

@@ -67,6 +67,9 @@ pub struct World {
     pub timers: StageTimers,
     /// The recorder, if outputs are written.
     pub recorder: Option<Recorder>,
+    /// Some controllers run in other processes: post inputs to all before
+    /// stepping any ([`Controller::post`]).
+    pub remote: bool,
     pub(crate) sensors: Vec<Sensors>,
     pub(crate) inboxes: Vec<Vec<Envelope>>,
     pub(crate) neighbours: Vec<Vec<swarmform_control::Neighbour>>,
@@ -141,6 +144,7 @@ impl World {
             effects: Effects::none(n),
             timers: StageTimers::default(),
             recorder: None,
+            remote: false,
             sensors: vec![Sensors::default(); n],
             inboxes: vec![Vec::new(); n],
             neighbours: vec![Vec::new(); n],

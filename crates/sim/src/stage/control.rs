@@ -4,17 +4,24 @@
 use crate::world::World;
 use swarmform_control::Inputs;
 
-/// Fills `world.outputs`.
+/// Fills `world.outputs`. Controllers in other processes get their inputs
+/// first, all of them, so they compute side by side; then every controller
+/// steps, in id order.
 pub fn control(world: &mut World) {
     let (now, dt) = (world.now(), world.scenario.dt);
+    let inputs = |i: usize| Inputs {
+        now,
+        dt,
+        sensors: world.sensors[i],
+        inbox: &world.inboxes[i],
+        neighbours: &world.neighbours[i],
+    };
+    if world.remote {
+        for (i, c) in world.controllers.iter_mut().enumerate() {
+            c.post(&inputs(i));
+        }
+    }
     for (i, c) in world.controllers.iter_mut().enumerate() {
-        let inputs = Inputs {
-            now,
-            dt,
-            sensors: world.sensors[i],
-            inbox: &world.inboxes[i],
-            neighbours: &world.neighbours[i],
-        };
-        world.outputs[i] = c.step(&inputs);
+        world.outputs[i] = c.step(&inputs(i));
     }
 }

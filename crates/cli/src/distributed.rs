@@ -1,0 +1,251 @@
+//! `swarmform launch | world | robot | router`: the distributed mode
+//! (`swarmform-net`).
+
+use crate::{finish, progress_bar, run_error, BadInput};
+use anyhow::Context;
+use std::path::PathBuf;
+use std::time::Duration;
+use swarmform_net::launch::{launch as start, stop_on_signals, LaunchOptions};
+use swarmform_net::robot::{run_robot, RosBridge};
+use swarmform_net::ros::TwistKind;
+use swarmform_net::world::{run_world, Progress, WorldOptions};
+use swarmform_net::{keys, session};
+use swarmform_sim::Scenario;
+
+/// Where a process finds the router.
+#[derive(clap::Args)]
+pub(crate) struct Connect {
+    /// Router endpoint; only loopback unless --zenoh-config is given.
+    #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+    connect: String,
+    /// A Zenoh JSON5 config file to use instead of the loopback defaults
+    /// (to point at a real router: set `mode` and `connect/endpoints`).
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
+}
+
+impl Connect {
+    fn open(&self) -> anyhow::Result<swarmform_net::zenoh::Session> {
+        let cfg = match &self.zenoh_config {
+            Some(f) => session::from_file(f).map_err(|e| BadInput(e.to_string()))?,
+            None => {
+                session::check_loopback(&self.connect).map_err(|e| BadInput(e.to_string()))?;
+                session::client(&self.connect)?
+            }
+        };
+        Ok(session::open(cfg)?)
+    }
+}
+
+fn run_id(run: &str) -> anyhow::Result<()> {
+    if keys::valid_run(run) {
+        Ok(())
+    } else {
+        Err(BadInput(format!(
+            "--run {run:?}: up to 64 letters, digits, '-' or '_'"
+        ))
+        .into())
+    }
+}
+
+fn load(file: &std::path::Path, set: &[String]) -> anyhow::Result<Scenario> {
+    Ok(Scenario::load(file, set).map_err(|e| BadInput(e.to_string()))?)
+}
+
+/// `swarmform launch`.
+#[derive(clap::Args)]
+pub(crate) struct LaunchArgs {
+    /// Scenario TOML file.
+    file: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override any scenario key, as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Router port on 127.0.0.1 (default: a free one).
+    #[arg(long)]
+    port: Option<u16>,
+    /// Run id: every key is under swarm/<run>/ (default: from the pid).
+    #[arg(long)]
+    run: Option<String>,
+    /// Skip replay.html and the plots.
+    #[arg(long)]
+    no_viz: bool,
+}
+
+pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
+    let s = load(&a.file, &a.set)?;
+    let run = a.run.unwrap_or_else(|| format!("r{}", std::process::id()));
+    run_id(&run)?;
+    let exe = std::env::current_exe().context("cannot find the swarmform binary")?;
+    let o = LaunchOptions {
+        exe,
+        file: a.file,
+        sets: a.set.clone(),
+        out: a.out,
+        port: a.port,
+        run,
+        robots: s.start.len(),
+        no_viz: a.no_viz,
+    };
+    let stop = stop_on_signals();
+    match start(&o, stop) {
+        Ok(st) if st.success() => Ok(()),
+        Ok(st) => anyhow::bail!(
+            "the world exited with {st}; robot logs are in {}",
+            swarmform_net::launch::logs_dir(&o.out).display()
+        ),
+        Err(e) if e == "interrupted" => {
+            eprintln!("launch: interrupted; every process stopped");
+            std::process::exit(130)
+        }
+        Err(e) => anyhow::bail!(e),
+    }
+}
+
+/// `swarmform world`.
+#[derive(clap::Args)]
+pub(crate) struct WorldArgs {
+    /// Scenario TOML file.
+    file: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Run id.
+    #[arg(long)]
+    run: String,
+    #[command(flatten)]
+    connect: Connect,
+    /// Override any scenario key.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Seconds a robot may take to answer one step before it is taken for
+    /// crashed.
+    #[arg(long, default_value_t = 10.0)]
+    answer_timeout: f64,
+    /// Skip replay.html and the plots.
+    #[arg(long)]
+    no_viz: bool,
+}
+
+pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
+    run_id(&a.run)?;
+    let s = load(&a.file, &a.set)?;
+    if !(a.answer_timeout > 0.0 && a.answer_timeout.is_finite()) {
+        return Err(BadInput("--answer-timeout: give seconds > 0".into()).into());
+    }
+    swarmform_sim::run::remove_stale_metrics(&a.out)
+        .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
+    let session = a.connect.open()?;
+    let bar = progress_bar(s.max_time);
+    let mut progress = |t: f64| bar.show(t);
+    let mut up = |k: usize, n: usize| {
+        if k == n || k.is_multiple_of(10) {
+            eprintln!("world: {k} of {n} robot processes up");
+        }
+    };
+    let opts = WorldOptions {
+        answer: Duration::from_secs_f64(a.answer_timeout),
+        ..WorldOptions::default()
+    };
+    let name = a.file.display().to_string();
+    let progress = Progress {
+        up: &mut up,
+        sim: &mut progress,
+    };
+    let (m, d) =
+        run_world(s, (&name, &a.out), (&a.run, &session), opts, progress).map_err(run_error)?;
+    bar.done();
+    eprintln!(
+        "world: {} robot processes, {:.2} ms per step (lockstep exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
+        d.robots,
+        d.step_ms_mean,
+        d.exchange_ms_median,
+        d.exchange_ms_p95,
+        d.link.rejected,
+        d.link.lost.len()
+    );
+    finish(&m, &a.out, a.no_viz)
+}
+
+/// `swarmform robot`.
+#[derive(clap::Args)]
+pub(crate) struct RobotArgs {
+    /// Scenario TOML file (every robot plans from the same mission).
+    file: PathBuf,
+    /// This robot's id.
+    #[arg(long)]
+    id: u32,
+    /// Run id.
+    #[arg(long)]
+    run: String,
+    #[command(flatten)]
+    connect: Connect,
+    /// Override any scenario key.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Also publish the command to a ROS 2 base under this namespace
+    /// (<namespace>/cmd_vel), and read <namespace>/odom, as
+    /// zenoh-bridge-ros2dds maps them.
+    #[arg(long, value_name = "NAMESPACE")]
+    ros_namespace: Option<String>,
+    /// The command's message: twist (TurtleBot3 up to Humble) or
+    /// twist-stamped (from Jazzy).
+    #[arg(long, default_value = "twist", value_parser = ["twist", "twist-stamped"])]
+    ros_twist: String,
+}
+
+pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
+    run_id(&a.run)?;
+    let s = load(&a.file, &a.set)?;
+    let session = a.connect.open()?;
+    let bridge = a.ros_namespace.map(|namespace| RosBridge {
+        namespace,
+        kind: if a.ros_twist == "twist-stamped" {
+            TwistKind::Stamped
+        } else {
+            TwistKind::Plain
+        },
+    });
+    let summary = run_robot(&s, a.id, &a.run, &session, bridge).map_err(|e| {
+        if e.starts_with("--id") {
+            anyhow::Error::new(BadInput(e))
+        } else {
+            anyhow::anyhow!(e)
+        }
+    })?;
+    eprintln!(
+        "robot {}: {} steps, {} frames rejected, stopped: {}",
+        a.id, summary.steps, summary.rejected, summary.reason
+    );
+    Ok(())
+}
+
+/// `swarmform router`.
+#[derive(clap::Args)]
+pub(crate) struct RouterArgs {
+    /// Endpoint to listen on; only loopback unless --zenoh-config is given.
+    #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+    listen: String,
+    /// A Zenoh JSON5 router config to use instead.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
+}
+
+pub(crate) fn router(a: RouterArgs) -> anyhow::Result<()> {
+    let cfg = match &a.zenoh_config {
+        Some(f) => session::from_file(f).map_err(|e| BadInput(e.to_string()))?,
+        None => {
+            session::check_loopback(&a.listen).map_err(|e| BadInput(e.to_string()))?;
+            session::router(&a.listen)?
+        }
+    };
+    let stop = stop_on_signals();
+    let _session = session::open(cfg)?;
+    eprintln!("router: listening on {}", a.listen);
+    while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    Ok(())
+}

@@ -1,0 +1,140 @@
+//! What the world and the robot processes send each other, and its one
+//! codec: versioned JSON (the protocol version of the robots' own messages,
+//! [`PROTOCOL_VERSION`], which the frames embed), decoded strictly: an
+//! unknown field, a wrong version or another run's id is an error, never a
+//! guess. JSON floats are written shortest-exact and parsed exactly
+//! (`serde_json`'s `float_roundtrip`), so a frame carries its f64 state bit
+//! for bit.
+
+use serde::{Deserialize, Serialize};
+use swarmform_control::{Neighbour, Outputs, Phase, Sensors, Status};
+use swarmform_core::{Envelope, PROTOCOL_VERSION};
+
+/// One frame on a swarm key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Frame {
+    /// A robot process is up and subscribed.
+    Hello {
+        /// Its id.
+        robot: u32,
+    },
+    /// The world to one robot: everything its controller gets this step.
+    Step {
+        /// Step number, from 0.
+        step: u64,
+        /// Simulated time, s.
+        now: f64,
+        /// Step length, s.
+        dt: f64,
+        /// Its sensor readings.
+        sensors: Sensors,
+        /// Messages the radio delivered to it.
+        inbox: Vec<Envelope>,
+        /// What its range sensor sees.
+        neighbours: Vec<Neighbour>,
+    },
+    /// A robot to the world: its controller's answer to step `step`.
+    Reply {
+        /// Its id.
+        robot: u32,
+        /// The step answered.
+        step: u64,
+        /// Command and messages to send.
+        outputs: Outputs,
+        /// Its status after the step.
+        status: Status,
+    },
+    /// The world to every robot: the run is over.
+    Stop {
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A robot's telemetry: what a client watching a run sees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Telemetry {
+    /// Wire version.
+    pub v: u32,
+    /// Its id.
+    pub robot: u32,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Its pose estimate: x, y (m) and heading (rad).
+    pub x: f64,
+    /// See `x`.
+    pub y: f64,
+    /// See `x`.
+    pub theta: f64,
+    /// Its phase.
+    pub phase: Phase,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Wire {
+    v: u32,
+    run: String,
+    frame: Frame,
+}
+
+/// Why bytes on a swarm key were dropped.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FrameError {
+    /// Not a well-formed frame.
+    #[error("malformed frame: {0}")]
+    Malformed(String),
+    /// Written by another protocol version.
+    #[error("protocol version {got}, expected {PROTOCOL_VERSION}")]
+    Version {
+        /// Version found.
+        got: u32,
+    },
+    /// From another run.
+    #[error("frame of run {got:?}, not this one")]
+    Foreign {
+        /// Run id found.
+        got: String,
+    },
+}
+
+impl Frame {
+    /// Encodes for run `run`.
+    pub fn encode(&self, run: &str) -> Vec<u8> {
+        let w = Wire {
+            v: PROTOCOL_VERSION,
+            run: run.to_string(),
+            frame: self.clone(),
+        };
+        // Plain data with string keys only: serialising cannot fail.
+        serde_json::to_vec(&w).unwrap_or_default()
+    }
+
+    /// Decodes a frame of run `run`, rejecting anything else.
+    pub fn decode(bytes: &[u8], run: &str) -> Result<Frame, FrameError> {
+        #[derive(Deserialize)]
+        struct Head {
+            v: u32,
+            run: String,
+        }
+        let malformed = |e: serde_json::Error| FrameError::Malformed(e.to_string());
+        let head: Head = serde_json::from_slice(bytes).map_err(malformed)?;
+        if head.v != PROTOCOL_VERSION {
+            return Err(FrameError::Version { got: head.v });
+        }
+        if head.run != run {
+            return Err(FrameError::Foreign { got: head.run });
+        }
+        let w: Wire = serde_json::from_slice(bytes).map_err(malformed)?;
+        Ok(w.frame)
+    }
+}
+
+impl Telemetry {
+    /// Encodes as JSON.
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).unwrap_or_default()
+    }
+}

@@ -1,0 +1,194 @@
+//! One robot as its own process: the same controller as in-process runs
+//! (built from the same scenario and plan), fed by Zenoh instead of the
+//! simulator's pipeline. It answers each step of the world with its
+//! command, its messages and its status, publishes telemetry once per
+//! simulated second, and can mirror its command to a ROS 2 base.
+
+use crate::frame::{Frame, Telemetry};
+use crate::keys;
+use crate::ros::{self, TwistKind};
+use std::time::{Duration, Instant};
+use swarmform_control::{Controller, Inputs};
+use swarmform_core::PROTOCOL_VERSION;
+use swarmform_sim::Scenario;
+use zenoh::qos::CongestionControl;
+use zenoh::{Session, Wait};
+
+/// Mirror the command to a ROS 2 robot through `zenoh-bridge-ros2dds`.
+#[derive(Debug, Clone)]
+pub struct RosBridge {
+    /// The robot's namespace, e.g. `tb3_0` (empty: none).
+    pub namespace: String,
+    /// `Twist` (TurtleBot3 up to Humble) or `TwistStamped` (from Jazzy).
+    pub kind: TwistKind,
+}
+
+/// What a robot process did.
+#[derive(Debug, Clone, Default)]
+pub struct RobotSummary {
+    /// Steps answered.
+    pub steps: u64,
+    /// Frames dropped: malformed, foreign, replayed.
+    pub rejected: u64,
+    /// Odometry messages read from ROS 2 (with a bridge).
+    pub odometry: u64,
+    /// Why it stopped.
+    pub reason: String,
+}
+
+/// How long a robot waits for the world before it gives up.
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Runs robot `id` of `scenario` until the world stops it.
+pub fn run_robot(
+    scenario: &Scenario,
+    id: u32,
+    run: &str,
+    session: &Session,
+    ros_bridge: Option<RosBridge>,
+) -> Result<RobotSummary, String> {
+    let mut ctrls = swarmform_sim::setup::controllers(scenario).map_err(|e| e.to_string())?;
+    let n = ctrls.len();
+    if id as usize >= n {
+        return Err(format!(
+            "--id {id}: the scenario has {n} robots (ids 0 to {})",
+            n.saturating_sub(1)
+        ));
+    }
+    let mut ctrl: Box<dyn Controller> = ctrls.swap_remove(id as usize);
+    drop(ctrls);
+    let z = |what: &str, e: zenoh::Error| format!("zenoh: {what}: {e}");
+    let steps = session
+        .declare_subscriber(keys::sensors(run, id))
+        .with(zenoh::handlers::FifoChannel::new(1 << 12))
+        .wait()
+        .map_err(|e| z("subscribe sensors", e))?;
+    let control = session
+        .declare_subscriber(keys::control(run))
+        .wait()
+        .map_err(|e| z("subscribe control", e))?;
+    let cmd = session
+        .declare_publisher(keys::cmd(run, id))
+        .congestion_control(CongestionControl::Block)
+        .wait()
+        .map_err(|e| z("publish cmd", e))?;
+    let telemetry = session
+        .declare_publisher(keys::telemetry(run, id))
+        .wait()
+        .map_err(|e| z("publish telemetry", e))?;
+    let (cmd_vel, odom) = match &ros_bridge {
+        None => (None, None),
+        Some(b) => {
+            let p = session
+                .declare_publisher(keys::ros_topic(&b.namespace, "cmd_vel"))
+                .wait()
+                .map_err(|e| z("publish cmd_vel", e))?;
+            let s = session
+                .declare_subscriber(keys::ros_topic(&b.namespace, "odom"))
+                .wait()
+                .map_err(|e| z("subscribe odom", e))?;
+            (Some(p), Some(s))
+        }
+    };
+    let mut summary = RobotSummary::default();
+    let mut next: u64 = 0;
+    let mut started = false;
+    let mut last_frame = Instant::now();
+    let mut next_hello = Instant::now();
+    let per_second = (1.0 / scenario.dt).round().max(1.0) as u64;
+    let hello = Frame::Hello { robot: id }.encode(run);
+    loop {
+        if !started && Instant::now() >= next_hello {
+            // Until the world's first step: it may have subscribed after
+            // the first hello went out.
+            let _ = session.put(keys::hello(run, id), hello.clone()).wait();
+            next_hello = Instant::now() + Duration::from_millis(100);
+        }
+        if let Ok(Some(s)) = control.try_recv() {
+            match Frame::decode(&s.payload().to_bytes(), run) {
+                Ok(Frame::Stop { reason }) => {
+                    summary.reason = reason;
+                    return Ok(summary);
+                }
+                _ => summary.rejected += 1,
+            }
+        }
+        if let Some(o) = &odom {
+            while let Ok(Some(s)) = o.try_recv() {
+                match ros::decode_odometry(&s.payload().to_bytes()) {
+                    Ok(_) => summary.odometry += 1,
+                    Err(_) => summary.rejected += 1,
+                }
+            }
+        }
+        let sample = match steps.recv_timeout(Duration::from_millis(50)) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                if last_frame.elapsed() > IDLE_TIMEOUT {
+                    return Err(format!(
+                        "no step from the world for {} s",
+                        IDLE_TIMEOUT.as_secs()
+                    ));
+                }
+                continue;
+            }
+            Err(e) => return Err(format!("zenoh: sensors: {e}")),
+        };
+        last_frame = Instant::now();
+        let (step, now, dt, sensors, inbox, neighbours) =
+            match Frame::decode(&sample.payload().to_bytes(), run) {
+                Ok(Frame::Step {
+                    step,
+                    now,
+                    dt,
+                    sensors,
+                    inbox,
+                    neighbours,
+                }) if step == next => (step, now, dt, sensors, inbox, neighbours),
+                Ok(Frame::Stop { reason }) => {
+                    summary.reason = reason;
+                    return Ok(summary);
+                }
+                // Replayed, out of order, foreign, malformed: dropped.
+                _ => {
+                    summary.rejected += 1;
+                    continue;
+                }
+            };
+        started = true;
+        let outputs = ctrl.step(&Inputs {
+            now,
+            dt,
+            sensors,
+            inbox: &inbox,
+            neighbours: &neighbours,
+        });
+        let status = ctrl.status();
+        if let (Some(p), Some(b)) = (&cmd_vel, &ros_bridge) {
+            let _ = p.put(ros::encode_twist(b.kind, outputs.cmd, now)).wait();
+        }
+        let reply = Frame::Reply {
+            robot: id,
+            step,
+            outputs,
+            status,
+        };
+        cmd.put(reply.encode(run))
+            .wait()
+            .map_err(|e| z("answer", e))?;
+        if step.is_multiple_of(per_second) {
+            let t = Telemetry {
+                v: PROTOCOL_VERSION,
+                robot: id,
+                t: now,
+                x: status.estimate.p.x,
+                y: status.estimate.p.y,
+                theta: status.estimate.theta,
+                phase: status.phase,
+            };
+            let _ = telemetry.put(t.encode()).wait();
+        }
+        next = step + 1;
+        summary.steps += 1;
+    }
+}
