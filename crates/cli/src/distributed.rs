@@ -69,6 +69,10 @@ pub(crate) struct LaunchArgs {
     /// Run id: every key is under swarm/<run>/ (default: from the pid).
     #[arg(long)]
     run: Option<String>,
+    /// Seconds a robot process may take to answer one step before the
+    /// world takes it for crashed.
+    #[arg(long, default_value_t = 10.0)]
+    answer_timeout: f64,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -78,6 +82,9 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
     let s = load(&a.file, &a.set)?;
     let run = a.run.unwrap_or_else(|| format!("r{}", std::process::id()));
     run_id(&run)?;
+    if !(a.answer_timeout > 0.0 && a.answer_timeout.is_finite()) {
+        return Err(BadInput("--answer-timeout: give seconds > 0".into()).into());
+    }
     let exe = std::env::current_exe().context("cannot find the swarmform binary")?;
     let o = LaunchOptions {
         exe,
@@ -88,6 +95,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         run,
         robots: s.start.len(),
         no_viz: a.no_viz,
+        answer_timeout: a.answer_timeout,
     };
     let stop = stop_on_signals();
     match start(&o, stop) {

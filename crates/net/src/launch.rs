@@ -46,6 +46,8 @@ pub struct LaunchOptions {
     pub robots: usize,
     /// Tell the world to skip the viewer and plots.
     pub no_viz: bool,
+    /// Seconds a robot may take to answer a step (the world's option).
+    pub answer_timeout: f64,
 }
 
 /// Starts `cmd` so that it dies with this process.
@@ -141,6 +143,7 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
         if o.no_viz {
             world.arg("--no-viz");
         }
+        world.args(["--answer-timeout", &o.answer_timeout.to_string()]);
         with_sets(&mut world);
         children.push(("world".into(), spawn(&mut world, "the world")?));
         eprintln!("launch: starting {} robot processes", o.robots);

@@ -394,6 +394,7 @@ impl RowRobot {
     /// and what it knows of failures. Returns whether it told anything new.
     fn hear_heartbeat(&mut self, hb: &Heartbeat) -> bool {
         let me = self.cfg.id;
+        let timeout = self.fail_timeout();
         let mut news = false;
         for &f in &hb.failed {
             if f == me {
@@ -426,9 +427,17 @@ impl RowRobot {
             return news;
         }
         // Heartbeat numbers skipped since the newest one were lost (or are
-        // late, which counts the same for the detector).
+        // late, which counts the same for the detector). A silence longer
+        // than the failure timeout is an absence (out of reach, a split
+        // local radio), not loss: at the loss rate that sized the timeout
+        // it has probability below FALSE_SUSPICION_P, so leaving it out
+        // does not bias the estimate, and counting it would stretch the
+        // timeout without end.
         let skipped = p.seq.map_or(0, |s| hb.seq - s - 1);
-        self.missed += f64::from(skipped);
+        let absence = f64::from(skipped) * HEARTBEAT_PERIOD_S > timeout;
+        if !absence {
+            self.missed += f64::from(skipped);
+        }
         self.received += 1.0;
         if hb.loss.is_finite() {
             p.loss = Some(hb.loss.clamp(0.0, 1.0));
