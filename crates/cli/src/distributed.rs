@@ -33,7 +33,16 @@ impl Connect {
                 session::client(&self.connect)?
             }
         };
-        Ok(session::open(cfg)?)
+        // A router busy accepting hundreds of robots turns some away for a
+        // moment: try again for up to a minute.
+        let deadline = std::time::Instant::now() + Duration::from_secs(60);
+        loop {
+            match session::open(cfg.clone()) {
+                Ok(s) => return Ok(s),
+                Err(e) if std::time::Instant::now() >= deadline => return Err(e.into()),
+                Err(_) => std::thread::sleep(Duration::from_millis(250)),
+            }
+        }
     }
 }
 
@@ -45,6 +54,14 @@ fn run_id(run: &str) -> anyhow::Result<()> {
             "--run {run:?}: up to 64 letters, digits, '-' or '_'"
         ))
         .into())
+    }
+}
+
+fn seconds(flag: &str, v: f64) -> anyhow::Result<()> {
+    if v > 0.0 && v.is_finite() && v < 1e6 {
+        Ok(())
+    } else {
+        Err(BadInput(format!("{flag} {v}: give seconds > 0")).into())
     }
 }
 
@@ -73,6 +90,9 @@ pub(crate) struct LaunchArgs {
     /// world takes it for crashed.
     #[arg(long, default_value_t = 10.0)]
     answer_timeout: f64,
+    /// Seconds every robot process has to come up.
+    #[arg(long, default_value_t = 120.0)]
+    startup_timeout: f64,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -82,9 +102,8 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
     let s = load(&a.file, &a.set)?;
     let run = a.run.unwrap_or_else(|| format!("r{}", std::process::id()));
     run_id(&run)?;
-    if !(a.answer_timeout > 0.0 && a.answer_timeout.is_finite()) {
-        return Err(BadInput("--answer-timeout: give seconds > 0".into()).into());
-    }
+    seconds("--answer-timeout", a.answer_timeout)?;
+    seconds("--startup-timeout", a.startup_timeout)?;
     let exe = std::env::current_exe().context("cannot find the swarmform binary")?;
     let o = LaunchOptions {
         exe,
@@ -96,6 +115,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         robots: s.start.len(),
         no_viz: a.no_viz,
         answer_timeout: a.answer_timeout,
+        startup_timeout: a.startup_timeout,
     };
     let stop = stop_on_signals();
     match start(&o, stop) {
@@ -132,6 +152,9 @@ pub(crate) struct WorldArgs {
     /// crashed.
     #[arg(long, default_value_t = 10.0)]
     answer_timeout: f64,
+    /// Seconds every robot process has to say hello.
+    #[arg(long, default_value_t = 120.0)]
+    startup_timeout: f64,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -140,9 +163,8 @@ pub(crate) struct WorldArgs {
 pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
     let s = load(&a.file, &a.set)?;
-    if !(a.answer_timeout > 0.0 && a.answer_timeout.is_finite()) {
-        return Err(BadInput("--answer-timeout: give seconds > 0".into()).into());
-    }
+    seconds("--answer-timeout", a.answer_timeout)?;
+    seconds("--startup-timeout", a.startup_timeout)?;
     swarmform_sim::run::remove_stale_metrics(&a.out)
         .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
     let session = a.connect.open()?;
@@ -155,7 +177,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     };
     let opts = WorldOptions {
         answer: Duration::from_secs_f64(a.answer_timeout),
-        ..WorldOptions::default()
+        startup: Duration::from_secs_f64(a.startup_timeout),
     };
     let name = a.file.display().to_string();
     let progress = Progress {
@@ -207,6 +229,16 @@ pub(crate) struct RobotArgs {
 pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
     let s = load(&a.file, &a.set)?;
+    let n = s.start.len();
+    if a.id as usize >= n {
+        return Err(BadInput(format!(
+            "--id {}: {} has {n} robots (ids 0 to {})",
+            a.id,
+            a.file.display(),
+            n.saturating_sub(1)
+        ))
+        .into());
+    }
     let session = a.connect.open()?;
     let bridge = a.ros_namespace.map(|namespace| RosBridge {
         namespace,

@@ -326,3 +326,76 @@ fn bad_radio_keys() {
         &["radio.duplicate", "in [0, 1]"],
     );
 }
+
+/// `swarmform ARGS` on the paper's scenario: exit code and stderr.
+fn distributed(args: &[&str]) -> (Option<i32>, String) {
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml");
+    let args: Vec<&str> = args
+        .iter()
+        .map(|a| if *a == "PAPER" { paper } else { a })
+        .collect();
+    let o = Command::new(env!("CARGO_BIN_EXE_swarmform"))
+        .args(&args)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
+    for (args, says) in [
+        (
+            vec!["robot", "PAPER", "--id", "36", "--run", "r1"],
+            "--id 36",
+        ),
+        (vec!["robot", "PAPER", "--id", "0", "--run", "a/b"], "--run"),
+        (
+            vec![
+                "robot",
+                "PAPER",
+                "--id",
+                "0",
+                "--run",
+                "r1",
+                "--connect",
+                "tcp/10.1.2.3:7447",
+            ],
+            "not on loopback",
+        ),
+        (
+            vec!["router", "--listen", "tcp/0.0.0.0:7447"],
+            "not on loopback",
+        ),
+        (
+            vec![
+                "world",
+                "PAPER",
+                "--out",
+                "/tmp/x",
+                "--run",
+                "r1",
+                "--answer-timeout",
+                "0",
+            ],
+            "--answer-timeout",
+        ),
+        (
+            vec![
+                "launch",
+                "PAPER",
+                "--out",
+                "/tmp/x",
+                "--set",
+                "robot.nonsense=1",
+            ],
+            "robot.nonsense",
+        ),
+    ] {
+        let (code, err) = distributed(&args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

@@ -48,6 +48,8 @@ pub struct LaunchOptions {
     pub no_viz: bool,
     /// Seconds a robot may take to answer a step (the world's option).
     pub answer_timeout: f64,
+    /// Seconds the robots have to come up (the world's option).
+    pub startup_timeout: f64,
 }
 
 /// Starts `cmd` so that it dies with this process.
@@ -144,6 +146,7 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
             world.arg("--no-viz");
         }
         world.args(["--answer-timeout", &o.answer_timeout.to_string()]);
+        world.args(["--startup-timeout", &o.startup_timeout.to_string()]);
         with_sets(&mut world);
         children.push(("world".into(), spawn(&mut world, "the world")?));
         eprintln!("launch: starting {} robot processes", o.robots);

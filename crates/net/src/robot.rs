@@ -36,8 +36,13 @@ pub struct RobotSummary {
     pub reason: String,
 }
 
-/// How long a robot waits for the world before it gives up.
+/// How long a running robot waits for the world's next step before it
+/// gives up.
 pub const IDLE_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// How long a robot waits for the world's first step: the world waits for
+/// every robot to come up first, which takes minutes for hundreds.
+pub const FIRST_STEP_TIMEOUT: Duration = Duration::from_secs(900);
 
 /// Runs robot `id` of `scenario` until the world stops it.
 pub fn run_robot(
@@ -124,11 +129,13 @@ pub fn run_robot(
         let sample = match steps.recv_timeout(Duration::from_millis(50)) {
             Ok(Some(s)) => s,
             Ok(None) => {
-                if last_frame.elapsed() > IDLE_TIMEOUT {
-                    return Err(format!(
-                        "no step from the world for {} s",
-                        IDLE_TIMEOUT.as_secs()
-                    ));
+                let limit = if started {
+                    IDLE_TIMEOUT
+                } else {
+                    FIRST_STEP_TIMEOUT
+                };
+                if last_frame.elapsed() > limit {
+                    return Err(format!("no step from the world for {} s", limit.as_secs()));
                 }
                 continue;
             }
