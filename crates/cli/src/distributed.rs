@@ -6,6 +6,7 @@ use anyhow::Context;
 use std::path::PathBuf;
 use std::time::Duration;
 use swarmform_net::launch::{launch as start, stop_on_signals, LaunchOptions};
+use swarmform_net::remote::Timing;
 use swarmform_net::robot::{run_robot, RosBridge};
 use swarmform_net::ros::TwistKind;
 use swarmform_net::world::{run_world, Progress, WorldOptions};
@@ -93,6 +94,13 @@ pub(crate) struct LaunchArgs {
     /// Seconds every robot process has to come up.
     #[arg(long, default_value_t = 120.0)]
     startup_timeout: f64,
+    /// Real time instead of lockstep: the world steps on the wall clock
+    /// and takes the answers that have come (not reproducible).
+    #[arg(long)]
+    realtime: bool,
+    /// With --realtime: simulated seconds per wall second.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -104,6 +112,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
     run_id(&run)?;
     seconds("--answer-timeout", a.answer_timeout)?;
     seconds("--startup-timeout", a.startup_timeout)?;
+    seconds("--speed", a.speed)?;
     let exe = std::env::current_exe().context("cannot find the swarmform binary")?;
     let o = LaunchOptions {
         exe,
@@ -116,6 +125,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         no_viz: a.no_viz,
         answer_timeout: a.answer_timeout,
         startup_timeout: a.startup_timeout,
+        realtime: a.realtime.then_some(a.speed),
     };
     let stop = stop_on_signals();
     match start(&o, stop) {
@@ -155,6 +165,12 @@ pub(crate) struct WorldArgs {
     /// Seconds every robot process has to say hello.
     #[arg(long, default_value_t = 120.0)]
     startup_timeout: f64,
+    /// Real time instead of lockstep (see `launch --realtime`).
+    #[arg(long)]
+    realtime: bool,
+    /// With --realtime: simulated seconds per wall second.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -165,6 +181,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     let s = load(&a.file, &a.set)?;
     seconds("--answer-timeout", a.answer_timeout)?;
     seconds("--startup-timeout", a.startup_timeout)?;
+    seconds("--speed", a.speed)?;
     swarmform_sim::run::remove_stale_metrics(&a.out)
         .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
     let session = a.connect.open()?;
@@ -178,6 +195,11 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     let opts = WorldOptions {
         answer: Duration::from_secs_f64(a.answer_timeout),
         startup: Duration::from_secs_f64(a.startup_timeout),
+        timing: if a.realtime {
+            Timing::RealTime { speed: a.speed }
+        } else {
+            Timing::Lockstep
+        },
     };
     let name = a.file.display().to_string();
     let progress = Progress {
@@ -188,7 +210,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         run_world(s, (&name, &a.out), (&a.run, &session), opts, progress).map_err(run_error)?;
     bar.done();
     eprintln!(
-        "world: {} robot processes, {:.2} ms per step (lockstep exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
+        "world: {} robot processes, {:.2} ms per step (exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
         d.robots,
         d.step_ms_mean,
         d.exchange_ms_median,

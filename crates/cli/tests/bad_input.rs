@@ -391,7 +391,7 @@ fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
                 "--set",
                 "robot.nonsense=1",
             ],
-            "robot.nonsense",
+            "unknown field `nonsense`",
         ),
     ] {
         let (code, err) = distributed(&args);

@@ -59,8 +59,34 @@ fn processes_with(needle: &str) -> Vec<u32> {
     found
 }
 
-fn launch(out: &Path, run: &str, port: u16, extra: &[&str]) -> Child {
-    bin()
+/// A launch that is killed (and with it, by `PR_SET_PDEATHSIG`, all its
+/// children) if the test fails before it ends.
+struct Launched(Child);
+
+impl std::ops::Deref for Launched {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Launched {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.0
+    }
+}
+
+impl Drop for Launched {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+fn launch(out: &Path, run: &str, port: u16, extra: &[&str]) -> Launched {
+    let child = bin()
         .arg("launch")
         .arg(paper())
         .arg("--out")
@@ -69,11 +95,12 @@ fn launch(out: &Path, run: &str, port: u16, extra: &[&str]) -> Child {
         .args(extra)
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap()
+        .unwrap();
+    Launched(child)
 }
 
 /// Reads the launch's stderr until every robot is up; hands back the rest.
-fn await_up(child: &mut Child) -> std::thread::JoinHandle<String> {
+fn await_up(child: &mut Launched) -> std::thread::JoinHandle<String> {
     let err = child.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     let reader = std::thread::spawn(move || {
@@ -118,7 +145,15 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
     let run = run.to_string();
     std::thread::spawn(move || {
         let cfg = swarmform_net::session::client(&format!("tcp/127.0.0.1:{port}")).unwrap();
-        let s = swarmform_net::session::open(cfg).unwrap();
+        // The router may not be listening yet.
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let s = loop {
+            match swarmform_net::session::open(cfg.clone()) {
+                Ok(s) => break s,
+                Err(e) => assert!(Instant::now() < deadline, "{e}"),
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        };
         // Wait until the run is under way: telemetry from t >= 2 s.
         let tel = s
             .declare_subscriber(keys::telemetry_all(&run))
@@ -245,11 +280,9 @@ fn ctrl_c_stops_every_process() {
     let (run, port) = (format!("int{}", std::process::id()), free_port());
     let mut child = launch(&out, &run, port, &[]);
     let stderr = await_up(&mut child);
-    assert_eq!(
-        processes_with(&format!("--run {run}")).len(),
-        37,
-        "world and 36 robots"
-    );
+    let mut children = processes_with(&format!("--run {run}"));
+    children.retain(|&p| p != child.id());
+    assert_eq!(children.len(), 37, "world and 36 robots: {children:?}");
     // SAFETY: signalling a child we spawned and have not reaped.
     unsafe {
         libc::kill(child.id() as i32, libc::SIGINT);
@@ -292,5 +325,52 @@ fn kill_9_of_a_robot_process_is_handled_as_a_crash() {
         serde_json::from_str(&std::fs::read_to_string(out.join("distributed.json")).unwrap())
             .unwrap();
     assert_eq!(d["link"]["lost"][0][0], 7, "{d}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn real_time_forms_the_arrowhead_with_the_network_delay_in_the_loop() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let out = temp("realtime");
+    let (run, port) = (format!("rt{}", std::process::id()), free_port());
+    // With the EKF: the paper's complementary filter leaves 8 of 100
+    // in-process runs infeasible on its own (docs/results.md).
+    let mut child = launch(
+        &out,
+        &run,
+        port,
+        &[
+            "--realtime",
+            "--speed",
+            "4",
+            "--set",
+            "sensors.estimator=ekf",
+        ],
+    );
+    let stderr = await_up(&mut child);
+    let status = child.wait().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(status.success(), "{stderr}");
+    no_orphans(&run, port);
+    let m = metrics_less_wall(&out);
+    assert_eq!(m["outcome"], "completed", "{m}");
+    assert_eq!(m["collisions"], 0, "{m}");
+    let d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("distributed.json")).unwrap())
+            .unwrap();
+    assert_eq!(d["timing"]["real_time"]["speed"], 4.0, "{d}");
+    assert_eq!(d["link"]["lost"].as_array().unwrap().len(), 0, "{d}");
+    // Answers really came late: the network's delay is in the loop.
+    assert!(d["link"]["late_answers"].as_u64().unwrap() > 0, "{d}");
+    assert!(d["link"]["mean_lag_steps"].as_f64().unwrap() > 0.0, "{d}");
+    // Paced to the wall clock: never faster than dt / 4 = 5 ms a step (a
+    // loaded machine may make it slower; lockstep takes 4.5 ms here).
+    let steps = d["link"]["steps"].as_f64().unwrap();
+    let wall_per_step_ms = d["step_ms_mean"].as_f64().unwrap();
+    assert!(steps > 9000.0, "{d}");
+    assert!(
+        wall_per_step_ms >= 4.9,
+        "{wall_per_step_ms} ms per step, faster than dt / 4"
+    );
     let _ = std::fs::remove_dir_all(out);
 }

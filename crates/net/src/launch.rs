@@ -50,6 +50,8 @@ pub struct LaunchOptions {
     pub answer_timeout: f64,
     /// Seconds the robots have to come up (the world's option).
     pub startup_timeout: f64,
+    /// Real time at this speed instead of lockstep (the world's option).
+    pub realtime: Option<f64>,
 }
 
 /// Starts `cmd` so that it dies with this process.
@@ -147,6 +149,9 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
         }
         world.args(["--answer-timeout", &o.answer_timeout.to_string()]);
         world.args(["--startup-timeout", &o.startup_timeout.to_string()]);
+        if let Some(speed) = o.realtime {
+            world.args(["--realtime", "--speed", &speed.to_string()]);
+        }
         with_sets(&mut world);
         children.push(("world".into(), spawn(&mut world, "the world")?));
         eprintln!("launch: starting {} robot processes", o.robots);

@@ -5,22 +5,52 @@
 //! Lockstep: the world posts every robot its step (`post`), then collects
 //! the answers in id order (`step`), so the robots compute side by side and
 //! the world applies their commands in the same order as in-process.
+//!
+//! Real time: the world paces its steps to the wall clock (times a speed
+//! factor) and never waits. Each step a robot's proxy takes whatever
+//! answers have come since the last one: the newest command (or the last
+//! one again, if none came: a base keeps its last command), every message
+//! of every answer in step order, the newest status. What the network
+//! delays is delayed in the simulation too.
 
 use crate::frame::{Frame, FrameError};
 use crate::keys;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use swarmform_control::{Controller, Inputs, Outputs, Phase, Status};
+use swarmform_control::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::Sample;
 use zenoh::{Session, Wait};
 
+/// How the world and the robots keep time.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Timing {
+    /// The world waits for every answer each step: reproducible.
+    Lockstep,
+    /// The world steps every `dt / speed` of wall time and takes the
+    /// answers that have come.
+    RealTime {
+        /// Simulated seconds per wall second.
+        speed: f64,
+    },
+}
+
 /// What the link saw, for `distributed.json`.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct LinkStats {
+    /// Real time: answers taken one step or more after the step they
+    /// answer, and the mean of that lag, in steps.
+    pub late_answers: u64,
+    /// See `late_answers`.
+    pub mean_lag_steps: f64,
+    /// Real time: steps in which a robot's answer had not come yet.
+    pub missing_answers: u64,
+    /// Real time: steps the world itself ran late for its wall-clock slot.
+    pub late_steps: u64,
     /// Steps exchanged.
     pub steps: u64,
     /// Frames dropped: malformed, foreign, replayed or out of step.
@@ -40,8 +70,15 @@ pub struct Link {
     session: Session,
     run: String,
     replies: Subscriber<FifoChannelHandler<Sample>>,
-    /// Answers to the current step that came before their robot's turn.
-    pending: BTreeMap<u32, (Outputs, Status)>,
+    /// Answers not yet taken, by robot, in step order (lockstep: only the
+    /// current step's).
+    pending: BTreeMap<u32, Vec<(u64, Outputs, Status)>>,
+    /// Real time: the newest step answered, by robot.
+    answered: BTreeMap<u32, u64>,
+    timing: Timing,
+    started: Option<Instant>,
+    lag_sum: f64,
+    taken: u64,
     /// The step being exchanged.
     current: u64,
     posted_at: Option<Instant>,
@@ -53,7 +90,12 @@ pub struct Link {
 impl Link {
     /// Subscribes to every robot's answers. `timeout` is how long an answer
     /// may take before its robot is taken for dead.
-    pub fn new(session: Session, run: &str, timeout: Duration) -> Result<Link, String> {
+    pub fn new(
+        session: Session,
+        run: &str,
+        timeout: Duration,
+        timing: Timing,
+    ) -> Result<Link, String> {
         let replies = session
             .declare_subscriber(keys::cmd_all(run))
             .with(zenoh::handlers::FifoChannel::new(1 << 16))
@@ -64,6 +106,11 @@ impl Link {
             run: run.to_string(),
             replies,
             pending: BTreeMap::new(),
+            answered: BTreeMap::new(),
+            timing,
+            started: None,
+            lag_sum: 0.0,
+            taken: 0,
             current: 0,
             posted_at: None,
             timeout,
@@ -91,10 +138,29 @@ impl Link {
                 step,
                 outputs,
                 status,
-            }) if robot == id && step == self.current => {
-                if self.pending.insert(id, (outputs, status)).is_some() {
+            }) if robot == id && step == self.current && self.timing == Timing::Lockstep => {
+                let q = self.pending.entry(id).or_default();
+                if q.is_empty() {
+                    q.push((step, outputs, status));
+                } else {
                     self.reject(format!("{key}: step {step} answered twice"));
                 }
+            }
+            Ok(Frame::Reply {
+                robot,
+                step,
+                outputs,
+                status,
+            }) if robot == id
+                && step <= self.current
+                && !matches!(self.answered.get(&id), Some(&a) if step <= a)
+                && matches!(self.timing, Timing::RealTime { .. }) =>
+            {
+                self.answered.insert(id, step);
+                self.pending
+                    .entry(id)
+                    .or_default()
+                    .push((step, outputs, status));
             }
             Ok(Frame::Reply { robot, step, .. }) => self.reject(format!(
                 "{key}: answer of robot {robot} to step {step} during step {}",
@@ -112,8 +178,10 @@ impl Link {
     fn wait_for(&mut self, id: u32) -> Option<(Outputs, Status)> {
         let deadline = Instant::now() + self.timeout;
         loop {
-            if let Some(answer) = self.pending.remove(&id) {
-                return Some(answer);
+            if let Some(mut q) = self.pending.remove(&id) {
+                if let Some((_, outputs, status)) = q.pop() {
+                    return Some((outputs, status));
+                }
             }
             let left = deadline.saturating_duration_since(Instant::now());
             match self.replies.recv_timeout(left) {
@@ -123,8 +191,47 @@ impl Link {
         }
     }
 
+    /// Real time: files every answer that has come, without waiting, and
+    /// hands over robot `id`'s.
+    fn take(&mut self, id: u32) -> Vec<(u64, Outputs, Status)> {
+        while let Ok(Some(sample)) = self.replies.try_recv() {
+            self.file(&sample);
+        }
+        let q = self.pending.remove(&id).unwrap_or_default();
+        for (step, ..) in &q {
+            let lag = self.current - step;
+            if lag > 0 {
+                self.stats.late_answers += 1;
+            }
+            self.lag_sum += lag as f64;
+        }
+        if q.is_empty() {
+            self.stats.missing_answers += 1;
+        }
+        self.taken += q.len() as u64;
+        q
+    }
+
+    /// Real time: sleeps until step `step`'s wall-clock slot.
+    fn pace(&mut self, step: u64, dt: f64) {
+        let Timing::RealTime { speed } = self.timing else {
+            return;
+        };
+        let t0 = *self.started.get_or_insert_with(Instant::now);
+        let due = t0 + Duration::from_secs_f64(step as f64 * dt / speed);
+        let now = Instant::now();
+        if due > now {
+            std::thread::sleep(due - now);
+        } else if now - due > Duration::from_secs_f64(dt / speed) {
+            self.stats.late_steps += 1;
+        }
+    }
+
     /// Tells every robot process the run is over.
-    pub fn stop_all(&self, reason: &str) {
+    pub fn stop_all(&mut self, reason: &str) {
+        if self.taken > 0 {
+            self.stats.mean_lag_steps = self.lag_sum / self.taken as f64;
+        }
         let f = Frame::Stop {
             reason: reason.to_string(),
         };
@@ -145,6 +252,10 @@ pub struct RemoteRobot {
     status: Status,
     step: u64,
     lost: bool,
+    /// Real time: the command held until the next answer, and when the
+    /// last answer came.
+    cmd: Twist,
+    answered_at: Instant,
     /// The world posts to robots in id order and then steps them in id
     /// order: the first to post starts the step's clock, the last to step
     /// stops it.
@@ -175,6 +286,8 @@ impl RemoteRobot {
             status,
             step: 0,
             lost: false,
+            cmd: Twist::default(),
+            answered_at: Instant::now(),
             last,
         })
     }
@@ -199,8 +312,12 @@ impl Controller for RemoteRobot {
     fn post(&mut self, inputs: &Inputs<'_>) -> bool {
         {
             let mut link = self.link();
+            if link.posted_at.is_none() {
+                // The step's first post: wait for its wall-clock slot.
+                link.pace(self.step, inputs.dt);
+                link.posted_at = Some(Instant::now());
+            }
             link.current = self.step;
-            link.posted_at.get_or_insert_with(Instant::now);
         }
         if self.lost {
             return true;
@@ -220,23 +337,11 @@ impl Controller for RemoteRobot {
     }
 
     fn step(&mut self, _inputs: &Inputs<'_>) -> Outputs {
-        let answer = if self.lost {
-            None
+        let realtime = matches!(self.link().timing, Timing::RealTime { .. });
+        let out = if realtime {
+            self.take_answers()
         } else {
-            let id = self.id;
-            self.link().wait_for(id)
-        };
-        let out = match answer {
-            Some((outputs, status)) => {
-                self.status = status;
-                outputs
-            }
-            None => {
-                if !self.lost {
-                    self.lose();
-                }
-                Outputs::default()
-            }
+            self.await_answer()
         };
         self.step += 1;
         if self.last {
@@ -251,6 +356,58 @@ impl Controller for RemoteRobot {
 
     fn status(&self) -> Status {
         self.status
+    }
+}
+
+impl RemoteRobot {
+    /// Lockstep: this step's answer, waited for.
+    fn await_answer(&mut self) -> Outputs {
+        let answer = if self.lost {
+            None
+        } else {
+            let id = self.id;
+            self.link().wait_for(id)
+        };
+        match answer {
+            Some((outputs, status)) => {
+                self.status = status;
+                outputs
+            }
+            None => {
+                if !self.lost {
+                    self.lose();
+                }
+                Outputs::default()
+            }
+        }
+    }
+
+    /// Real time: whatever answers have come since the last step.
+    fn take_answers(&mut self) -> Outputs {
+        if self.lost {
+            return Outputs::default();
+        }
+        let id = self.id;
+        let answers = self.link().take(id);
+        let Some((_, last, status)) = answers.last().cloned() else {
+            let timeout = self.link().timeout;
+            if self.answered_at.elapsed() > timeout {
+                self.lose();
+                return Outputs::default();
+            }
+            // A base keeps its last command until a new one comes.
+            return Outputs {
+                cmd: self.cmd,
+                outbox: Vec::new(),
+            };
+        };
+        self.answered_at = Instant::now();
+        self.status = status;
+        self.cmd = last.cmd;
+        Outputs {
+            cmd: last.cmd,
+            outbox: answers.into_iter().flat_map(|(_, o, _)| o.outbox).collect(),
+        }
     }
 }
 

@@ -2,7 +2,7 @@
 //! the radio medium, with every robot's controller in its own process.
 
 use crate::keys;
-use crate::remote::{Link, LinkStats, RemoteRobot};
+use crate::remote::{Link, LinkStats, RemoteRobot, Timing};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
@@ -20,6 +20,8 @@ pub struct WorldOptions {
     /// How long a robot may take to answer one step before it is taken
     /// for crashed.
     pub answer: Duration,
+    /// Lockstep or real time.
+    pub timing: Timing,
 }
 
 impl Default for WorldOptions {
@@ -27,6 +29,7 @@ impl Default for WorldOptions {
         WorldOptions {
             startup: Duration::from_secs(120),
             answer: Duration::from_secs(10),
+            timing: Timing::Lockstep,
         }
     }
 }
@@ -36,6 +39,8 @@ impl Default for WorldOptions {
 pub struct Distributed {
     /// Robot processes.
     pub robots: usize,
+    /// Lockstep or real time.
+    pub timing: Timing,
     /// Seconds until every robot had said hello.
     pub startup_s: f64,
     /// Median and 95th percentile of the wall time of one lockstep
@@ -114,7 +119,8 @@ pub fn run_world(
     progress: Progress<'_>,
 ) -> Result<(Metrics, Distributed), RunError> {
     let Progress { up, sim } = progress;
-    let link = Link::new(session.clone(), run, opts.answer).map_err(RunError::Remote)?;
+    let link =
+        Link::new(session.clone(), run, opts.answer, opts.timing).map_err(RunError::Remote)?;
     let link = Arc::new(Mutex::new(link));
     let t0 = Instant::now();
     let mut robots = 0;
@@ -134,13 +140,14 @@ pub fn run_world(
             .collect()
     };
     let result = run_to_dir_with(scenario, file, out, sim, Some(&mut swap));
-    let guard = link.lock().unwrap_or_else(|p| p.into_inner());
+    let mut guard = link.lock().unwrap_or_else(|p| p.into_inner());
     guard.stop_all("run over");
     let m = result?;
     let mut ex = guard.stats.exchange_s.clone();
     ex.sort_by(f64::total_cmp);
     let d = Distributed {
         robots,
+        timing: opts.timing,
         startup_s,
         exchange_ms_median: 1e3 * percentile(&ex, 0.5),
         exchange_ms_p95: 1e3 * percentile(&ex, 0.95),
