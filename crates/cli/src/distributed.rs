@@ -84,7 +84,7 @@ pub(crate) struct LaunchArgs {
     /// Router port on 127.0.0.1 (default: a free one).
     #[arg(long)]
     port: Option<u16>,
-    /// Run id: every key is under swarm/<run>/ (default: from the pid).
+    /// Run id: every key is under swarm/RUN/ (default: from the pid).
     #[arg(long)]
     run: Option<String>,
     /// Seconds a robot process may take to answer one step before the
@@ -238,7 +238,7 @@ pub(crate) struct RobotArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Also publish the command to a ROS 2 base under this namespace
-    /// (<namespace>/cmd_vel), and read <namespace>/odom, as
+    /// (NAMESPACE/cmd_vel), and read NAMESPACE/odom, as
     /// zenoh-bridge-ros2dds maps them.
     #[arg(long, value_name = "NAMESPACE")]
     ros_namespace: Option<String>,

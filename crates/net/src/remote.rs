@@ -13,7 +13,7 @@
 //! of every answer in step order, the newest status. What the network
 //! delays is delayed in the simulation too.
 
-use crate::frame::{Frame, FrameError};
+use crate::frame::Frame;
 use crate::keys;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -167,10 +167,8 @@ impl Link {
                 self.current
             )),
             Ok(other) => self.reject(format!("{key}: unexpected {other:?}")),
-            Err(e @ (FrameError::Malformed(_) | FrameError::Version { .. })) => {
-                self.reject(format!("{key}: {e}"))
-            }
-            Err(e @ FrameError::Foreign { .. }) => self.reject(format!("{key}: {e}")),
+            // Malformed, another version, another run.
+            Err(e) => self.reject(format!("{key}: {e}")),
         }
     }
 
