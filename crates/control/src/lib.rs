@@ -152,9 +152,7 @@ pub trait Controller: Send {
     /// another process) and returns at once; the following `step` with the
     /// same inputs then collects its outputs. The world posts to every
     /// controller before stepping any, so remote robots compute in
-    /// parallel. Returns whether it posted; an in-process controller (the
-    /// default) does nothing here and all its work in `step`.
-    fn post(&mut self, _inputs: &Inputs<'_>) -> bool {
-        false
-    }
+    /// parallel. An in-process controller (the default) does nothing here
+    /// and all its work in `step`.
+    fn post(&mut self, _inputs: &Inputs<'_>) {}
 }

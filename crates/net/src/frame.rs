@@ -72,12 +72,24 @@ pub struct Telemetry {
     pub phase: Phase,
 }
 
-#[derive(Serialize, Deserialize)]
+/// The envelope on the wire, as read. `v` and `run` were checked from the
+/// head already; they are here so that the strict decoder accepts them.
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Wire {
+    #[allow(dead_code)]
     v: u32,
+    #[allow(dead_code)]
     run: String,
     frame: Frame,
+}
+
+/// The same envelope, as written (borrowing the frame).
+#[derive(Serialize)]
+struct WireRef<'a> {
+    v: u32,
+    run: &'a str,
+    frame: &'a Frame,
 }
 
 /// Why bytes on a swarm key were dropped.
@@ -103,10 +115,10 @@ pub enum FrameError {
 impl Frame {
     /// Encodes for run `run`.
     pub fn encode(&self, run: &str) -> Vec<u8> {
-        let w = Wire {
+        let w = WireRef {
             v: PROTOCOL_VERSION,
-            run: run.to_string(),
-            frame: self.clone(),
+            run,
+            frame: self,
         };
         // Plain data with string keys only: serialising cannot fail.
         serde_json::to_vec(&w).unwrap_or_default()

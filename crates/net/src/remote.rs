@@ -307,7 +307,7 @@ impl RemoteRobot {
 }
 
 impl Controller for RemoteRobot {
-    fn post(&mut self, inputs: &Inputs<'_>) -> bool {
+    fn post(&mut self, inputs: &Inputs<'_>) {
         {
             let mut link = self.link();
             if link.posted_at.is_none() {
@@ -318,7 +318,7 @@ impl Controller for RemoteRobot {
             link.current = self.step;
         }
         if self.lost {
-            return true;
+            return;
         }
         let frame = Frame::Step {
             step: self.step,
@@ -331,7 +331,6 @@ impl Controller for RemoteRobot {
         if self.publisher.put(frame.encode(&self.run)).wait().is_err() {
             self.lose();
         }
-        true
     }
 
     fn step(&mut self, _inputs: &Inputs<'_>) -> Outputs {

@@ -518,8 +518,9 @@ impl RowRobot {
     }
 
     /// The failure detector: declares failed a robot nobody has had news of
-    /// for the failure timeout ([`RowRobot::fail_timeout`]) whose silence cannot be a partition. With a global
-    /// channel that is any robot, as long as this one still hears someone.
+    /// for the failure timeout ([`RowRobot::fail_timeout`]) whose silence
+    /// cannot be a partition. With a global channel that is any robot, as
+    /// long as this one still hears someone.
     /// With only the local channel it is a robot last known to be parked or
     /// blocked within radio range of this robot or of a robot heard in the
     /// last [`LOCAL_EVIDENCE_S`]: that robot would relay it if it were
@@ -743,12 +744,13 @@ impl RowRobot {
         if self.state == State::Evicted {
             return true;
         }
+        let timeout = self.fail_timeout();
         self.settled()
             && self.peers.iter().enumerate().all(|(j, p)| {
                 j == self.cfg.id as usize
                     || p.failed
                     || p.settled
-                    || self.now - p.last_heard > self.fail_timeout()
+                    || self.now - p.last_heard > timeout
             })
     }
 
