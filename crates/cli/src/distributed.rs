@@ -58,6 +58,33 @@ fn run_id(run: &str) -> anyhow::Result<()> {
     }
 }
 
+/// How the world keeps time with its robots (`launch` passes them on).
+#[derive(clap::Args)]
+pub(crate) struct WorldFlags {
+    /// Seconds a robot process may take to answer one step before the
+    /// world takes it for crashed.
+    #[arg(long, default_value_t = 10.0)]
+    answer_timeout: f64,
+    /// Seconds every robot process has to come up.
+    #[arg(long, default_value_t = 120.0)]
+    startup_timeout: f64,
+    /// Real time instead of lockstep: the world steps on the wall clock
+    /// and takes the answers that have come (not reproducible).
+    #[arg(long)]
+    realtime: bool,
+    /// With --realtime: simulated seconds per wall second.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+}
+
+impl WorldFlags {
+    fn check(&self) -> anyhow::Result<()> {
+        seconds("--answer-timeout", self.answer_timeout)?;
+        seconds("--startup-timeout", self.startup_timeout)?;
+        seconds("--speed", self.speed)
+    }
+}
+
 fn seconds(flag: &str, v: f64) -> anyhow::Result<()> {
     if v > 0.0 && v.is_finite() && v < 1e6 {
         Ok(())
@@ -87,20 +114,8 @@ pub(crate) struct LaunchArgs {
     /// Run id: every key is under swarm/RUN/ (default: from the pid).
     #[arg(long)]
     run: Option<String>,
-    /// Seconds a robot process may take to answer one step before the
-    /// world takes it for crashed.
-    #[arg(long, default_value_t = 10.0)]
-    answer_timeout: f64,
-    /// Seconds every robot process has to come up.
-    #[arg(long, default_value_t = 120.0)]
-    startup_timeout: f64,
-    /// Real time instead of lockstep: the world steps on the wall clock
-    /// and takes the answers that have come (not reproducible).
-    #[arg(long)]
-    realtime: bool,
-    /// With --realtime: simulated seconds per wall second.
-    #[arg(long, default_value_t = 1.0)]
-    speed: f64,
+    #[command(flatten)]
+    world: WorldFlags,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -110,9 +125,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
     let s = load(&a.file, &a.set)?;
     let run = a.run.unwrap_or_else(|| format!("r{}", std::process::id()));
     run_id(&run)?;
-    seconds("--answer-timeout", a.answer_timeout)?;
-    seconds("--startup-timeout", a.startup_timeout)?;
-    seconds("--speed", a.speed)?;
+    a.world.check()?;
     let exe = std::env::current_exe().context("cannot find the swarmform binary")?;
     let o = LaunchOptions {
         exe,
@@ -123,9 +136,9 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         run,
         robots: s.start.len(),
         no_viz: a.no_viz,
-        answer_timeout: a.answer_timeout,
-        startup_timeout: a.startup_timeout,
-        realtime: a.realtime.then_some(a.speed),
+        answer_timeout: a.world.answer_timeout,
+        startup_timeout: a.world.startup_timeout,
+        realtime: a.world.realtime.then_some(a.world.speed),
     };
     let stop = stop_on_signals();
     match start(&o, stop) {
@@ -158,19 +171,8 @@ pub(crate) struct WorldArgs {
     /// Override any scenario key.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Seconds a robot may take to answer one step before it is taken for
-    /// crashed.
-    #[arg(long, default_value_t = 10.0)]
-    answer_timeout: f64,
-    /// Seconds every robot process has to say hello.
-    #[arg(long, default_value_t = 120.0)]
-    startup_timeout: f64,
-    /// Real time instead of lockstep (see `launch --realtime`).
-    #[arg(long)]
-    realtime: bool,
-    /// With --realtime: simulated seconds per wall second.
-    #[arg(long, default_value_t = 1.0)]
-    speed: f64,
+    #[command(flatten)]
+    world: WorldFlags,
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
@@ -179,9 +181,7 @@ pub(crate) struct WorldArgs {
 pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
     let s = load(&a.file, &a.set)?;
-    seconds("--answer-timeout", a.answer_timeout)?;
-    seconds("--startup-timeout", a.startup_timeout)?;
-    seconds("--speed", a.speed)?;
+    a.world.check()?;
     swarmform_sim::run::remove_stale_metrics(&a.out)
         .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
     let session = a.connect.open()?;
@@ -193,10 +193,12 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         }
     };
     let opts = WorldOptions {
-        answer: Duration::from_secs_f64(a.answer_timeout),
-        startup: Duration::from_secs_f64(a.startup_timeout),
-        timing: if a.realtime {
-            Timing::RealTime { speed: a.speed }
+        answer: Duration::from_secs_f64(a.world.answer_timeout),
+        startup: Duration::from_secs_f64(a.world.startup_timeout),
+        timing: if a.world.realtime {
+            Timing::RealTime {
+                speed: a.world.speed,
+            }
         } else {
             Timing::Lockstep
         },
