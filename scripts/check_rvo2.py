@@ -1,22 +1,22 @@
 #!/usr/bin/env python3
-"""Checks our holonomic ORCA (RVO2 mode) against RVO2 itself, through the
-`pyrvo` bindings of the RVO2 C++ library, from identical states:
+"""Checks our holonomic ORCA in its RVO2 mode against RVO2 itself, through
+the `pyrvo` bindings of the RVO2 C++ library. RVO2 computes in 32-bit
+floats; our RVO2 mode performs the same operations in the same order in
+f32 and finds neighbours with RVO2's k-d tree, so it is required to agree
+everywhere, to TOL m/s (it is bit-identical in practice):
 
-1. RANDOM random crowd configurations (positions, velocities, preferred
-   velocities), one step each;
-2. whole runs of RVO2's circle example (N agents): at every step, RVO2's
-   own state is handed to ours, and the new velocities are compared.
+1. RANDOM random crowds (positions, velocities, preferred velocities), one
+   step each, half of them with overlapping agents;
+2. every state of a run of RVO2's circle example (N agents), each handed to
+   a fresh RVO2 simulator and to ours;
+3. the whole circle run: our `bench orca-circle --mode rvo2 --holonomic
+   --trace` against RVO2's positions after every step.
 
-Inputs are rounded to float32 first so both see the same numbers (RVO2
-computes in 32-bit floats). Required: every agent velocity of every circle
-step whose state has no overlapping pair agrees to TOL m/s, and at most
-0.1 % of the random states differ by more than TOL where the 2D program was
-feasible; everything else (overlapping states, infeasible programs, where
-float32 round-off decides branches) is reported, not required. Also times RVO2's
-circle step (`--time`). Usage:
-  python3 scripts/check_rvo2.py BIN [--random 3000] [--circle 100] [--steps 400] [--time 1000,10000]
+Inputs are rounded to float32 first so both see the same numbers. Also
+times RVO2's circle step (`--time`). Usage:
+  python3 scripts/check_rvo2.py BIN [--random 3000] [--circle 100] [--steps 1400] [--time 1000,10000]
 """
-import argparse, json, math, random, statistics, struct, subprocess, sys, time
+import argparse, json, math, os, random, statistics, struct, subprocess, sys, tempfile, time
 
 import pyrvo
 
@@ -42,27 +42,22 @@ def ours(binary, lines):
     p = subprocess.run([binary, "orca-velocities"], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True)
     return [json.loads(l) for l in p.stdout.splitlines()]
 
-def compare(ours_v, rvo_v, relaxed):
-    """Worst difference over agents whose 2D program was feasible
-    (relaxed=False) or infeasible (relaxed=True)."""
-    worst = 0.0
-    for a, b in zip(ours_v, rvo_v):
-        if bool(a[2]) == relaxed:
-            worst = max(worst, abs(a[0] - b[0]), abs(a[1] - b[1]))
-    return worst
-
-def count_relaxed(got):
-    return sum(int(a[2]) for g in got for a in g), sum(len(g) for g in got)
+def worst_diff(ours_v, rvo_v):
+    return max((max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(ours_v, rvo_v)), default=0.0)
 
 def report(name, got, expected):
-    if not got:
-        return
-    feas = [compare(g, e, False) for g, e in zip(got, expected)]
-    inf = [compare(g, e, True) for g, e in zip(got, expected)]
-    r, total = count_relaxed(got)
-    print(f"{name}: {total} agent-velocities; feasible 2D program: worst difference {max(feas):.3e} m/s, "
-          f"{sum(d > TOL for d in feas)} states over {TOL}; infeasible (3D program, {r} agents): worst {max(inf):.3e} m/s, "
-          f"{sum(d > TOL for d in inf)} states over {TOL} (reported, not required: see docs/results.md)")
+    """Prints the agreement of one batch; returns the states over TOL."""
+    worst = [worst_diff(g, e) for g, e in zip(got, expected)]
+    same = sum(all(a[0] == b[0] and a[1] == b[1] for a, b in zip(g, e)) for g, e in zip(got, expected))
+    relaxed = sum(int(a[2]) for g in got for a in g)
+    total = sum(len(g) for g in got)
+    bad = sum(d > TOL for d in worst)
+    print(f"{name}: {len(got)} states, {total} agent-velocities ({relaxed} from the 3D program): "
+          f"worst difference {max(worst, default=0):.3e} m/s, {bad} states over {TOL}, {same} states bit-identical")
+    return bad
+
+def overlapping(agents):
+    return any(math.hypot(p[0] - q[0], p[1] - q[1]) < 2 * R for i, p in enumerate(agents) for q in agents[i + 1:])
 
 def circle_sim(n):
     """RVO2's circle example: n agents on a circle, goals at the antipodes."""
@@ -76,79 +71,100 @@ def circle_sim(n):
     return sim, goals
 
 def pref(p, g):
+    """Toward the goal at full speed, slowing so as not to overshoot (the
+    same operations as the bench's, in double precision)."""
     dx, dy = g[0] - p[0], g[1] - p[1]
-    d = math.hypot(dx, dy)
+    d = math.sqrt(dx * dx + dy * dy)
     if d < 1e-12:
         return (0.0, 0.0)
     s = min(VMAX, d / DT) / d
     return (dx * s, dy * s)
+
+def random_agents(rng, packed):
+    n = rng.randint(2, 24)
+    # Spaced: room for about twice the agents' disks, no overlap. Packed:
+    # anywhere in a small square, overlaps allowed.
+    side = rng.uniform(0.2, 1.0) * math.sqrt(n) * 0.3 if packed else max(rng.uniform(0.8, 3.0), 0.45 * math.sqrt(n))
+    agents = []
+    while len(agents) < n:
+        x, y = f32(rng.uniform(0, side)), f32(rng.uniform(0, side))
+        if not packed and any(math.hypot(x - b[0], y - b[1]) < 2 * R for b in agents):
+            continue
+        ang, sp = rng.uniform(0, 2 * math.pi), rng.uniform(0, VMAX)
+        pang, psp = rng.uniform(0, 2 * math.pi), rng.uniform(0, 1.5 * VMAX)
+        agents.append([x, y, f32(sp * math.cos(ang)), f32(sp * math.sin(ang)),
+                       f32(psp * math.cos(pang)), f32(psp * math.sin(pang))])
+    return agents
+
+def rvo2_step(agents):
+    sim = make_sim(agents)
+    sim.do_step()
+    return [sim.get_agent_velocity(i).to_tuple() for i in range(len(agents))]
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("binary")
     ap.add_argument("--random", type=int, default=3000)
     ap.add_argument("--circle", type=int, default=100)
-    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--steps", type=int, default=1400)
     ap.add_argument("--time", default="")
     a = ap.parse_args()
     rng = random.Random(1)
     failures = 0
 
-    # 1. Random configurations of agents that do not overlap (the states a
-    # simulation produces; with overlapping agents RVO2's infeasible 3D
-    # programs turn on float32 round-off, see docs/results.md).
-    lines, expected = [], []
-    for _ in range(a.random):
-        n = rng.randint(2, 24)
-        # Dense but placeable: room for about twice the agents' disks.
-        side = max(rng.uniform(0.8, 3.0), 0.45 * math.sqrt(n))
-        agents = []
-        while len(agents) < n:
-            x, y = f32(rng.uniform(0, side)), f32(rng.uniform(0, side))
-            if any(math.hypot(x - b[0], y - b[1]) < 2 * R for b in agents):
-                continue
-            ang, sp = rng.uniform(0, 2 * math.pi), rng.uniform(0, VMAX)
-            pang, psp = rng.uniform(0, 2 * math.pi), rng.uniform(0, 1.5 * VMAX)
-            agents.append([x, y, f32(sp * math.cos(ang)), f32(sp * math.sin(ang)),
-                           f32(psp * math.cos(pang)), f32(psp * math.sin(pang))])
-        sim = make_sim(agents)
-        sim.do_step()
-        expected.append([sim.get_agent_velocity(i).to_tuple() for i in range(n)])
-        lines.append(state_line(agents))
-    got = ours(a.binary, lines)
-    report("random configurations", got, expected)
-    # Required: at most 0.1 % of the feasible states over TOL (float32
-    # round-off flips near-degenerate branches, see docs/results.md).
-    bad = sum(compare(g, e, False) > TOL for g, e in zip(got, expected))
-    failures += bad if bad > 0.001 * max(1, a.random) else 0
+    # 1. Random crowds, half of them overlapping.
+    for packed in (False, True):
+        states = [random_agents(rng, packed) for _ in range(a.random // 2)]
+        expected = [rvo2_step(st) for st in states]
+        got = ours(a.binary, [state_line(st) for st in states])
+        kind = "overlapping" if packed else "non-overlapping"
+        failures += report(f"random crowds, {kind} allowed" if packed else f"random crowds, {kind}", got, expected)
 
-    # 2. The circle, step by step from RVO2's own state. Required: every
-    # step whose state has no overlapping pair agrees to TOL.
+    # 2. Every state of RVO2's own circle run, handed to a fresh RVO2 and
+    # to ours. Also counts the states in which RVO2's running simulator
+    # answered otherwise than a fresh one (its k-d tree keeps the order of
+    # earlier steps, and equally distant neighbours follow that order).
     n = a.circle
     sim, goals = circle_sim(n)
-    lines, expected = [], []
+    states, running, trace = [], [], []
     for _ in range(a.steps):
         agents = []
         for i in range(n):
             p = sim.get_agent_position(i).to_tuple()
             v = sim.get_agent_velocity(i).to_tuple()
             pv = tuple(f32(c) for c in pref(p, goals[i]))
-            sim.set_agent_pref_velocity(i, tuple(pv))
+            sim.set_agent_pref_velocity(i, pv)
             agents.append([p[0], p[1], v[0], v[1], pv[0], pv[1]])
-        lines.append(state_line(agents))
+        states.append(agents)
         sim.do_step()
-        expected.append([sim.get_agent_velocity(i).to_tuple() for i in range(n)])
-    got = ours(a.binary, lines)
-    report(f"circle of {n}, {a.steps} steps", got, expected)
-    # Steps whose state has no overlapping pair (RVO2 lets agents overlap
-    # in this example; then its 3D programs decide on float32 round-off).
-    states = [json.loads(l)["agents"] for l in lines]
-    clean = [not any(math.hypot(p[0] - q[0], p[1] - q[1]) < 2 * R for i, p in enumerate(st) for q in st[i + 1:]) for st in states]
-    ok = [compare(g, e, False) for g, e, c in zip(got, expected, clean) if c]
-    print(f"  of which {len(ok)} steps without overlap: worst difference (feasible agents) {max(ok, default=0):.3e} m/s, {sum(d > TOL for d in ok)} over {TOL}")
-    failures += sum(d > TOL for d in ok)
+        running.append([sim.get_agent_velocity(i).to_tuple() for i in range(n)])
+        trace.append([sim.get_agent_position(i).to_tuple() for i in range(n)])
+    expected = [rvo2_step(st) for st in states]
+    got = ours(a.binary, [state_line(st) for st in states])
+    over = sum(overlapping(st) for st in states)
+    failures += report(f"circle of {n}, {a.steps} states ({over} with overlapping agents)", got, expected)
+    history = sum(worst_diff(r, e) > 0 for r, e in zip(running, expected))
+    print(f"  RVO2's running simulator differed from a fresh one in {history} of {a.steps} states (k-d tree order)")
 
-    # 3. Timing of RVO2's step on the circle.
+    # 3. The whole circle run, ours against RVO2's, position by position.
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "trace.jsonl")
+        subprocess.run([a.binary, "bench", "orca-circle", "--agents", str(n), "--mode", "rvo2", "--holonomic",
+                        "--steps", str(a.steps), "--json", "--trace", path], check=True, capture_output=True)
+        with open(path) as f:
+            ours_trace = [json.loads(l) for l in f]
+    worst, first = 0.0, None
+    for k, (g, e) in enumerate(zip(ours_trace, trace)):
+        d = worst_diff(g, e)
+        worst = max(worst, d)
+        if d > 0 and first is None:
+            first = k + 1
+    short = len(ours_trace) != len(trace)
+    print(f"whole circle run of {n}, {a.steps} steps: worst position difference {worst:.3e} m, "
+          f"first differing step {first if first else 'none'}{', LENGTHS DIFFER' if short else ''}")
+    failures += int(worst > TOL or short)
+
+    # 4. Timing of RVO2's step on the circle.
     for n in [int(x) for x in a.time.split(",") if x]:
         sim, goals = circle_sim(n)
         times = []

@@ -16,7 +16,8 @@ pub enum Which {
 /// Neighbour rule of `orca-circle`.
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum OrcaMode {
-    /// RVO2's: the 10 nearest within the neighbour distance.
+    /// RVO2's, bit for bit: the 10 nearest within the neighbour
+    /// distance, in single precision.
     Rvo2,
     /// Ours: also everyone who could touch within two steps.
     Safe,
@@ -49,6 +50,10 @@ pub struct BenchArgs {
     /// orca-circle: point agents (RVO2's model) instead of differential-drive robots.
     #[arg(long)]
     pub holonomic: bool,
+    /// orca-circle: write every agent's position after every step to this
+    /// file, one JSON array of `[x, y]` per step.
+    #[arg(long)]
+    pub trace: Option<std::path::PathBuf>,
 }
 
 /// Runs the benchmark.

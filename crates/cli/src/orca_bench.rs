@@ -3,6 +3,8 @@
 //! robots (footprints, acceleration limits, NH-ORCA tracking).
 
 use crate::bench::{BenchArgs, OrcaMode};
+use anyhow::Context;
+use std::io::Write;
 use std::time::Instant;
 use swarmform_control::avoid::diff_drive::track;
 use swarmform_control::avoid::orca::{Mode, OrcaParams};
@@ -82,6 +84,13 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
     let (mut cells, mut pairs) = (Vec::new(), Vec::new());
     let mut touching: Vec<(u32, u32)> = Vec::new();
     let mut rng = swarmform_sim::rng::stream(1, 0, swarmform_sim::rng::Purpose::Slip);
+    let mut trace = match &a.trace {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("cannot write {}", path.display()))?,
+        )),
+        None => None,
+    };
     for step in 0..limit {
         for (i, g) in goals.iter().enumerate() {
             let p = preferred(crowd.pos[i], *g, burger.v_max, DT);
@@ -98,9 +107,9 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             crowd.step(pool.as_ref());
         } else {
             let out = crowd.new_velocities(pool.as_ref());
-            for (i, (v_h, relaxed, _, _)) in out.into_iter().enumerate() {
-                rep.lp3 += relaxed as u64;
-                let cmd = track(v_h, bodies[i].pose.theta, 0.2, burger.v_max, burger.w_max);
+            for (i, nv) in out.into_iter().enumerate() {
+                rep.lp3 += nv.relaxed as u64;
+                let cmd = track(nv.v, bodies[i].pose.theta, 0.2, burger.v_max, burger.w_max);
                 bodies[i].actuate(cmd, &burger, DT, Slip { k1: 0.0, k2: 0.0 }, &mut rng);
                 crowd.pos[i] = bodies[i].pose.p;
                 crowd.vel[i] = Vec2::from_angle(bodies[i].pose.theta) * bodies[i].v;
@@ -108,6 +117,11 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         }
         rep.step_s.push(t0.elapsed().as_secs_f64());
         rep.steps = step + 1;
+        if let Some(t) = trace.as_mut() {
+            let xy: Vec<[f64; 2]> = crowd.pos.iter().map(|p| [p.x, p.y]).collect();
+            serde_json::to_writer(&mut *t, &xy)?;
+            t.write_all(b"\n")?;
+        }
         // Closest pair and overlaps, over all pairs within reach.
         near_pairs(&crowd.pos, 0.5, &mut cells, &mut pairs);
         let mut now_touching = Vec::new();
@@ -138,6 +152,9 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
                 break;
             }
         }
+    }
+    if let Some(mut t) = trace {
+        t.flush()?;
     }
     if a.holonomic {
         rep.lp3 = crowd.lp3_agent_steps;
@@ -239,7 +256,7 @@ pub fn velocities_from_stdin() -> anyhow::Result<()> {
         let v: Vec<[f64; 3]> = c
             .new_velocities(None)
             .into_iter()
-            .map(|(v, relaxed, ..)| [v.x, v.y, relaxed as u8 as f64])
+            .map(|nv| [nv.v.x, nv.v.y, nv.relaxed as u8 as f64])
             .collect();
         serde_json::to_writer(&mut out, &v)?;
         out.write_all(b"\n")?;

@@ -2,13 +2,17 @@
 //! check our ORCA against RVO2 and to benchmark it (`swarmform bench
 //! orca-circle --holonomic`).
 //!
-//! Each step: a uniform grid finds every agent's neighbours (sorted by
-//! distance, then id), every new velocity is computed from the old state
-//! (in parallel when given a pool; the result does not depend on it), then
-//! every agent moves `v dt`.
+//! Each step: every agent's neighbours are found, every new velocity is
+//! computed from the old state (in parallel when given a pool; the result
+//! does not depend on it), then every agent moves `v dt`. Our safe mode
+//! works in `f64` with a uniform grid (neighbours sorted by distance, then
+//! id); [`Mode::Rvo2`] works in `f32` with RVO2's k-d tree
+//! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
+use crate::rvo2_tree::Tree;
 use rayon::prelude::*;
-use swarmform_control::avoid::orca::{new_velocity, Mode, OrcaParams};
+use swarmform_control::avoid::orca::{new_velocity, orca_velocity, Disk, Line, Mode, OrcaParams};
+use swarmform_control::avoid::real::V2;
 use swarmform_control::avoid::Agent;
 use swarmform_core::Vec2;
 
@@ -17,7 +21,8 @@ use swarmform_core::Vec2;
 pub struct NeighbourParams {
     /// Only agents closer than this count, m.
     pub neighbor_dist: f64,
-    /// At most this many nearest (in [`Mode::Rvo2`]).
+    /// At most this many nearest (safe mode keeps more when they are
+    /// close enough to touch within two steps).
     pub max_neighbors: usize,
     /// Which rule.
     pub mode: Mode,
@@ -45,6 +50,9 @@ pub struct Crowd {
     /// Closest centre distance among neighbour pairs in the last step, m.
     pub last_min_dist: f64,
     grid: Grid,
+    tree: Tree,
+    /// Positions in `f32`, for [`Mode::Rvo2`].
+    pos32: Vec<V2<f32>>,
 }
 
 /// A dense uniform grid over the crowd's bounding box, rebuilt each step by
@@ -128,13 +136,35 @@ impl Grid {
 struct Scratch {
     found: Vec<(f64, u32)>,
     agents: Vec<Agent>,
-    lines: Vec<swarmform_control::avoid::orca::Line>,
+    lines: Vec<Line>,
+    found32: Vec<(f32, u32)>,
+    disks32: Vec<Disk<f32>>,
+    lines32: Vec<Line<f32>>,
+}
+
+/// What one agent's velocity computation gives.
+#[derive(Debug, Clone, Copy)]
+pub struct NewVelocity {
+    /// The new velocity, m/s.
+    pub v: Vec2,
+    /// Whether the 3D program relaxed the constraints.
+    pub relaxed: bool,
+    /// Neighbours considered.
+    pub neighbours: usize,
+    /// Distance to the nearest of them, m.
+    pub nearest: f64,
 }
 
 impl Crowd {
-    /// A crowd at rest at `pos`.
+    /// A crowd at rest at `pos` (in [`Mode::Rvo2`], rounded to `f32`, as
+    /// RVO2 stores them).
     pub fn new(pos: Vec<Vec2>, radius: f64, orca: OrcaParams, nb: NeighbourParams) -> Crowd {
         let n = pos.len();
+        let pos = if nb.mode == Mode::Rvo2 {
+            pos.iter().map(|&p| V2::<f32>::of(p).to_vec2()).collect()
+        } else {
+            pos
+        };
         Crowd {
             vel: vec![Vec2::ZERO; n],
             pref: vec![Vec2::ZERO; n],
@@ -146,85 +176,118 @@ impl Crowd {
             constraints: 0,
             last_min_dist: f64::INFINITY,
             grid: Grid::default(),
+            tree: Tree::default(),
+            pos32: Vec::new(),
         }
     }
 
-    /// Neighbours of agent `i`, in the order ORCA considers them (the grid
-    /// must be built for the current positions).
-    pub fn neighbours(&self, i: usize) -> Vec<(f64, u32)> {
-        let mut found = Vec::new();
-        self.neighbours_into(i, &mut found);
-        found
-    }
-
+    /// Our neighbours of agent `i` (the grid must be built for the current
+    /// positions): every agent within the neighbour distance, nearest
+    /// first (ties by id), cut to `max_neighbors` but keeping everyone who
+    /// could touch within two steps.
     fn neighbours_into(&self, i: usize, found: &mut Vec<(f64, u32)>) {
         found.clear();
         let p = self.pos[i];
-        let rvo2 = self.nb.mode == Mode::Rvo2;
-        let nd_sq = if rvo2 {
-            ((self.nb.neighbor_dist as f32) * (self.nb.neighbor_dist as f32)) as f64
-        } else {
-            self.nb.neighbor_dist * self.nb.neighbor_dist
-        };
+        let nd_sq = self.nb.neighbor_dist * self.nb.neighbor_dist;
         self.grid.around(p, |j| {
             if j as usize == i {
                 return;
             }
-            let q = self.pos[j as usize];
-            let d = if rvo2 {
-                // RVO2 ranks neighbours by a float32 distance: near ties
-                // must break the way it breaks them.
-                let (dx, dy) = (p.x as f32 - q.x as f32, p.y as f32 - q.y as f32);
-                (dx * dx + dy * dy) as f64
-            } else {
-                (q - p).norm_sq()
-            };
+            let d = (self.pos[j as usize] - p).norm_sq();
             if d < nd_sq {
                 found.push((d, j));
             }
         });
         found.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let keep = match self.nb.mode {
-            Mode::Rvo2 => self.nb.max_neighbors,
-            Mode::Safe => {
-                // Everyone who could touch within two steps stays in.
-                let reach = 2.0 * self.radius + 4.0 * self.orca.max_speed * self.orca.dt;
-                let close = found.partition_point(|&(d, _)| d < reach * reach);
-                self.nb.max_neighbors.max(close)
-            }
-        };
-        found.truncate(keep);
+        let reach = 2.0 * self.radius + 4.0 * self.orca.max_speed * self.orca.dt;
+        let close = found.partition_point(|&(d, _)| d < reach * reach);
+        found.truncate(self.nb.max_neighbors.max(close));
     }
 
-    /// The new velocity of every agent, from the current state: (velocity,
-    /// relaxed, neighbours used, nearest neighbour distance).
-    pub fn new_velocities(
-        &mut self,
-        pool: Option<&rayon::ThreadPool>,
-    ) -> Vec<(Vec2, bool, usize, f64)> {
-        let mut grid = std::mem::take(&mut self.grid);
-        grid.build(&self.pos, self.nb.neighbor_dist);
-        self.grid = grid;
+    /// Agent `i`'s new velocity in our safe mode (`f64`, grid neighbours).
+    fn safe_velocity(&self, s: &mut Scratch, i: usize) -> NewVelocity {
+        self.neighbours_into(i, &mut s.found);
+        s.agents.clear();
+        s.agents.extend(s.found.iter().map(|&(_, j)| Agent {
+            p: self.pos[j as usize],
+            v: self.vel[j as usize],
+            r: self.radius,
+        }));
+        let me = Agent {
+            p: self.pos[i],
+            v: self.vel[i],
+            r: self.radius,
+        };
+        let (v, relaxed) = new_velocity(&me, self.pref[i], &s.agents, &self.orca, &mut s.lines);
+        NewVelocity {
+            v,
+            relaxed,
+            neighbours: s.agents.len(),
+            nearest: s.found.first().map_or(f64::INFINITY, |n| n.0.sqrt()),
+        }
+    }
+
+    /// Agent `i`'s new velocity as RVO2 computes it (`f32`, RVO2's tree;
+    /// [`Crowd::pos32`] and the tree must be built).
+    fn rvo2_velocity(&self, s: &mut Scratch, i: usize) -> NewVelocity {
+        let nd = self.nb.neighbor_dist as f32;
+        self.tree.neighbours(
+            &self.pos32,
+            i,
+            nd * nd,
+            self.nb.max_neighbors,
+            &mut s.found32,
+        );
+        let r = self.radius as f32;
+        let disk = |j: usize| Disk {
+            p: self.pos32[j],
+            v: V2::<f32>::of(self.vel[j]),
+            r,
+        };
+        s.disks32.clear();
+        s.disks32
+            .extend(s.found32.iter().map(|&(_, j)| disk(j as usize)));
+        let (v, relaxed) = orca_velocity(
+            &disk(i),
+            V2::<f32>::of(self.pref[i]),
+            &s.disks32,
+            &self.orca,
+            &mut s.lines32,
+        );
+        NewVelocity {
+            v: v.to_vec2(),
+            relaxed,
+            neighbours: s.disks32.len(),
+            nearest: s
+                .found32
+                .first()
+                .map_or(f64::INFINITY, |n| self.pos[n.1 as usize].dist(self.pos[i])),
+        }
+    }
+
+    /// The new velocity of every agent, from the current state (in
+    /// parallel when given a pool; the result does not depend on it).
+    pub fn new_velocities(&mut self, pool: Option<&rayon::ThreadPool>) -> Vec<NewVelocity> {
+        let rvo2 = self.nb.mode == Mode::Rvo2;
+        if rvo2 {
+            self.pos32.clear();
+            self.pos32
+                .extend(self.pos.iter().map(|&p| V2::<f32>::of(p)));
+            let mut tree = std::mem::take(&mut self.tree);
+            tree.build(&self.pos32);
+            self.tree = tree;
+        } else {
+            let mut grid = std::mem::take(&mut self.grid);
+            grid.build(&self.pos, self.nb.neighbor_dist);
+            self.grid = grid;
+        }
         let this = &*self;
         let one = |s: &mut Scratch, i: usize| {
-            this.neighbours_into(i, &mut s.found);
-            s.agents.clear();
-            s.agents.extend(s.found.iter().map(|&(_, j)| Agent {
-                p: this.pos[j as usize],
-                v: this.vel[j as usize],
-                r: this.radius,
-            }));
-            let me = Agent {
-                p: this.pos[i],
-                v: this.vel[i],
-                r: this.radius,
-            };
-            let (v, relaxed) = new_velocity(&me, this.pref[i], &s.agents, &this.orca, &mut s.lines);
-            let nearest = s
-                .found
-                .first()
-                .map_or(f64::INFINITY, |n| this.pos[n.1 as usize].dist(this.pos[i]));
-            (v, relaxed, s.agents.len(), nearest)
+            if rvo2 {
+                this.rvo2_velocity(s, i)
+            } else {
+                this.safe_velocity(s, i)
+            }
         };
         match pool {
             Some(pool) => pool.install(|| {
@@ -240,19 +303,27 @@ impl Crowd {
         }
     }
 
-    /// One step: new velocities from the old state, then motion.
+    /// One step: new velocities from the old state, then motion (in
+    /// [`Mode::Rvo2`], RVO2's single-precision `p += v dt`).
     pub fn step(&mut self, pool: Option<&rayon::ThreadPool>) {
         let out = self.new_velocities(pool);
         self.last_min_dist = f64::INFINITY;
-        for (i, (v, relaxed, n, nearest)) in out.into_iter().enumerate() {
-            self.vel[i] = v;
-            self.lp3_agent_steps += relaxed as u64;
-            self.constraints += n as u64;
-            self.last_min_dist = self.last_min_dist.min(nearest);
+        for (i, nv) in out.into_iter().enumerate() {
+            self.vel[i] = nv.v;
+            self.lp3_agent_steps += nv.relaxed as u64;
+            self.constraints += nv.neighbours as u64;
+            self.last_min_dist = self.last_min_dist.min(nv.nearest);
         }
         let dt = self.orca.dt;
-        for (p, v) in self.pos.iter_mut().zip(&self.vel) {
-            *p += *v * dt;
+        if self.nb.mode == Mode::Rvo2 {
+            let dt32 = dt as f32;
+            for (p, v) in self.pos.iter_mut().zip(&self.vel) {
+                *p = (V2::<f32>::of(*p) + V2::<f32>::of(*v) * dt32).to_vec2();
+            }
+        } else {
+            for (p, v) in self.pos.iter_mut().zip(&self.vel) {
+                *p += *v * dt;
+            }
         }
     }
 }

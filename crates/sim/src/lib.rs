@@ -22,6 +22,7 @@ pub mod recorder;
 pub mod rng;
 pub mod rows_setup;
 pub mod run;
+pub mod rvo2_tree;
 pub mod scenario;
 pub mod setup;
 pub mod stage;

@@ -8,6 +8,7 @@
 
 pub mod diff_drive;
 pub mod orca;
+pub mod real;
 pub mod vo;
 
 use swarmform_core::Vec2;

@@ -6,9 +6,13 @@
 //!
 //! Written from the paper; the structure of the linear programs follows it
 //! (section 5). Where the paper leaves a constant open we use the values
-//! RVO2 uses, so that [`Mode::Rvo2`] reproduces RVO2's velocities (checked
-//! by `scripts/check_rvo2.py` against the `pyrvo` bindings).
+//! RVO2 uses. Everything is generic over the number type ([`Real`]): we
+//! plan in `f64`, and in `f32` the same code performs RVO2's operations in
+//! RVO2's order, which is how [`Mode::Rvo2`] reproduces RVO2's velocities
+//! bit for bit (checked by `scripts/check_rvo2.py` against the `pyrvo`
+//! bindings).
 
+use super::real::{Real, V2};
 use super::Agent;
 use swarmform_core::Vec2;
 
@@ -16,16 +20,49 @@ use swarmform_core::Vec2;
 /// exactly in contact leave each other no room to slide past.
 pub const SAFETY_MARGIN: f64 = 0.005;
 
-/// Two directions are parallel below this |det|.
+/// Two directions are parallel below this |det| (RVO2's `RVO_EPSILON`).
 const PARALLEL: f64 = 1e-5;
 
 /// A directed line; the permitted half-plane is to its left.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Line {
+pub struct Line<S = f64> {
     /// A point on the line, m/s.
-    pub point: Vec2,
+    pub point: V2<S>,
     /// Unit direction.
-    pub dir: Vec2,
+    pub dir: V2<S>,
+}
+
+/// A disk agent in the number type ORCA computes in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disk<S> {
+    /// Position, m.
+    pub p: V2<S>,
+    /// Velocity, m/s.
+    pub v: V2<S>,
+    /// Radius, m.
+    pub r: S,
+}
+
+/// Anything ORCA can read as a [`Disk`].
+pub trait AsDisk<S> {
+    /// This agent as a disk.
+    fn disk(&self) -> Disk<S>;
+}
+
+impl AsDisk<f64> for Agent {
+    fn disk(&self) -> Disk<f64> {
+        Disk {
+            p: self.p.into(),
+            v: self.v.into(),
+            r: self.r,
+        }
+    }
+}
+
+impl<S: Copy> AsDisk<S> for Disk<S> {
+    fn disk(&self) -> Disk<S> {
+        *self
+    }
 }
 
 /// ORCA parameters.
@@ -43,19 +80,21 @@ pub struct OrcaParams {
     pub min_time_horizon: Option<f64>,
 }
 
-/// Which neighbours count.
+/// Which neighbours count, and how the velocities are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
-    /// As RVO2: the `max_neighbors` nearest within the neighbour distance.
+    /// As RVO2, bit for bit: the `max_neighbors` nearest within the
+    /// neighbour distance, in RVO2's k-d tree order, computed in `f32`.
     Rvo2,
-    /// Ours: as RVO2, plus every neighbour close enough to touch within
-    /// two steps at full speed, however many there are. See
+    /// Ours, in `f64`: as RVO2, plus every neighbour close enough to touch
+    /// within two steps at full speed, however many there are. See
     /// `docs/results.md` ("Why RVO2's circle overlaps").
     Safe,
 }
 
-/// The ORCA half-plane that `a` must keep to with respect to `b`.
-pub fn orca_line(a: &Agent, b: &Agent, p: &OrcaParams) -> Line {
+/// The ORCA half-plane that `a` must keep to with respect to `b`, for the
+/// inverse time horizon `inv_tau` and inverse step `inv_dt`.
+pub fn orca_line<S: Real>(a: &Disk<S>, b: &Disk<S>, inv_tau: S, inv_dt: S) -> Line<S> {
     let rel_p = b.p - a.p;
     let rel_v = a.v - b.v;
     let dist_sq = rel_p.norm_sq();
@@ -63,86 +102,97 @@ pub fn orca_line(a: &Agent, b: &Agent, p: &OrcaParams) -> Line {
     let rr_sq = rr * rr;
     let (dir, u);
     if dist_sq > rr_sq {
-        let inv_tau = 1.0 / p.time_horizon;
         // Velocity relative to the centre of the truncated cone's cap.
         let w = rel_v - rel_p * inv_tau;
         let w_len_sq = w.norm_sq();
         let dot1 = w.dot(rel_p);
-        if dot1 < 0.0 && dot1 * dot1 > rr_sq * w_len_sq {
+        if dot1 < S::ZERO && dot1 * dot1 > rr_sq * w_len_sq {
             // Closest point is on the cap (cut-off circle).
             let w_len = w_len_sq.sqrt();
-            let unit_w = w * (1.0 / w_len);
-            dir = Vec2::new(unit_w.y, -unit_w.x);
+            let unit_w = w.over(w_len);
+            dir = V2::new(unit_w.y, -unit_w.x);
             u = unit_w * (rr * inv_tau - w_len);
         } else {
             // Closest point is on one of the cone's legs.
             let leg = (dist_sq - rr_sq).sqrt();
-            dir = if rel_p.cross(w) > 0.0 {
-                Vec2::new(rel_p.x * leg - rel_p.y * rr, rel_p.x * rr + rel_p.y * leg)
-                    * (1.0 / dist_sq)
+            dir = if rel_p.cross(w) > S::ZERO {
+                V2::new(rel_p.x * leg - rel_p.y * rr, rel_p.x * rr + rel_p.y * leg).over(dist_sq)
             } else {
-                -(Vec2::new(rel_p.x * leg + rel_p.y * rr, -rel_p.x * rr + rel_p.y * leg)
-                    * (1.0 / dist_sq))
+                -V2::new(rel_p.x * leg + rel_p.y * rr, -rel_p.x * rr + rel_p.y * leg).over(dist_sq)
             };
             u = dir * rel_v.dot(dir) - rel_v;
         }
     } else {
         // Already overlapping: get apart within one step.
-        let inv_dt = 1.0 / p.dt;
         let w = rel_v - rel_p * inv_dt;
         let w_len = w.norm();
-        let unit_w = if w_len > 0.0 {
-            w * (1.0 / w_len)
+        // RVO2 divides by zero here (NaN); we pick a direction.
+        let unit_w = if w_len > S::ZERO {
+            w.over(w_len)
         } else {
-            Vec2::new(1.0, 0.0)
+            V2::new(S::ONE, S::ZERO)
         };
-        dir = Vec2::new(unit_w.y, -unit_w.x);
+        dir = V2::new(unit_w.y, -unit_w.x);
         u = unit_w * (rr * inv_dt - w_len);
     }
     Line {
-        point: a.v + u * 0.5,
+        point: a.v + u * S::HALF,
         dir,
     }
 }
 
 /// One-dimensional LP on line `k` subject to lines `0..k` and the disk of
 /// `radius`. `Some(v)` is the optimum, `None` if infeasible.
-fn lp1(lines: &[Line], k: usize, radius: f64, opt: Vec2, dir_opt: bool) -> Option<Vec2> {
+fn lp1<S: Real>(
+    lines: &[Line<S>],
+    k: usize,
+    radius: S,
+    opt: V2<S>,
+    dir_opt: bool,
+) -> Option<V2<S>> {
     let l = lines[k];
     let dot = l.point.dot(l.dir);
     let disc = dot * dot + radius * radius - l.point.norm_sq();
-    if disc < 0.0 {
+    if disc < S::ZERO {
         return None;
     }
     let sq = disc.sqrt();
     let (mut t_left, mut t_right) = (-dot - sq, -dot + sq);
+    let parallel = S::of(PARALLEL);
     for m in &lines[..k] {
         let denom = l.dir.cross(m.dir);
         let numer = m.dir.cross(l.point - m.point);
-        if denom.abs() <= PARALLEL {
-            if numer < 0.0 {
+        if denom.abs() <= parallel {
+            if numer < S::ZERO {
                 return None;
             }
             continue;
         }
         let t = numer / denom;
-        if denom >= 0.0 {
-            t_right = t_right.min(t);
+        if denom >= S::ZERO {
+            t_right = t_right.lesser(t);
         } else {
-            t_left = t_left.max(t);
+            t_left = t_left.greater(t);
         }
         if t_left > t_right {
             return None;
         }
     }
     let t = if dir_opt {
-        if opt.dot(l.dir) > 0.0 {
+        if opt.dot(l.dir) > S::ZERO {
             t_right
         } else {
             t_left
         }
     } else {
-        l.dir.dot(opt - l.point).clamp(t_left, t_right)
+        let t = l.dir.dot(opt - l.point);
+        if t < t_left {
+            t_left
+        } else if t > t_right {
+            t_right
+        } else {
+            t
+        }
     };
     Some(l.point + l.dir * t)
 }
@@ -151,16 +201,16 @@ fn lp1(lines: &[Line], k: usize, radius: f64, opt: Vec2, dir_opt: bool) -> Optio
 /// farthest along the unit direction `opt`) inside every line's half-plane
 /// and the disk. Returns the result and the index of the first line that
 /// could not be satisfied (`lines.len()` if none).
-pub fn lp2(lines: &[Line], radius: f64, opt: Vec2, dir_opt: bool) -> (Vec2, usize) {
+pub fn lp2<S: Real>(lines: &[Line<S>], radius: S, opt: V2<S>, dir_opt: bool) -> (V2<S>, usize) {
     let mut result = if dir_opt {
         opt * radius
     } else if opt.norm_sq() > radius * radius {
-        opt.normalized() * radius
+        opt.unit() * radius
     } else {
         opt
     };
     for i in 0..lines.len() {
-        if lines[i].dir.cross(lines[i].point - result) > 0.0 {
+        if lines[i].dir.cross(lines[i].point - result) > S::ZERO {
             match lp1(lines, i, radius, opt, dir_opt) {
                 Some(r) => result = r,
                 None => return (result, i),
@@ -173,9 +223,16 @@ pub fn lp2(lines: &[Line], radius: f64, opt: Vec2, dir_opt: bool) -> (Vec2, usiz
 /// Three-dimensional LP, run when [`lp2`] fails at line `begin`: minimises
 /// the largest distance by which any line from `hard` on is violated; the
 /// first `hard` lines are never relaxed.
-pub fn lp3(lines: &[Line], hard: usize, begin: usize, radius: f64, mut result: Vec2) -> Vec2 {
-    let mut distance = 0.0;
-    let mut proj: Vec<Line> = Vec::with_capacity(lines.len());
+pub fn lp3<S: Real>(
+    lines: &[Line<S>],
+    hard: usize,
+    begin: usize,
+    radius: S,
+    mut result: V2<S>,
+) -> V2<S> {
+    let parallel = S::of(PARALLEL);
+    let mut distance = S::ZERO;
+    let mut proj: Vec<Line<S>> = Vec::with_capacity(lines.len());
     for i in begin.max(hard)..lines.len() {
         let li = lines[i];
         if li.dir.cross(li.point - result) > distance {
@@ -183,21 +240,21 @@ pub fn lp3(lines: &[Line], hard: usize, begin: usize, radius: f64, mut result: V
             proj.extend_from_slice(&lines[..hard]);
             for lj in &lines[hard..i] {
                 let det = li.dir.cross(lj.dir);
-                let point = if det.abs() <= PARALLEL {
-                    if li.dir.dot(lj.dir) > 0.0 {
+                let point = if det.abs() <= parallel {
+                    if li.dir.dot(lj.dir) > S::ZERO {
                         continue;
                     }
-                    (li.point + lj.point) * 0.5
+                    (li.point + lj.point) * S::HALF
                 } else {
                     li.point + li.dir * (lj.dir.cross(li.point - lj.point) / det)
                 };
                 proj.push(Line {
                     point,
-                    dir: (lj.dir - li.dir).normalized(),
+                    dir: (lj.dir - li.dir).unit(),
                 });
             }
             let before = result;
-            let (r, fail) = lp2(&proj, radius, Vec2::new(-li.dir.y, li.dir.x), true);
+            let (r, fail) = lp2(&proj, radius, V2::new(-li.dir.y, li.dir.x), true);
             result = if fail < proj.len() { before } else { r };
             distance = li.dir.cross(li.point - result);
         }
@@ -210,25 +267,26 @@ pub fn lp3(lines: &[Line], hard: usize, begin: usize, radius: f64, mut result: V
 /// their distance cannot fall below the sum of radii within the next step,
 /// even along the way; `v = 0` always satisfies it (for `d >= 2r`), so a
 /// set of them is never infeasible.
-pub fn safety_line(a: &Agent, b: &Agent, dt: f64, max_speed: f64) -> Line {
+pub fn safety_line<S: Real>(a: &Disk<S>, b: &Disk<S>, dt: S, max_speed: S) -> Line<S> {
     let rel = b.p - a.p;
     let d = rel.norm();
-    let n = if d > 0.0 {
-        rel * (1.0 / d)
+    let n = if d > S::ZERO {
+        rel.over(d)
     } else {
-        Vec2::new(1.0, 0.0)
+        V2::new(S::ONE, S::ZERO)
     };
-    let c = ((d - a.r - b.r - SAFETY_MARGIN) / (2.0 * dt)).max(-0.5 * max_speed);
+    let c = ((d - a.r - b.r - S::of(SAFETY_MARGIN)) / (S::of(2.0) * dt))
+        .greater(-(S::HALF * max_speed));
     Line {
         point: n * c,
-        dir: Vec2::new(-n.y, n.x),
+        dir: V2::new(-n.y, n.x),
     }
 }
 
 /// ORCA's new velocity for `me` with preferred velocity `pref`, given its
-/// neighbours in the order they should be considered (nearest first).
-/// `lines` is scratch space. Returns the velocity and whether the 3D
-/// program had to relax the constraints.
+/// neighbours in the order they should be considered (nearest first), in
+/// the number type `S`. `lines` is scratch space. Returns the velocity and
+/// whether the 3D program had to relax the constraints.
 ///
 /// With `min_time_horizon` (our safe mode), every neighbour also adds a hard
 /// [`safety_line`], and an infeasible program is retried with half the
@@ -236,14 +294,17 @@ pub fn safety_line(a: &Agent, b: &Agent, dt: f64, max_speed: f64) -> Line {
 /// feasible or the horizon reaches the minimum; the 3D program then relaxes
 /// only the ORCA lines. RVO2's 3D compromise relaxes everything, which is
 /// what lets its agents overlap.
-pub fn new_velocity(
-    me: &Agent,
-    pref: Vec2,
-    neighbours: &[Agent],
+pub fn orca_velocity<S: Real, N: AsDisk<S>>(
+    me: &Disk<S>,
+    pref: V2<S>,
+    neighbours: &[N],
     p: &OrcaParams,
-    lines: &mut Vec<Line>,
-) -> (Vec2, bool) {
-    let mut q = *p;
+    lines: &mut Vec<Line<S>>,
+) -> (V2<S>, bool) {
+    let mut tau = S::of(p.time_horizon);
+    let dt = S::of(p.dt);
+    let max_speed = S::of(p.max_speed);
+    let inv_dt = S::ONE / dt;
     // Safety lines are hard (never relaxed) in our mode.
     let hard = if p.min_time_horizon.is_some() {
         neighbours.len()
@@ -251,31 +312,47 @@ pub fn new_velocity(
         0
     };
     loop {
+        let inv_tau = S::ONE / tau;
         lines.clear();
         if hard > 0 {
             lines.extend(
                 neighbours
                     .iter()
-                    .map(|b| safety_line(me, b, q.dt, q.max_speed)),
+                    .map(|b| safety_line(me, &b.disk(), dt, max_speed)),
             );
         }
-        lines.extend(neighbours.iter().map(|b| orca_line(me, b, &q)));
-        let (v, fail) = lp2(lines, q.max_speed, pref, false);
+        lines.extend(
+            neighbours
+                .iter()
+                .map(|b| orca_line(me, &b.disk(), inv_tau, inv_dt)),
+        );
+        let (v, fail) = lp2(lines, max_speed, pref, false);
         if fail == lines.len() {
             return (v, false);
         }
         if fail < hard {
             // Boxed in by touching neighbours: only standing still keeps
             // every safety line (it satisfies all of them for d >= 2r).
-            return (Vec2::ZERO, true);
+            return (V2::zero(), true);
         }
-        match q.min_time_horizon {
-            Some(m) if q.time_horizon * 0.5 >= m => q.time_horizon *= 0.5,
-            _ => return (lp3(lines, hard, fail, q.max_speed, v), true),
+        match p.min_time_horizon {
+            Some(m) if (tau * S::HALF).to_f64() >= m => tau = tau * S::HALF,
+            _ => return (lp3(lines, hard, fail, max_speed, v), true),
         }
     }
 }
 
+/// [`orca_velocity`] in `f64`, on [`Agent`]s.
+pub fn new_velocity(
+    me: &Agent,
+    pref: Vec2,
+    neighbours: &[Agent],
+    p: &OrcaParams,
+    lines: &mut Vec<Line>,
+) -> (Vec2, bool) {
+    let (v, relaxed) = orca_velocity(&me.disk(), pref.into(), neighbours, p, lines);
+    (v.into(), relaxed)
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,7 +441,7 @@ mod tests {
         assert!(v.norm() <= 0.22 + 1e-12);
         if !relaxed {
             for l in &lines {
-                assert!(l.dir.cross(l.point - v) <= 1e-9);
+                assert!(l.dir.cross(l.point - v.into()) <= 1e-9);
             }
         }
     }
