@@ -81,7 +81,7 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         lp3: 0,
         steps: 0,
     };
-    let (mut cells, mut pairs) = (Vec::new(), Vec::new());
+    let (mut cells, mut pairs) = (swarmform_sim::spatial::CellHash::default(), Vec::new());
     let mut touching: Vec<(u32, u32)> = Vec::new();
     let mut rng = swarmform_sim::rng::stream(1, 0, swarmform_sim::rng::Purpose::Slip);
     let mut trace = match &a.trace {

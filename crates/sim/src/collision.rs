@@ -1,6 +1,7 @@
 //! Exact contact between oriented rectangular footprints, with a uniform
 //! grid as the broad phase.
 
+use crate::spatial::CellHash;
 use swarmform_core::{Footprint, Pose, Vec2};
 
 /// Whether two footprints (rectangles centred on the poses, length along
@@ -22,40 +23,18 @@ pub fn footprints_touch(a: Pose, b: Pose, f: Footprint) -> bool {
 }
 
 /// Pairs of robots whose centres are within `reach` of each other, found
-/// through a uniform grid of cell `reach`. Pairs are `(i, j)` with `i < j`,
+/// through a spatial hash of cell `reach`. Pairs are `(i, j)` with `i < j`,
 /// sorted. `cells` is scratch space.
-pub fn near_pairs(
-    positions: &[Vec2],
-    reach: f64,
-    cells: &mut Vec<((i64, i64), u32)>,
-    out: &mut Vec<(u32, u32)>,
-) {
+pub fn near_pairs(positions: &[Vec2], reach: f64, cells: &mut CellHash, out: &mut Vec<(u32, u32)>) {
     out.clear();
-    cells.clear();
-    let key = |p: Vec2| ((p.x / reach).floor() as i64, (p.y / reach).floor() as i64);
-    cells.extend(
-        positions
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| (key(p), i as u32)),
-    );
-    cells.sort_unstable();
+    cells.build(positions, reach);
     let reach_sq = reach * reach;
     for (i, &p) in positions.iter().enumerate() {
-        let (cx, cy) = key(p);
-        for gx in cx - 1..=cx + 1 {
-            for gy in cy - 1..=cy + 1 {
-                let lo = cells.partition_point(|&(k, _)| k < (gx, gy));
-                for &(k, j) in &cells[lo..] {
-                    if k != (gx, gy) {
-                        break;
-                    }
-                    if (j as usize) > i && (positions[j as usize] - p).norm_sq() <= reach_sq {
-                        out.push((i as u32, j));
-                    }
-                }
+        cells.around(p, |j| {
+            if (j as usize) > i && (positions[j as usize] - p).norm_sq() <= reach_sq {
+                out.push((i as u32, j));
             }
-        }
+        });
     }
     out.sort_unstable();
 }
@@ -101,7 +80,7 @@ mod tests {
         let pts: Vec<Vec2> = (0..60)
             .map(|i| Vec2::new((i * 37 % 23) as f64 * 0.11, (i * 13 % 17) as f64 * 0.13))
             .collect();
-        let (mut cells, mut out) = (Vec::new(), Vec::new());
+        let (mut cells, mut out) = (CellHash::default(), Vec::new());
         near_pairs(&pts, 0.3, &mut cells, &mut out);
         let mut brute = Vec::new();
         for i in 0..pts.len() {

@@ -5,11 +5,12 @@
 //! Each step: every agent's neighbours are found, every new velocity is
 //! computed from the old state (in parallel when given a pool; the result
 //! does not depend on it), then every agent moves `v dt`. Our safe mode
-//! works in `f64` with a uniform grid (neighbours sorted by distance, then
+//! works in `f64` with a spatial hash (neighbours sorted by distance, then
 //! id); [`Mode::Rvo2`] works in `f32` with RVO2's k-d tree
 //! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
 use crate::rvo2_tree::Tree;
+use crate::spatial::CellHash;
 use rayon::prelude::*;
 use swarmform_control::avoid::orca::{new_velocity, orca_velocity, Disk, Line, Mode, OrcaParams};
 use swarmform_control::avoid::real::V2;
@@ -49,86 +50,10 @@ pub struct Crowd {
     pub constraints: u64,
     /// Closest centre distance among neighbour pairs in the last step, m.
     pub last_min_dist: f64,
-    grid: Grid,
+    grid: CellHash,
     tree: Tree,
     /// Positions in `f32`, for [`Mode::Rvo2`].
     pos32: Vec<V2<f32>>,
-}
-
-/// A dense uniform grid over the crowd's bounding box, rebuilt each step by
-/// counting sort (O(n), no hashing, reused buffers).
-#[derive(Debug, Clone, Default)]
-struct Grid {
-    x0: f64,
-    y0: f64,
-    cell: f64,
-    w: i64,
-    h: i64,
-    start: Vec<u32>,
-    order: Vec<u32>,
-}
-
-impl Grid {
-    fn build(&mut self, pos: &[Vec2], reach: f64) {
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for p in pos {
-            x0 = x0.min(p.x);
-            x1 = x1.max(p.x);
-            y0 = y0.min(p.y);
-            y1 = y1.max(p.y);
-        }
-        // Cells at least `reach` wide, and no more than about 4 per agent.
-        let extent = (x1 - x0).max(y1 - y0).max(reach);
-        let max_side = ((4 * pos.len().max(1)) as f64).sqrt().ceil().max(1.0);
-        self.cell = reach.max(extent / max_side);
-        self.x0 = x0;
-        self.y0 = y0;
-        self.w = ((x1 - x0) / self.cell).floor() as i64 + 1;
-        self.h = ((y1 - y0) / self.cell).floor() as i64 + 1;
-        let cells = (self.w * self.h) as usize;
-        self.start.clear();
-        self.start.resize(cells + 1, 0);
-        for p in pos {
-            let c = self.index(*p);
-            self.start[c + 1] += 1;
-        }
-        for c in 0..cells {
-            self.start[c + 1] += self.start[c];
-        }
-        self.order.clear();
-        self.order.resize(pos.len(), 0);
-        let mut fill = self.start.clone();
-        for (i, p) in pos.iter().enumerate() {
-            let c = self.index(*p);
-            self.order[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
-    }
-
-    fn coords(&self, p: Vec2) -> (i64, i64) {
-        (
-            (((p.x - self.x0) / self.cell).floor() as i64).clamp(0, self.w - 1),
-            (((p.y - self.y0) / self.cell).floor() as i64).clamp(0, self.h - 1),
-        )
-    }
-
-    fn index(&self, p: Vec2) -> usize {
-        let (cx, cy) = self.coords(p);
-        (cy * self.w + cx) as usize
-    }
-
-    /// Calls `f` with every agent in the 3 x 3 cells around `p`.
-    fn around(&self, p: Vec2, mut f: impl FnMut(u32)) {
-        let (cx, cy) = self.coords(p);
-        for gy in (cy - 1).max(0)..=(cy + 1).min(self.h - 1) {
-            for gx in (cx - 1).max(0)..=(cx + 1).min(self.w - 1) {
-                let c = (gy * self.w + gx) as usize;
-                for &j in &self.order[self.start[c] as usize..self.start[c + 1] as usize] {
-                    f(j);
-                }
-            }
-        }
-    }
 }
 
 /// Per-thread scratch buffers of one velocity computation.
@@ -175,13 +100,13 @@ impl Crowd {
             lp3_agent_steps: 0,
             constraints: 0,
             last_min_dist: f64::INFINITY,
-            grid: Grid::default(),
+            grid: CellHash::default(),
             tree: Tree::default(),
             pos32: Vec::new(),
         }
     }
 
-    /// Our neighbours of agent `i` (the grid must be built for the current
+    /// Our neighbours of agent `i` (the hash must be built for the current
     /// positions): every agent within the neighbour distance, nearest
     /// first (ties by id), cut to `max_neighbors` but keeping everyone who
     /// could touch within two steps.
@@ -204,7 +129,7 @@ impl Crowd {
         found.truncate(self.nb.max_neighbors.max(close));
     }
 
-    /// Agent `i`'s new velocity in our safe mode (`f64`, grid neighbours).
+    /// Agent `i`'s new velocity in our safe mode (`f64`, hashed neighbours).
     fn safe_velocity(&self, s: &mut Scratch, i: usize) -> NewVelocity {
         self.neighbours_into(i, &mut s.found);
         s.agents.clear();
@@ -290,12 +215,18 @@ impl Crowd {
             }
         };
         match pool {
-            Some(pool) => pool.install(|| {
-                (0..this.pos.len())
-                    .into_par_iter()
-                    .map_init(Scratch::default, one)
-                    .collect()
-            }),
+            Some(pool) => {
+                // A few large jobs per thread: each step is short, and
+                // every job hand-off costs.
+                let jobs = 4 * pool.current_num_threads();
+                pool.install(|| {
+                    (0..this.pos.len())
+                        .into_par_iter()
+                        .with_min_len(this.pos.len().div_ceil(jobs).max(1))
+                        .map_init(Scratch::default, one)
+                        .collect()
+                })
+            }
             None => {
                 let mut s = Scratch::default();
                 (0..this.pos.len()).map(|i| one(&mut s, i)).collect()

@@ -25,6 +25,7 @@ pub mod run;
 pub mod rvo2_tree;
 pub mod scenario;
 pub mod setup;
+pub mod spatial;
 pub mod stage;
 pub mod world;
 

@@ -1,0 +1,151 @@
+//! A spatial hash: the plane cut into square cells, the points sorted into
+//! buckets by counting sort, about two buckets per point. Building is O(n)
+//! with no allocation once warm, however spread out the points are (a dense
+//! grid over a ring of 10,000 robots would need 700,000 cells), and a query
+//! visits the 3 x 3 cells around a point.
+//!
+//! The buckets form [`COLUMNS`]-wide rows: a cell's column is its x index
+//! modulo [`COLUMNS`], its row a hash of its y index. Three cells side by
+//! side are then three adjacent buckets, one contiguous run of points, so
+//! a query reads three runs, as it would in a dense grid.
+//!
+//! Two cells may share a bucket, so a query also meets points of other
+//! cells; callers filter by distance, as they must anyway. Results never
+//! depend on the hash: each bucket lists its points in index order, and a
+//! query visits every bucket once.
+
+use swarmform_core::Vec2;
+
+/// Points bucketed by cell.
+#[derive(Debug, Clone, Default)]
+pub struct CellHash {
+    cell: f64,
+    /// Rows minus one (a power of two minus one).
+    row_mask: u64,
+    /// `start[b]..start[b + 1]` indexes `order` for bucket `b`.
+    start: Vec<u32>,
+    order: Vec<u32>,
+    bucket_of: Vec<u32>,
+}
+
+impl CellHash {
+    /// Rebuilds over `pos` with cells of side `cell` (> 0).
+    pub fn build(&mut self, pos: &[Vec2], cell: f64) {
+        self.cell = cell;
+        let rows = (2 * pos.len()).div_ceil(COLUMNS).next_power_of_two();
+        let buckets = rows * COLUMNS;
+        self.row_mask = rows as u64 - 1;
+        self.bucket_of.clear();
+        let c = self.cell;
+        let this = &*self;
+        let b: Vec<u32> = pos.iter().map(|&p| this.bucket(cell_of(p, c))).collect();
+        self.bucket_of = b;
+        self.start.clear();
+        self.start.resize(buckets + 1, 0);
+        for &b in &self.bucket_of {
+            self.start[b as usize + 1] += 1;
+        }
+        for b in 0..buckets {
+            self.start[b + 1] += self.start[b];
+        }
+        // Fill from the back, each bucket's points keep index order.
+        self.order.clear();
+        self.order.resize(pos.len(), 0);
+        for i in (0..pos.len()).rev() {
+            let b = self.bucket_of[i] as usize;
+            self.start[b + 1] -= 1;
+            self.order[self.start[b + 1] as usize] = i as u32;
+        }
+        // `start[b + 1]` now holds bucket b's first slot; shift back.
+        self.start.remove(0);
+        self.start.push(pos.len() as u32);
+    }
+
+    /// Calls `f` with every point in the 3 x 3 cells around `p` (and any
+    /// other point that shares their buckets), each once.
+    pub fn around(&self, p: Vec2, mut f: impl FnMut(u32)) {
+        let (cx, cy) = cell_of(p, self.cell);
+        let cols = [col(cx - 1), col(cx), col(cx + 1)];
+        let mut rows_seen = [usize::MAX; 3];
+        for (k, gy) in (cy - 1..=cy + 1).enumerate() {
+            let base = self.row(gy);
+            if rows_seen[..k].contains(&base) {
+                continue;
+            }
+            rows_seen[k] = base;
+            let mut run = |lo: usize, hi: usize| {
+                let (a, b) = (self.start[base + lo], self.start[base + hi]);
+                for &j in &self.order[a as usize..b as usize] {
+                    f(j);
+                }
+            };
+            if cols[0] + 2 == cols[2] {
+                run(cols[0], cols[0] + 3);
+            } else {
+                // The three columns wrap around the row's end.
+                for c in cols {
+                    run(c, c + 1);
+                }
+            }
+        }
+    }
+
+    /// First bucket of the row of cells with y index `cy`.
+    fn row(&self, cy: i64) -> usize {
+        let h = (cy as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        ((h >> 32) & self.row_mask) as usize * COLUMNS
+    }
+
+    fn bucket(&self, (cx, cy): (i64, i64)) -> u32 {
+        (self.row(cy) + col(cx)) as u32
+    }
+}
+
+/// Buckets per row (a power of two, at least 3).
+pub const COLUMNS: usize = 32;
+
+fn col(cx: i64) -> usize {
+    (cx as u64 & (COLUMNS as u64 - 1)) as usize
+}
+
+fn cell_of(p: Vec2, cell: f64) -> (i64, i64) {
+    ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn every_point_within_a_cell_is_visited_once() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut h = CellHash::default();
+        for n in [1usize, 2, 7, 100, 1000] {
+            // Spread points (a ring) and clustered ones, negative too.
+            let pos: Vec<Vec2> = (0..n)
+                .map(|i| {
+                    if i % 2 == 0 {
+                        Vec2::from_angle(i as f64) * 300.0
+                    } else {
+                        Vec2::new(rng.gen_range(-3.0..3.0), rng.gen_range(-3.0..3.0))
+                    }
+                })
+                .collect();
+            h.build(&pos, 1.5);
+            for (i, &p) in pos.iter().enumerate() {
+                let mut got = Vec::new();
+                h.around(p, |j| got.push(j));
+                let mut dedup = got.clone();
+                dedup.sort_unstable();
+                dedup.dedup();
+                assert_eq!(dedup.len(), got.len(), "a point visited twice");
+                for (j, &q) in pos.iter().enumerate() {
+                    if p.dist(q) < 1.5 {
+                        assert!(got.contains(&(j as u32)), "{i} misses {j} of {n}");
+                    }
+                }
+            }
+        }
+    }
+}
