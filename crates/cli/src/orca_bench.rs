@@ -31,6 +31,8 @@ struct Report {
     contacts: u64,
     lp3: u64,
     steps: usize,
+    /// Agents within the tolerance of their goals after the last step.
+    arrived: usize,
 }
 
 /// Runs the benchmark and prints its report.
@@ -80,6 +82,7 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         contacts: 0,
         lp3: 0,
         steps: 0,
+        arrived: 0,
     };
     let (mut cells, mut pairs) = (swarmform_sim::spatial::CellHash::default(), Vec::new());
     let mut touching: Vec<(u32, u32)> = Vec::new();
@@ -93,7 +96,10 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
     };
     for step in 0..limit {
         for (i, g) in goals.iter().enumerate() {
-            let p = preferred(crowd.pos[i], *g, burger.v_max, DT);
+            let mut p = preferred(crowd.pos[i], *g, burger.v_max, DT);
+            if !a.holonomic {
+                p = arrival_limited(p, crowd.pos[i].dist(*g));
+            }
             // Safe mode breaks symmetric standoffs with a right-hand rule:
             // the preferred velocity leans KEEP_RIGHT rad to the right.
             crowd.pref[i] = if a.mode == OrcaMode::Safe {
@@ -145,8 +151,10 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         }
         touching = now_touching;
         rep.overlap_steps += overlap as usize;
-        let arrived = (0..n).all(|i| crowd.pos[i].dist(goals[i]) <= GOAL_TOL);
-        if arrived && rep.steps_to_goal.is_none() {
+        rep.arrived = (0..n)
+            .filter(|&i| crowd.pos[i].dist(goals[i]) <= GOAL_TOL)
+            .count();
+        if rep.arrived == n && rep.steps_to_goal.is_none() {
             rep.steps_to_goal = Some(step + 1);
             if a.steps.is_none() {
                 break;
@@ -166,28 +174,36 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
     let goal = rep
         .steps_to_goal
         .map_or("null".to_string(), |v| v.to_string());
+    // Null when no pair ever came within the checked reach (JSON has no
+    // infinity).
+    let min_pair = if rep.min_pair.is_finite() {
+        format!("{:.5}", rep.min_pair)
+    } else {
+        "null".to_string()
+    };
     if a.json {
         println!(
-            "{{\"agents\":{n},\"model\":\"{}\",\"mode\":\"{}\",\"threads\":{},\"median_step_ms\":{:.4},\"per_agent_us\":{:.4},\"steps_to_goal\":{goal},\"steps\":{},\"min_pair_distance_m\":{:.5},\"overlap_steps\":{},\"contacts\":{},\"lp3_agent_steps\":{}}}",
+            "{{\"agents\":{n},\"model\":\"{}\",\"mode\":\"{}\",\"threads\":{},\"median_step_ms\":{:.4},\"per_agent_us\":{:.4},\"steps_to_goal\":{goal},\"steps\":{},\"min_pair_distance_m\":{min_pair},\"overlap_steps\":{},\"contacts\":{},\"lp3_agent_steps\":{},\"arrived\":{}}}",
             if a.holonomic { "holonomic" } else { "diff-drive" },
             if a.mode == OrcaMode::Rvo2 { "rvo2" } else { "safe" },
             a.threads.unwrap_or(1),
             median * 1e3,
             per_agent_us,
             rep.steps,
-            rep.min_pair,
             rep.overlap_steps,
             rep.contacts,
-            rep.lp3
+            rep.lp3,
+            rep.arrived
         );
     } else {
         println!(
-            "{n} {} agents ({} mode, {} thread(s)): median step {:.3} ms, {per_agent_us:.3} us per agent-step; steps to goal {goal} of {}; min pair distance {:.4} m ({}); {} steps with overlap; {} footprint contacts; {} LP3 fallbacks",
+            "{n} {} agents ({} mode, {} thread(s)): median step {:.3} ms, {per_agent_us:.3} us per agent-step; steps to goal {goal} of {} ({} of {n} arrived); min pair distance {:.4} m ({}); {} steps with overlap; {} footprint contacts; {} LP3 fallbacks",
             if a.holonomic { "holonomic" } else { "differential-drive" },
             if a.mode == OrcaMode::Rvo2 { "rvo2" } else { "safe" },
             a.threads.unwrap_or(1),
             median * 1e3,
             rep.steps,
+            rep.arrived,
             rep.min_pair,
             if a.holonomic { "contact below 0.21 m" } else { "footprints decide contact" },
             rep.overlap_steps,
@@ -200,6 +216,24 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
 
 /// Lean of the preferred velocity in safe mode, rad (ours).
 const KEEP_RIGHT: f64 = 0.1;
+
+/// Time constant of a differential-drive robot's final approach, s (ours):
+/// within `ARRIVAL_S * v_max` of its goal a robot's preferred speed is
+/// `distance / ARRIVAL_S`. At full speed a unicycle cannot turn inside its
+/// turning circle (`v / w_max`, 7.7 cm for the Burger), so a goal that ends
+/// up beside it, inside that circle, is circled instead of reached: 38 of
+/// the 1,000-robot circle did that before the approach slowed.
+const ARRIVAL_S: f64 = 1.0;
+
+/// `pref` slowed to at most `dist / ARRIVAL_S`.
+fn arrival_limited(pref: Vec2, dist: f64) -> Vec2 {
+    let speed = pref.norm();
+    if speed <= dist / ARRIVAL_S || speed == 0.0 {
+        pref
+    } else {
+        pref * (dist / ARRIVAL_S / speed)
+    }
+}
 
 fn rotate(v: Vec2, a: f64) -> Vec2 {
     let (s, c) = a.sin_cos();
