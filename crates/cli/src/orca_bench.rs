@@ -94,72 +94,81 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    for step in 0..limit {
-        for (i, g) in goals.iter().enumerate() {
-            let mut p = preferred(crowd.pos[i], *g, burger.v_max, DT);
-            if !a.holonomic {
-                p = arrival_limited(p, crowd.pos[i].dist(*g));
+    // The whole loop runs on the pool, so that this thread takes part in
+    // every step instead of handing it over and sleeping until woken.
+    let mut run = || -> anyhow::Result<()> {
+        for step in 0..limit {
+            for (i, g) in goals.iter().enumerate() {
+                let mut p = preferred(crowd.pos[i], *g, burger.v_max, DT);
+                if !a.holonomic {
+                    p = arrival_limited(p, crowd.pos[i].dist(*g));
+                }
+                // Safe mode breaks symmetric standoffs with a right-hand rule:
+                // the preferred velocity leans KEEP_RIGHT rad to the right.
+                crowd.pref[i] = if a.mode == OrcaMode::Safe {
+                    rotate(p, -KEEP_RIGHT)
+                } else {
+                    p
+                };
             }
-            // Safe mode breaks symmetric standoffs with a right-hand rule:
-            // the preferred velocity leans KEEP_RIGHT rad to the right.
-            crowd.pref[i] = if a.mode == OrcaMode::Safe {
-                rotate(p, -KEEP_RIGHT)
-            } else {
-                p
-            };
-        }
-        let t0 = Instant::now();
-        if a.holonomic {
-            crowd.step(pool.as_ref());
-        } else {
-            let out = crowd.new_velocities(pool.as_ref());
-            for (i, nv) in out.into_iter().enumerate() {
-                rep.lp3 += nv.relaxed as u64;
-                let cmd = track(nv.v, bodies[i].pose.theta, 0.2, burger.v_max, burger.w_max);
-                bodies[i].actuate(cmd, &burger, DT, Slip { k1: 0.0, k2: 0.0 }, &mut rng);
-                crowd.pos[i] = bodies[i].pose.p;
-                crowd.vel[i] = Vec2::from_angle(bodies[i].pose.theta) * bodies[i].v;
-            }
-        }
-        rep.step_s.push(t0.elapsed().as_secs_f64());
-        rep.steps = step + 1;
-        if let Some(t) = trace.as_mut() {
-            let xy: Vec<[f64; 2]> = crowd.pos.iter().map(|p| [p.x, p.y]).collect();
-            serde_json::to_writer(&mut *t, &xy)?;
-            t.write_all(b"\n")?;
-        }
-        // Closest pair and overlaps, over all pairs within reach.
-        near_pairs(&crowd.pos, 0.5, &mut cells, &mut pairs);
-        let mut now_touching = Vec::new();
-        let mut overlap = false;
-        for &(i, j) in &pairs {
-            let d = crowd.pos[i as usize].dist(crowd.pos[j as usize]);
-            rep.min_pair = rep.min_pair.min(d);
+            let t0 = Instant::now();
             if a.holonomic {
-                overlap |= d < 2.0 * RADIUS - 1e-9;
-            } else if footprints_touch(
-                bodies[i as usize].pose,
-                bodies[j as usize].pose,
-                burger.footprint,
-            ) {
-                overlap = true;
-                now_touching.push((i, j));
-                if touching.binary_search(&(i, j)).is_err() {
-                    rep.contacts += 1;
+                crowd.step(pool.as_ref());
+            } else {
+                let out = crowd.new_velocities(pool.as_ref());
+                for (i, nv) in out.into_iter().enumerate() {
+                    rep.lp3 += nv.relaxed as u64;
+                    let cmd = track(nv.v, bodies[i].pose.theta, 0.2, burger.v_max, burger.w_max);
+                    bodies[i].actuate(cmd, &burger, DT, Slip { k1: 0.0, k2: 0.0 }, &mut rng);
+                    crowd.pos[i] = bodies[i].pose.p;
+                    crowd.vel[i] = Vec2::from_angle(bodies[i].pose.theta) * bodies[i].v;
+                }
+            }
+            rep.step_s.push(t0.elapsed().as_secs_f64());
+            rep.steps = step + 1;
+            if let Some(t) = trace.as_mut() {
+                let xy: Vec<[f64; 2]> = crowd.pos.iter().map(|p| [p.x, p.y]).collect();
+                serde_json::to_writer(&mut *t, &xy)?;
+                t.write_all(b"\n")?;
+            }
+            // Closest pair and overlaps, over all pairs within reach.
+            near_pairs(&crowd.pos, 0.5, &mut cells, &mut pairs);
+            let mut now_touching = Vec::new();
+            let mut overlap = false;
+            for &(i, j) in &pairs {
+                let d = crowd.pos[i as usize].dist(crowd.pos[j as usize]);
+                rep.min_pair = rep.min_pair.min(d);
+                if a.holonomic {
+                    overlap |= d < 2.0 * RADIUS - 1e-9;
+                } else if footprints_touch(
+                    bodies[i as usize].pose,
+                    bodies[j as usize].pose,
+                    burger.footprint,
+                ) {
+                    overlap = true;
+                    now_touching.push((i, j));
+                    if touching.binary_search(&(i, j)).is_err() {
+                        rep.contacts += 1;
+                    }
+                }
+            }
+            touching = now_touching;
+            rep.overlap_steps += overlap as usize;
+            rep.arrived = (0..n)
+                .filter(|&i| crowd.pos[i].dist(goals[i]) <= GOAL_TOL)
+                .count();
+            if rep.arrived == n && rep.steps_to_goal.is_none() {
+                rep.steps_to_goal = Some(step + 1);
+                if a.steps.is_none() {
+                    break;
                 }
             }
         }
-        touching = now_touching;
-        rep.overlap_steps += overlap as usize;
-        rep.arrived = (0..n)
-            .filter(|&i| crowd.pos[i].dist(goals[i]) <= GOAL_TOL)
-            .count();
-        if rep.arrived == n && rep.steps_to_goal.is_none() {
-            rep.steps_to_goal = Some(step + 1);
-            if a.steps.is_none() {
-                break;
-            }
-        }
+        Ok(())
+    };
+    match &pool {
+        Some(p) => p.install(run)?,
+        None => run()?,
     }
     if let Some(mut t) = trace {
         t.flush()?;
