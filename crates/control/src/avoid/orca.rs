@@ -342,6 +342,35 @@ pub fn orca_velocity<S: Real, N: AsDisk<S>>(
     }
 }
 
+/// The speed `t` nearest `speed` (within `+-max_speed`) at which moving
+/// along the unit direction `dir` keeps to every line of `lines`: what a
+/// differential-drive robot, which can only move along its heading, may
+/// drive at. Zero when no speed keeps to them all (zero keeps to every
+/// [`safety_line`] of a pair not yet touching).
+pub fn speed_along(lines: &[Line], dir: Vec2, speed: f64, max_speed: f64) -> f64 {
+    let dir: V2<f64> = dir.into();
+    let (mut lo, mut hi) = (-max_speed, max_speed);
+    for l in lines {
+        // Inside: cross(l.dir, l.point - t dir) <= 0.
+        let k = l.dir.cross(dir);
+        let c = l.dir.cross(l.point);
+        if k.abs() <= 1e-12 {
+            if c > 0.0 {
+                return 0.0;
+            }
+        } else if k > 0.0 {
+            lo = lo.max(c / k);
+        } else {
+            hi = hi.min(c / k);
+        }
+    }
+    if lo > hi {
+        0.0
+    } else {
+        speed.clamp(lo, hi)
+    }
+}
+
 /// [`orca_velocity`] in `f64`, on [`Agent`]s.
 pub fn new_velocity(
     me: &Agent,

@@ -9,7 +9,7 @@
 //! inflated by the tracking allowance `E`.
 
 use crate::avoid::diff_drive::track;
-use crate::avoid::orca::{new_velocity, Line, OrcaParams};
+use crate::avoid::orca::{new_velocity, speed_along, Line, OrcaParams};
 use crate::avoid::vo::vo_velocity;
 use crate::avoid::Agent;
 use crate::{AvoidStats, Controller, Inputs, Outputs, Status, Twist};
@@ -33,6 +33,16 @@ pub struct AvoidConfig {
     pub max_neighbors: usize,
     /// Tracking allowance E, m: the avoidance disk grows by it.
     pub tracking_error: f64,
+}
+
+/// The disk a robot moving at `speed` plans with: its body, the tracking
+/// allowance, and the distance it needs to stop, `speed^2 / (2 a_max)`.
+/// ORCA assumes a new velocity takes effect at once; a robot under an
+/// acceleration limit keeps rolling meanwhile, and at full speed the Burger
+/// needs 2.4 cm to stop. At rest the disk is the body's and the allowance's
+/// alone, so robots can still park on a 0.25 m lattice.
+pub fn planning_radius(params: &RobotParams, tracking_error: f64, speed: f64) -> f64 {
+    params.radius + tracking_error + speed * speed / (2.0 * params.a_max)
 }
 
 /// A behaviour with avoidance around it.
@@ -66,11 +76,11 @@ impl Controller for Avoiding {
         let mut out = self.inner.step(inputs);
         let est = self.inner.status().estimate;
         let heading = Vec2::from_angle(est.theta);
-        let r = self.params.radius + self.cfg.tracking_error;
+        let r = |speed: f64| planning_radius(&self.params, self.cfg.tracking_error, speed);
         let me = Agent {
             p: est.p,
             v: heading * self.last.v,
-            r,
+            r: r(self.last.v.abs()),
         };
         self.agents.clear();
         self.agents.extend(
@@ -81,7 +91,7 @@ impl Controller for Avoiding {
                 .map(|n| Agent {
                     p: est.p + n.rel_pos,
                     v: n.vel,
-                    r,
+                    r: r(n.vel.norm()),
                 }),
         );
         if !self.agents.is_empty() {
@@ -98,6 +108,17 @@ impl Controller for Avoiding {
             if (v_h - pref).norm() > 1e-6 {
                 self.stats.overrides += 1;
                 out.cmd = track(v_h, est.theta, 0.2, self.params.v_max, self.params.w_max);
+                // The robot moves along its heading, not along v_h: drive
+                // only as fast as keeps to the hard safety lines (the first
+                // one per neighbour, in safe mode).
+                if let AvoidKind::Orca(OrcaParams {
+                    min_time_horizon: Some(_),
+                    ..
+                }) = self.cfg.kind
+                {
+                    let hard = &self.lines[..self.agents.len().min(self.lines.len())];
+                    out.cmd.v = speed_along(hard, heading, out.cmd.v, self.params.v_max);
+                }
             }
         }
         self.last = out.cmd;
