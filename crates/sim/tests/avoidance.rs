@@ -24,6 +24,29 @@ fn orca_removes_direct_planner_contacts() {
     assert!(orca.avoidance.constraints > 0 && orca.avoidance.overrides > 0);
 }
 
+/// The robots jam in the lattice (direct has no order of arrival), and
+/// jammed robots nudge each other for minutes: the hardest test of what
+/// ORCA promises the differential-drive robots. Before they planned with
+/// their stopping distance and capped their speed along the heading by the
+/// safety lines, 8 contacts happened in these 20 seeds.
+#[test]
+fn orca_keeps_jammed_robots_apart_over_seeds() {
+    for seed in 1..=20 {
+        let seed = format!("seed={seed}");
+        let (m, _) = run_in_memory(common::load(
+            "direct",
+            &[
+                "sensors.estimator=ekf",
+                "avoidance.kind=orca",
+                "max_time=150",
+                &seed,
+            ],
+        ))
+        .unwrap();
+        assert_eq!(m.collisions, 0, "{seed}: {m:?}");
+    }
+}
+
 #[test]
 fn bad_avoidance_values_are_rejected() {
     let s = swarmform_sim::Scenario::load(

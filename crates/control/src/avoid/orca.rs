@@ -474,4 +474,23 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn speed_along_the_heading_keeps_the_safety_line() {
+        // A neighbour 0.22 m ahead on +x: closing in is capped, backing
+        // away is free, and sideways motion is not limited at all.
+        let me = agent(0.0, 0.0, 0.0, 0.0).disk();
+        let other = agent(0.22, 0.0, 0.0, 0.0).disk();
+        let line = safety_line(&me, &other, 0.1, 0.22);
+        let cap = (0.22 - 0.21 - SAFETY_MARGIN) / 0.2;
+        let ahead = speed_along(&[line], Vec2::new(1.0, 0.0), 0.2, 0.22);
+        assert!((ahead - cap).abs() < 1e-12, "{ahead}");
+        assert_eq!(speed_along(&[line], Vec2::new(1.0, 0.0), -0.2, 0.22), -0.2);
+        assert_eq!(speed_along(&[line], Vec2::new(0.0, 1.0), 0.2, 0.22), 0.2);
+        // Overlapping by 1 cm: only backing away keeps the line, fast
+        // enough to be clear (with the margin) within two steps.
+        let touching = safety_line(&me, &agent(0.2, 0.0, 0.0, 0.0).disk(), 0.1, 0.22);
+        let v = speed_along(&[touching], Vec2::new(1.0, 0.0), 0.2, 0.22);
+        assert!((v + 0.075).abs() < 1e-12, "{v}");
+    }
 }
