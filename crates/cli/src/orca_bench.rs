@@ -6,7 +6,7 @@ use crate::bench::{BenchArgs, OrcaMode};
 use anyhow::Context;
 use std::io::Write;
 use std::time::Instant;
-use swarmform_control::avoid::diff_drive::track;
+use swarmform_control::avoid::diff_drive::track_within;
 use swarmform_control::avoid::orca::{Mode, OrcaParams};
 use swarmform_core::{Pose, RobotParams, Vec2};
 use swarmform_sim::body::{Body, Slip};
@@ -118,7 +118,14 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
                 let out = crowd.new_velocities(pool.as_ref());
                 for (i, nv) in out.into_iter().enumerate() {
                     rep.lp3 += nv.relaxed as u64;
-                    let cmd = track(nv.v, bodies[i].pose.theta, 0.2, burger.v_max, burger.w_max);
+                    let cmd = track_within(
+                        nv.v,
+                        bodies[i].pose.theta,
+                        TRACKING_E,
+                        0.2,
+                        burger.v_max,
+                        burger.w_max,
+                    );
                     bodies[i].actuate(cmd, &burger, DT, Slip { k1: 0.0, k2: 0.0 }, &mut rng);
                     crowd.pos[i] = bodies[i].pose.p;
                     crowd.vel[i] = Vec2::from_angle(bodies[i].pose.theta) * bodies[i].v;

@@ -3,12 +3,14 @@
 //!
 //! The inner behaviour's command `(v, w)` becomes a preferred holonomic
 //! velocity `v * heading`; the avoider picks a new one; if it differs, the
-//! robot tracks it (NH-ORCA style, [`crate::avoid::diff_drive::track`]),
-//! otherwise the inner command passes through unchanged (so turning in
-//! place stays turning in place). ORCA plans with the avoidance disk
-//! inflated by the tracking allowance `E`.
+//! robot tracks it within the allowance `E` (NH-ORCA style,
+//! [`crate::avoid::diff_drive::track_within`]) at a forward speed that keeps
+//! every hard safety line ([`crate::avoid::orca::speed_along`]); otherwise
+//! the inner command passes through unchanged (so turning in place stays
+//! turning in place). ORCA plans with the disk of [`planning_radius`]: the
+//! body, `E`, and the stopping distance.
 
-use crate::avoid::diff_drive::track;
+use crate::avoid::diff_drive::track_within;
 use crate::avoid::orca::{new_velocity, speed_along, Line, OrcaParams};
 use crate::avoid::vo::vo_velocity;
 use crate::avoid::Agent;
@@ -107,7 +109,14 @@ impl Controller for Avoiding {
             self.stats.relaxed += relaxed as u64;
             if (v_h - pref).norm() > 1e-6 {
                 self.stats.overrides += 1;
-                out.cmd = track(v_h, est.theta, 0.2, self.params.v_max, self.params.w_max);
+                out.cmd = track_within(
+                    v_h,
+                    est.theta,
+                    self.cfg.tracking_error,
+                    0.2,
+                    self.params.v_max,
+                    self.params.w_max,
+                );
                 // The robot moves along its heading, not along v_h: drive
                 // only as fast as keeps to the hard safety lines (the first
                 // one per neighbour, in safe mode).
