@@ -11,7 +11,7 @@ use swarmform_control::avoid::orca::{Mode, OrcaParams};
 use swarmform_core::{Pose, RobotParams, Vec2};
 use swarmform_sim::body::{Body, Slip};
 use swarmform_sim::collision::{footprints_touch, near_pairs};
-use swarmform_sim::crowd::{circle as circle_layout, preferred, Crowd, NeighbourParams};
+use swarmform_sim::crowd::{circle as circle_layout, in_team, preferred, Crowd, NeighbourParams};
 
 /// Radius of an agent, m (the Burger's avoidance disk).
 const RADIUS: f64 = 0.105;
@@ -55,16 +55,13 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             Mode::Safe
         },
     };
-    let pool = match a.threads {
-        Some(t) if t > 1 => Some(rayon::ThreadPoolBuilder::new().num_threads(t).build()?),
-        _ => None,
-    };
+    let threads = a.threads.unwrap_or(1).max(1);
     let radius = if a.holonomic {
         RADIUS
     } else {
         RADIUS + TRACKING_E
     };
-    let mut crowd = Crowd::new(pos.clone(), radius, orca, nb);
+    let crowd = Crowd::new(pos.clone(), radius, orca, nb);
     // Differential-drive bodies, facing their goals.
     let mut bodies: Vec<Body> = pos
         .iter()
@@ -94,10 +91,11 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    // The whole loop runs on the pool, so that this thread takes part in
-    // every step instead of handing it over and sleeping until woken.
-    let mut run = || -> anyhow::Result<()> {
+    // The velocities of each step are split among a team of threads that
+    // spin between steps (a wake-up costs a quarter of a 1,000-agent step).
+    let (crowd, looped) = in_team(crowd, threads, |tc| -> anyhow::Result<()> {
         for step in 0..limit {
+            let mut crowd = tc.crowd();
             for (i, g) in goals.iter().enumerate() {
                 let mut p = preferred(crowd.pos[i], *g, burger.v_max, DT);
                 if !a.holonomic {
@@ -111,11 +109,13 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
                     p
                 };
             }
+            drop(crowd);
             let t0 = Instant::now();
             if a.holonomic {
-                crowd.step(pool.as_ref());
+                tc.step();
             } else {
-                let out = crowd.new_velocities(pool.as_ref());
+                let out = tc.new_velocities();
+                let mut crowd = tc.crowd();
                 for (i, nv) in out.into_iter().enumerate() {
                     rep.lp3 += nv.relaxed as u64;
                     let cmd = track_within(
@@ -133,6 +133,7 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             }
             rep.step_s.push(t0.elapsed().as_secs_f64());
             rep.steps = step + 1;
+            let crowd = tc.crowd();
             if let Some(t) = trace.as_mut() {
                 let xy: Vec<[f64; 2]> = crowd.pos.iter().map(|p| [p.x, p.y]).collect();
                 serde_json::to_writer(&mut *t, &xy)?;
@@ -172,11 +173,8 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             }
         }
         Ok(())
-    };
-    match &pool {
-        Some(p) => p.install(run)?,
-        None => run()?,
-    }
+    });
+    looped?;
     if let Some(mut t) = trace {
         t.flush()?;
     }
@@ -304,7 +302,7 @@ pub fn velocities_from_stdin() -> anyhow::Result<()> {
         }
         // [vx, vy, 1 if the 3D program relaxed the constraints else 0]
         let v: Vec<[f64; 3]> = c
-            .new_velocities(None)
+            .new_velocities()
             .into_iter()
             .map(|nv| [nv.v.x, nv.v.y, nv.relaxed as u8 as f64])
             .collect();

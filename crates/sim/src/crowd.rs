@@ -3,15 +3,18 @@
 //! orca-circle --holonomic`).
 //!
 //! Each step: every agent's neighbours are found, every new velocity is
-//! computed from the old state (in parallel when given a pool; the result
-//! does not depend on it), then every agent moves `v dt`. Our safe mode
+//! computed from the old state (split among a team of threads with
+//! [`in_team`]; the result does not depend on it), then every agent moves
+//! `v dt`. Our safe mode
 //! works in `f64` with a spatial hash (neighbours sorted by distance, then
 //! id); [`Mode::Rvo2`] works in `f32` with RVO2's k-d tree
 //! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
 use crate::rvo2_tree::Tree;
 use crate::spatial::CellHash;
-use rayon::prelude::*;
+use crate::team::{share, Team};
+use std::ops::Range;
+use std::sync::{Mutex, PoisonError, RwLock, RwLockWriteGuard};
 use swarmform_control::avoid::orca::{new_velocity, orca_velocity, Disk, Line, Mode, OrcaParams};
 use swarmform_control::avoid::real::V2;
 use swarmform_control::avoid::Agent;
@@ -190,11 +193,10 @@ impl Crowd {
         }
     }
 
-    /// The new velocity of every agent, from the current state (in
-    /// parallel when given a pool; the result does not depend on it).
-    pub fn new_velocities(&mut self, pool: Option<&rayon::ThreadPool>) -> Vec<NewVelocity> {
-        let rvo2 = self.nb.mode == Mode::Rvo2;
-        if rvo2 {
+    /// Builds the neighbour index for the current positions; required
+    /// before [`Crowd::velocities`].
+    pub fn prepare(&mut self) {
+        if self.nb.mode == Mode::Rvo2 {
             self.pos32.clear();
             self.pos32
                 .extend(self.pos.iter().map(|&p| V2::<f32>::of(p)));
@@ -206,40 +208,36 @@ impl Crowd {
             grid.build(&self.pos, self.nb.neighbor_dist);
             self.grid = grid;
         }
-        let this = &*self;
-        let one = |s: &mut Scratch, i: usize| {
-            if rvo2 {
-                this.rvo2_velocity(s, i)
-            } else {
-                this.safe_velocity(s, i)
-            }
-        };
-        match pool {
-            Some(pool) => {
-                // A few large jobs per thread: each step is short, and
-                // every job hand-off costs.
-                let jobs = 4 * pool.current_num_threads();
-                pool.install(|| {
-                    (0..this.pos.len())
-                        .into_par_iter()
-                        .with_min_len(this.pos.len().div_ceil(jobs).max(1))
-                        .map_init(Scratch::default, one)
-                        .collect()
-                })
-            }
-            None => {
-                let mut s = Scratch::default();
-                (0..this.pos.len()).map(|i| one(&mut s, i)).collect()
-            }
-        }
     }
 
-    /// One step: new velocities from the old state, then motion (in
+    /// The new velocities of agents `range`, from the current state,
+    /// appended to `out` (after [`Crowd::prepare`]). Each depends on the
+    /// state alone, so any split of the agents gives the same velocities.
+    pub fn velocities(&self, range: Range<usize>, out: &mut Vec<NewVelocity>) {
+        let mut s = Scratch::default();
+        let rvo2 = self.nb.mode == Mode::Rvo2;
+        out.extend(range.map(|i| {
+            if rvo2 {
+                self.rvo2_velocity(&mut s, i)
+            } else {
+                self.safe_velocity(&mut s, i)
+            }
+        }));
+    }
+
+    /// The new velocity of every agent, from the current state.
+    pub fn new_velocities(&mut self) -> Vec<NewVelocity> {
+        self.prepare();
+        let mut out = Vec::with_capacity(self.pos.len());
+        self.velocities(0..self.pos.len(), &mut out);
+        out
+    }
+
+    /// Takes the new velocities and moves every agent `v dt` (in
     /// [`Mode::Rvo2`], RVO2's single-precision `p += v dt`).
-    pub fn step(&mut self, pool: Option<&rayon::ThreadPool>) {
-        let out = self.new_velocities(pool);
+    pub fn apply(&mut self, out: &[NewVelocity]) {
         self.last_min_dist = f64::INFINITY;
-        for (i, nv) in out.into_iter().enumerate() {
+        for (i, nv) in out.iter().enumerate() {
             self.vel[i] = nv.v;
             self.lp3_agent_steps += nv.relaxed as u64;
             self.constraints += nv.neighbours as u64;
@@ -257,6 +255,87 @@ impl Crowd {
             }
         }
     }
+
+    /// One step: new velocities from the old state, then motion.
+    pub fn step(&mut self) {
+        let out = self.new_velocities();
+        self.apply(&out);
+    }
+}
+
+/// A crowd whose velocity phases are shared by a [`Team`] of threads: see
+/// [`in_team`].
+#[derive(Debug)]
+pub struct TeamCrowd {
+    crowd: RwLock<Crowd>,
+    shares: Vec<Mutex<Vec<NewVelocity>>>,
+    team: Team,
+}
+
+impl TeamCrowd {
+    /// The crowd, for reading or changing it between phases.
+    pub fn crowd(&self) -> RwLockWriteGuard<'_, Crowd> {
+        self.crowd.write().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// [`Crowd::new_velocities`], the agents split among the team.
+    pub fn new_velocities(&self) -> Vec<NewVelocity> {
+        self.crowd().prepare();
+        self.team.run(|| self.share(0));
+        let mut out = Vec::new();
+        for s in &self.shares {
+            out.append(&mut s.lock().unwrap_or_else(PoisonError::into_inner));
+        }
+        out
+    }
+
+    /// [`Crowd::step`], the velocities computed by the team.
+    pub fn step(&self) {
+        let out = self.new_velocities();
+        self.crowd().apply(&out);
+    }
+
+    fn share(&self, member: usize) {
+        let c = self.crowd.read().unwrap_or_else(PoisonError::into_inner);
+        let mut out = self.shares[member]
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        out.clear();
+        c.velocities(share(c.pos.len(), self.team.members(), member), &mut out);
+    }
+}
+
+/// Runs `body` with `crowd` in a team of `threads` threads (the caller's
+/// included), whose helpers spin between phases; returns the crowd and
+/// what `body` returned. Results are the same for every thread count.
+pub fn in_team<R>(crowd: Crowd, threads: usize, body: impl FnOnce(&TeamCrowd) -> R) -> (Crowd, R) {
+    let threads = threads.max(1);
+    let tc = TeamCrowd {
+        crowd: RwLock::new(crowd),
+        shares: (0..threads).map(|_| Mutex::new(Vec::new())).collect(),
+        team: Team::new(threads),
+    };
+    let r = std::thread::scope(|scope| {
+        for member in 1..threads {
+            let tc = &tc;
+            scope.spawn(move || tc.team.serve(member, |m| tc.share(m)));
+        }
+        // Stop the helpers however `body` ends.
+        struct Stop<'a>(&'a Team);
+        impl Drop for Stop<'_> {
+            fn drop(&mut self) {
+                self.0.stop();
+            }
+        }
+        let _stop = Stop(&tc.team);
+        body(&tc)
+    });
+    (
+        tc.crowd
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner),
+        r,
+    )
 }
 
 /// RVO2's circle example: `n` agents evenly on a circle of radius
@@ -307,24 +386,28 @@ mod tests {
     #[test]
     fn threads_do_not_change_results() {
         let (mut a, goals) = crowd(60, Mode::Safe);
-        let mut b = a.clone();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        for _ in 0..200 {
-            for c in [&mut a, &mut b] {
-                for (i, g) in goals.iter().enumerate() {
-                    c.pref[i] = preferred(c.pos[i], *g, 0.22, 0.1);
+        let (b, ()) = in_team(a.clone(), 2, |tc| {
+            for _ in 0..200 {
+                {
+                    let mut c = tc.crowd();
+                    for (i, g) in goals.iter().enumerate() {
+                        c.pref[i] = preferred(c.pos[i], *g, 0.22, 0.1);
+                    }
                 }
+                tc.step();
             }
-            a.step(None);
-            b.step(Some(&pool));
+        });
+        for _ in 0..200 {
+            for (i, g) in goals.iter().enumerate() {
+                a.pref[i] = preferred(a.pos[i], *g, 0.22, 0.1);
+            }
+            a.step();
         }
         for i in 0..a.pos.len() {
             assert_eq!(a.pos[i].x.to_bits(), b.pos[i].x.to_bits());
             assert_eq!(a.vel[i].y.to_bits(), b.vel[i].y.to_bits());
         }
+        assert_eq!(a.constraints, b.constraints);
     }
 }
 
@@ -368,7 +451,7 @@ mod safe_tests {
                 c.pref[i] = (Vec2::new(0.875, 0.875) - c.pos[i]).normalized() * 0.22;
             }
             for _ in 0..20 {
-                c.step(None);
+                c.step();
                 for i in 0..c.pos.len() {
                     for j in i + 1..c.pos.len() {
                         worst = worst.min(c.pos[i].dist(c.pos[j]));
@@ -406,7 +489,7 @@ mod circle_tests {
             for (i, g) in goals.iter().enumerate() {
                 c.pref[i] = preferred(c.pos[i], *g, 0.22, 0.1);
             }
-            c.step(None);
+            c.step();
             worst = worst.min(c.last_min_dist);
         }
         (worst, c.lp3_agent_steps)

@@ -27,6 +27,7 @@ pub mod scenario;
 pub mod setup;
 pub mod spatial;
 pub mod stage;
+pub mod team;
 pub mod world;
 
 pub use metrics::Metrics;
