@@ -318,7 +318,10 @@ pub fn in_team<R>(crowd: Crowd, threads: usize, body: impl FnOnce(&TeamCrowd) ->
     let r = std::thread::scope(|scope| {
         for member in 1..threads {
             let tc = &tc;
-            scope.spawn(move || tc.team.serve(member, |m| tc.share(m)));
+            scope.spawn(move || {
+                crate::team::pin(member);
+                tc.team.serve(member, |m| tc.share(m))
+            });
         }
         // Stop the helpers however `body` ends.
         struct Stop<'a>(&'a Team);
@@ -328,7 +331,10 @@ pub fn in_team<R>(crowd: Crowd, threads: usize, body: impl FnOnce(&TeamCrowd) ->
             }
         }
         let _stop = Stop(&tc.team);
-        body(&tc)
+        let pinned = (threads > 1).then(|| crate::team::pin(0)).flatten();
+        let r = body(&tc);
+        crate::team::unpin(pinned);
+        r
     });
     (
         tc.crowd

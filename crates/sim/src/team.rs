@@ -10,13 +10,78 @@
 //! changes between phases lives behind a lock the work takes.
 //!
 //! Spinning burns the helper's core while the caller works alone; after
-//! [`SPINS_BEFORE_YIELD`] idle rounds a helper yields its core between
-//! checks, so a team left idle costs little.
+//! [`SPINS_BEFORE_YIELD`] rounds (about a millisecond) a waiting thread
+//! yields its core between checks, so a team left idle costs little. Each
+//! thread is pinned to its own core ([`pin`]): spinning threads that share
+//! one wait out each other's spinning.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
-/// Idle rounds before a helper starts yielding between checks.
+/// Idle rounds (13 ns each on our machine) a waiting thread spins before
+/// it starts yielding its core between checks: about a millisecond, long
+/// enough to bridge the serial part of a step.
 pub const SPINS_BEFORE_YIELD: u32 = 1 << 16;
+
+/// Waits until `ready()`: spins, then yields between checks.
+fn wait_until(mut ready: impl FnMut() -> bool) {
+    let mut rounds = 0u32;
+    while !ready() {
+        rounds = rounds.saturating_add(1);
+        if rounds < SPINS_BEFORE_YIELD {
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// Pins the calling thread to core `member` modulo the cores there are
+/// (Linux; elsewhere, and on any error, nothing happens). Two spinning team
+/// threads left on one core wait out each other's spinning: on our 2-core
+/// machine, unpinned, about one run in eight took seven times as long.
+/// Returns the thread's previous core set, for [`unpin`].
+#[cfg(target_os = "linux")]
+pub fn pin(member: usize) -> Option<libc::cpu_set_t> {
+    // SAFETY: cpu_set_t is plain data; the calls get valid pointers and
+    // the set's true size, and only affect this thread (pid 0).
+    unsafe {
+        let mut old: libc::cpu_set_t = std::mem::zeroed();
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        if libc::sched_getaffinity(0, size, &mut old) != 0 {
+            return None;
+        }
+        let cores: Vec<usize> = (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &old))
+            .collect();
+        if cores.len() < 2 {
+            return None;
+        }
+        let mut one: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cores[member % cores.len()], &mut one);
+        (libc::sched_setaffinity(0, size, &one) == 0).then_some(old)
+    }
+}
+
+/// Gives the calling thread back the core set [`pin`] returned.
+#[cfg(target_os = "linux")]
+pub fn unpin(old: Option<libc::cpu_set_t>) {
+    if let Some(old) = old {
+        // SAFETY: as in `pin`.
+        unsafe {
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &old);
+        }
+    }
+}
+
+/// Elsewhere: no pinning.
+#[cfg(not(target_os = "linux"))]
+pub fn pin(_member: usize) -> Option<()> {
+    None
+}
+
+/// Elsewhere: no pinning.
+#[cfg(not(target_os = "linux"))]
+pub fn unpin(_old: Option<()>) {}
 
 /// The shared counters of a team of `members` threads (the caller included).
 #[derive(Debug)]
@@ -49,23 +114,13 @@ impl Team {
     pub fn serve(&self, member: usize, work: impl Fn(usize)) {
         let mut seen = 0;
         loop {
-            let mut idle = 0u32;
-            let phase = loop {
-                if self.stop.load(Ordering::Acquire) {
-                    return;
-                }
-                let p = self.phase.load(Ordering::Acquire);
-                if p != seen {
-                    break p;
-                }
-                idle = idle.saturating_add(1);
-                if idle < SPINS_BEFORE_YIELD {
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
-                }
-            };
-            seen = phase;
+            wait_until(|| {
+                self.stop.load(Ordering::Acquire) || self.phase.load(Ordering::Acquire) != seen
+            });
+            if self.stop.load(Ordering::Acquire) {
+                return;
+            }
+            seen = self.phase.load(Ordering::Acquire);
             // Counted even if the work panics, so the caller is not left
             // waiting; it then finds the team stopped.
             let _done = Done(self);
@@ -79,19 +134,13 @@ impl Team {
         self.done.store(0, Ordering::Release);
         self.phase.fetch_add(1, Ordering::AcqRel);
         mine();
-        let mut idle = 0u32;
-        while self.done.load(Ordering::Acquire) < self.members - 1 {
+        wait_until(|| {
             assert!(
                 !self.stop.load(Ordering::Acquire),
                 "a team thread stopped or panicked during a phase"
             );
-            idle = idle.saturating_add(1);
-            if idle < SPINS_BEFORE_YIELD {
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
-        }
+            self.done.load(Ordering::Acquire) == self.members - 1
+        });
     }
 
     /// Ends every helper's [`Team::serve`].
