@@ -41,7 +41,8 @@ pub struct BenchArgs {
     /// orca-circle: number of agents.
     #[arg(long, default_value_t = 100)]
     pub agents: usize,
-    /// orca-circle: worker threads (results do not depend on it).
+    /// orca-circle: worker threads, at most one per core (results do not
+    /// depend on it).
     #[arg(long)]
     pub threads: Option<usize>,
     /// orca-circle: neighbour rule.

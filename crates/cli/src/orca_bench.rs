@@ -55,7 +55,9 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             Mode::Safe
         },
     };
-    let threads = a.threads.unwrap_or(1).max(1);
+    // Spinning team threads must each have a core of their own.
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = a.threads.unwrap_or(1).clamp(1, cores);
     let radius = if a.holonomic {
         RADIUS
     } else {
@@ -200,7 +202,7 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             "{{\"agents\":{n},\"model\":\"{}\",\"mode\":\"{}\",\"threads\":{},\"median_step_ms\":{:.4},\"per_agent_us\":{:.4},\"steps_to_goal\":{goal},\"steps\":{},\"min_pair_distance_m\":{min_pair},\"overlap_steps\":{},\"contacts\":{},\"lp3_agent_steps\":{},\"arrived\":{}}}",
             if a.holonomic { "holonomic" } else { "diff-drive" },
             if a.mode == OrcaMode::Rvo2 { "rvo2" } else { "safe" },
-            a.threads.unwrap_or(1),
+            threads,
             median * 1e3,
             per_agent_us,
             rep.steps,
@@ -214,7 +216,7 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
             "{n} {} agents ({} mode, {} thread(s)): median step {:.3} ms, {per_agent_us:.3} us per agent-step; steps to goal {goal} of {} ({} of {n} arrived); min pair distance {:.4} m ({}); {} steps with overlap; {} footprint contacts; {} LP3 fallbacks",
             if a.holonomic { "holonomic" } else { "differential-drive" },
             if a.mode == OrcaMode::Rvo2 { "rvo2" } else { "safe" },
-            a.threads.unwrap_or(1),
+            threads,
             median * 1e3,
             rep.steps,
             rep.arrived,

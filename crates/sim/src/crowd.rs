@@ -5,9 +5,8 @@
 //! Each step: every agent's neighbours are found, every new velocity is
 //! computed from the old state (split among a team of threads with
 //! [`in_team`]; the result does not depend on it), then every agent moves
-//! `v dt`. Our safe mode
-//! works in `f64` with a spatial hash (neighbours sorted by distance, then
-//! id); [`Mode::Rvo2`] works in `f32` with RVO2's k-d tree
+//! `v dt`. Our safe mode works in `f64` with a spatial hash (neighbours
+//! sorted by distance, then id); [`Mode::Rvo2`] works in `f32` with RVO2's k-d tree
 //! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
 use crate::rvo2_tree::Tree;
@@ -156,7 +155,7 @@ impl Crowd {
     }
 
     /// Agent `i`'s new velocity as RVO2 computes it (`f32`, RVO2's tree;
-    /// [`Crowd::pos32`] and the tree must be built).
+    /// `pos32` and the tree must be built).
     fn rvo2_velocity(&self, s: &mut Scratch, i: usize) -> NewVelocity {
         let nd = self.nb.neighbor_dist as f32;
         self.tree.neighbours(
@@ -200,13 +199,9 @@ impl Crowd {
             self.pos32.clear();
             self.pos32
                 .extend(self.pos.iter().map(|&p| V2::<f32>::of(p)));
-            let mut tree = std::mem::take(&mut self.tree);
-            tree.build(&self.pos32);
-            self.tree = tree;
+            self.tree.build(&self.pos32);
         } else {
-            let mut grid = std::mem::take(&mut self.grid);
-            grid.build(&self.pos, self.nb.neighbor_dist);
-            self.grid = grid;
+            self.grid.build(&self.pos, self.nb.neighbor_dist);
         }
     }
 
