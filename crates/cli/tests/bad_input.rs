@@ -54,6 +54,13 @@ fn run(tag: &str, text: Option<&str>, extra: &[&str]) -> (i32, String, PathBuf) 
     )
 }
 
+/// Removes the folder `run` made for a test (the parent of its out dir).
+fn clean(out: &Path) {
+    if let Some(d) = out.parent() {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 fn no_result(out: &Path) -> bool {
     !out.join("metrics.json").exists()
 }
@@ -68,6 +75,7 @@ fn expect_bad(tag: &str, text: Option<&str>, extra: &[&str], needles: &[&str]) {
         assert!(err.contains(n), "{tag}: {n:?} missing from: {err}");
     }
     assert!(no_result(&out), "{tag}: left a metrics.json");
+    clean(&out);
 }
 
 #[test]
@@ -99,6 +107,7 @@ fn good_file_runs() {
     assert!(std::fs::read_to_string(out.join("trajectories.csv"))
         .unwrap()
         .starts_with("t,robot,x,y,theta,est_x,est_y,est_theta,v,w"));
+    clean(&out);
 }
 
 #[test]
@@ -251,6 +260,7 @@ fn stale_metrics_are_removed_on_failure() {
         !out.join("metrics.json").exists(),
         "stale metrics.json survived a failed run"
     );
+    clean(&out);
 }
 
 #[test]

@@ -136,6 +136,7 @@ fn metrics_less_wall(p: &Path) -> serde_json::Value {
     let mut m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p.join("metrics.json")).unwrap()).unwrap();
     m.as_object_mut().unwrap().remove("wall_s");
+    m["avoidance"]["wall_s"] = serde_json::Value::Null;
     m
 }
 

@@ -131,7 +131,7 @@ pub struct Status {
 }
 
 /// Counters of the avoidance layer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AvoidStats {
     /// Constraints (half-planes or cones) built.
@@ -140,6 +140,9 @@ pub struct AvoidStats {
     pub relaxed: u64,
     /// Steps in which avoidance changed the command.
     pub overrides: u64,
+    /// Wall-clock time spent choosing velocities, s: the one counter that
+    /// differs between identical runs.
+    pub wall_s: f64,
 }
 
 /// A robot's controller: called once per fixed step.

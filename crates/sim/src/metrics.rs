@@ -150,4 +150,7 @@ pub struct AvoidanceMetrics {
     pub lp_fallbacks: u64,
     /// Robot-steps in which avoidance changed the command.
     pub overrides: u64,
+    /// Wall-clock time all robots spent choosing velocities, s (like the
+    /// top-level `wall_s`, not reproducible).
+    pub wall_s: f64,
 }

@@ -307,6 +307,7 @@ impl World {
                         constraints: a.constraints + b.constraints,
                         relaxed: a.relaxed + b.relaxed,
                         overrides: a.overrides + b.overrides,
+                        wall_s: a.wall_s + b.wall_s,
                     },
                 );
                 crate::metrics::AvoidanceMetrics {
@@ -319,6 +320,7 @@ impl World {
                     constraints: sum.constraints,
                     lp_fallbacks: sum.relaxed,
                     overrides: sum.overrides,
+                    wall_s: sum.wall_s,
                 }
             },
             lower_bound_s,

@@ -22,6 +22,7 @@ fn orca_removes_direct_planner_contacts() {
     assert!(orca.min_separation_m >= 0.2, "{orca:?}");
     assert_eq!(orca.avoidance.kind, "orca");
     assert!(orca.avoidance.constraints > 0 && orca.avoidance.overrides > 0);
+    assert!(orca.avoidance.wall_s > 0.0 && none.avoidance.wall_s == 0.0);
 }
 
 /// The robots jam in the lattice (direct has no order of arrival), and

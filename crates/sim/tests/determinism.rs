@@ -22,6 +22,7 @@ fn run_twice(name: &str, set: &[&str]) {
         let mut v: serde_json::Value =
             serde_json::from_slice(&std::fs::read(p.join("metrics.json")).unwrap()).unwrap();
         v.as_object_mut().unwrap().remove("wall_s");
+        v["avoidance"]["wall_s"] = serde_json::Value::Null;
         v.to_string()
     };
     assert_eq!(strip(&outs[0]), strip(&outs[1]));

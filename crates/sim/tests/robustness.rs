@@ -259,6 +259,7 @@ fn faults_are_deterministic() {
             serde_json::from_str(&std::fs::read_to_string(d.join("metrics.json")).unwrap())
                 .unwrap();
         v["wall_s"] = Value::Null;
+        v["avoidance"]["wall_s"] = Value::Null;
         v
     };
     assert_eq!(strip(&a), strip(&b));

@@ -98,6 +98,7 @@ impl Controller for Avoiding {
         );
         if !self.agents.is_empty() {
             let pref = heading * out.cmd.v;
+            let t0 = std::time::Instant::now();
             let (v_h, relaxed) = match self.cfg.kind {
                 AvoidKind::Orca(p) => new_velocity(&me, pref, &self.agents, &p, &mut self.lines),
                 AvoidKind::Vo => (
@@ -105,6 +106,7 @@ impl Controller for Avoiding {
                     false,
                 ),
             };
+            self.stats.wall_s += t0.elapsed().as_secs_f64();
             self.stats.constraints += self.agents.len() as u64;
             self.stats.relaxed += relaxed as u64;
             if (v_h - pref).norm() > 1e-6 {
