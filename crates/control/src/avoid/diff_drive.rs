@@ -48,7 +48,13 @@ pub fn track_within(v_h: Vec2, theta: f64, e: f64, t_track: f64, v_max: f64, w_m
     if alpha.abs() > std::f64::consts::FRAC_PI_2 {
         alpha = wrap_angle(alpha + std::f64::consts::PI);
     }
-    let cap = tracking_speed_limit(alpha, e, t_track);
+    // A zero allowance leaves nothing to cap by (a heading is never
+    // exactly right): the reference is tracked as it is.
+    let cap = if e > 0.0 {
+        tracking_speed_limit(alpha, e, t_track)
+    } else {
+        f64::INFINITY
+    };
     let v = if speed > cap {
         v_h * (cap / speed)
     } else {
@@ -94,5 +100,8 @@ mod tests {
         assert!((loose.v - 0.1).abs() < 1e-9, "{loose:?}");
         let tight = track_within(a, 0.0, 0.01, 0.2, 0.22, 2.84);
         assert!((tight.v - 0.05).abs() < 1e-9, "{tight:?}");
+        // No allowance: no cap, rather than never moving.
+        let none = track_within(a, 0.0, 0.0, 0.2, 0.22, 2.84);
+        assert!((none.v - 0.1).abs() < 1e-9, "{none:?}");
     }
 }
