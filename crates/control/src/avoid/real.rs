@@ -54,41 +54,32 @@ pub trait Real:
     }
 }
 
-impl Real for f64 {
-    const ZERO: f64 = 0.0;
-    const ONE: f64 = 1.0;
-    const HALF: f64 = 0.5;
-    fn sqrt(self) -> f64 {
-        f64::sqrt(self)
-    }
-    fn abs(self) -> f64 {
-        f64::abs(self)
-    }
-    fn of(x: f64) -> f64 {
-        x
-    }
-    fn to_f64(self) -> f64 {
-        self
-    }
+/// `Real` for a primitive float type; `as` converts to and from `f64`
+/// (rounding to nearest, and exactly for `f32` to `f64`).
+macro_rules! real {
+    ($t:ident) => {
+        impl Real for $t {
+            const ZERO: $t = 0.0;
+            const ONE: $t = 1.0;
+            const HALF: $t = 0.5;
+            fn sqrt(self) -> $t {
+                $t::sqrt(self)
+            }
+            fn abs(self) -> $t {
+                $t::abs(self)
+            }
+            fn of(x: f64) -> $t {
+                x as $t
+            }
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+        }
+    };
 }
 
-impl Real for f32 {
-    const ZERO: f32 = 0.0;
-    const ONE: f32 = 1.0;
-    const HALF: f32 = 0.5;
-    fn sqrt(self) -> f32 {
-        f32::sqrt(self)
-    }
-    fn abs(self) -> f32 {
-        f32::abs(self)
-    }
-    fn of(x: f64) -> f32 {
-        x as f32
-    }
-    fn to_f64(self) -> f64 {
-        self as f64
-    }
-}
+real!(f64);
+real!(f32);
 
 /// A plane vector of any [`Real`]; `V2<f64>` converts to and from
 /// [`Vec2`] for free.
