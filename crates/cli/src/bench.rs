@@ -61,17 +61,17 @@ pub struct BenchArgs {
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     match a.which {
         Which::Step => {
-            let mut w = step_world(a.robots)?;
+            let (mut w, mut fleet) = step_world(a.robots)?;
             let n = w.bodies.len();
             // Warm up: the first steps turn robots toward their legs.
             for _ in 0..10 {
-                w.step();
+                w.step(&mut fleet);
             }
             w.timers = Default::default();
             let mut samples = Vec::with_capacity(a.steps.unwrap_or(200));
             for _ in 0..a.steps.unwrap_or(200) {
                 let t0 = Instant::now();
-                w.step();
+                w.step(&mut fleet);
                 samples.push(t0.elapsed().as_secs_f64());
             }
             samples.sort_by(f64::total_cmp);

@@ -6,10 +6,10 @@ use anyhow::Context;
 use std::path::PathBuf;
 use std::time::Duration;
 use swarmform_net::launch::{launch as start, stop_on_signals, LaunchOptions};
-use swarmform_net::remote::Timing;
-use swarmform_net::robot::{run_robot, RosBridge};
+use crate::dist_world::{run_world, Progress, WorldError};
+use swarmform_net::remote::{FleetOptions, Timing};
+use swarmform_net::robot::{run_robot, RobotError, RosBridge};
 use swarmform_net::ros::TwistKind;
-use swarmform_net::world::{run_world, Progress, WorldOptions};
 use swarmform_net::{keys, session};
 use swarmform_sim::Scenario;
 
@@ -192,7 +192,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
             eprintln!("world: {k} of {n} robot processes up");
         }
     };
-    let opts = WorldOptions {
+    let opts = FleetOptions {
         answer: Duration::from_secs_f64(a.world.answer_timeout),
         startup: Duration::from_secs_f64(a.world.startup_timeout),
         timing: if a.world.realtime {
@@ -209,7 +209,10 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         sim: &mut progress,
     };
     let (m, d) =
-        run_world(s, (&name, &a.out), (&a.run, &session), opts, progress).map_err(run_error)?;
+        run_world(s, (&name, &a.out), (&a.run, &session), opts, progress).map_err(|e| match e {
+            WorldError::Run(e) => run_error(e),
+            WorldError::Net(e) => anyhow::Error::new(e),
+        })?;
     bar.done();
     eprintln!(
         "world: {} robot processes, {:.2} ms per step (exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
@@ -226,9 +229,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
 /// `swarmform robot`.
 #[derive(clap::Args)]
 pub(crate) struct RobotArgs {
-    /// Scenario TOML file (every robot plans from the same mission).
-    file: PathBuf,
-    /// This robot's id.
+    /// This robot's id (its share of the plan comes from the world).
     #[arg(long)]
     id: u32,
     /// Run id.
@@ -236,9 +237,6 @@ pub(crate) struct RobotArgs {
     run: String,
     #[command(flatten)]
     connect: Connect,
-    /// Override any scenario key.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
     /// Also publish the command to a ROS 2 base under this namespace
     /// (NAMESPACE/cmd_vel), and read NAMESPACE/odom, as
     /// zenoh-bridge-ros2dds maps them.
@@ -252,17 +250,6 @@ pub(crate) struct RobotArgs {
 
 pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
-    let s = load(&a.file, &a.set)?;
-    let n = s.start.len();
-    if a.id as usize >= n {
-        return Err(BadInput(format!(
-            "--id {}: {} has {n} robots (ids 0 to {})",
-            a.id,
-            a.file.display(),
-            n.saturating_sub(1)
-        ))
-        .into());
-    }
     let session = a.connect.open()?;
     let bridge = a.ros_namespace.map(|namespace| RosBridge {
         namespace,
@@ -272,12 +259,9 @@ pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
             TwistKind::Plain
         },
     });
-    let summary = run_robot(&s, a.id, &a.run, &session, bridge).map_err(|e| {
-        if e.starts_with("--id") {
-            anyhow::Error::new(BadInput(e))
-        } else {
-            anyhow::anyhow!(e)
-        }
+    let summary = run_robot(a.id, &a.run, &session, bridge).map_err(|e| match e {
+        RobotError::Refused(why) => anyhow::Error::new(BadInput(why)),
+        other => anyhow::Error::new(other),
     })?;
     eprintln!(
         "robot {}: {} steps, {} frames rejected, stopped: {}",

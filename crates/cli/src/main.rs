@@ -1,6 +1,7 @@
 //! The `swarmform` command.
 
 mod bench;
+mod dist_world;
 mod distributed;
 mod orca_bench;
 mod render;
@@ -158,7 +159,7 @@ fn run(
 /// Setup errors are bad input (exit 2), the rest are not.
 pub(crate) fn run_error(e: RunError) -> anyhow::Error {
     match e {
-        RunError::Setup { .. } => anyhow::Error::new(BadInput(e.to_string())),
+        RunError::Plan { .. } => anyhow::Error::new(BadInput(e.to_string())),
         other => anyhow::Error::new(other),
     }
 }
@@ -212,8 +213,11 @@ pub(crate) fn finish(
     let makespan = m
         .makespan_s
         .map_or("not completed".to_string(), |t| format!("{t:.2} s"));
+    let closest = m
+        .min_separation_m
+        .map_or("none within 0.5 m".to_string(), |d| format!("{d:.3} m"));
     println!(
-        "{}: {} robots, {} ({}), makespan {makespan} (lower bound {:.2} s), {} collisions, min separation {:.3} m, final error mean {:.3} m max {:.3} m, {} messages; wrote {}",
+        "{}: {} robots, {} ({}), makespan {makespan} (lower bound {:.2} s), {} collisions, min separation {closest}, final error mean {:.3} m max {:.3} m, {} messages; wrote {}",
         m.name,
         m.robots,
         match &m.reason {
@@ -231,7 +235,6 @@ pub(crate) fn finish(
         m.planner,
         m.lower_bound_s,
         m.collisions,
-        m.min_separation_m,
         m.final_error_m.mean,
         m.final_error_m.max,
         m.messages.sent,

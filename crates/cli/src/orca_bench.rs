@@ -11,7 +11,7 @@ use swarmform_control::avoid::orca::{Mode, OrcaParams};
 use swarmform_core::{Pose, RobotParams, Vec2};
 use swarmform_sim::body::{Body, Slip};
 use swarmform_sim::collision::{footprints_touch, near_pairs};
-use swarmform_sim::crowd::{circle as circle_layout, in_team, preferred, Crowd, NeighbourParams};
+use swarmform_crowd::{circle as circle_layout, in_team, preferred, Crowd, NeighbourParams};
 
 /// Radius of an agent, m (the Burger's avoidance disk).
 const RADIUS: f64 = 0.105;

@@ -117,7 +117,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         .map(|p| Scenario::load(&a.file, p).map_err(|e| BadInput(e.to_string())))
         .collect::<Result<_, _>>()?;
     for s in &scenarios {
-        swarmform_sim::setup::controllers(s)
+        swarmform_sim::Plan::of(s)
             .map_err(|e| BadInput(format!("{file}: key `{}`: {}", e.key, e.message)))?;
     }
     let jobs: Vec<(usize, u64)> = (0..points.len())
@@ -178,7 +178,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             m.makespan_s.map_or(String::new(), num),
             num(m.end_time_s),
             m.collisions,
-            num(m.min_separation_m),
+            m.min_separation_m.map_or(String::new(), num),
             num(m.final_error_m.mean),
             num(m.final_error_m.max),
             m.targets_filled,

@@ -357,15 +357,10 @@ fn distributed(args: &[&str]) -> (Option<i32>, String) {
 #[test]
 fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
     for (args, says) in [
-        (
-            vec!["robot", "PAPER", "--id", "36", "--run", "r1"],
-            "--id 36",
-        ),
-        (vec!["robot", "PAPER", "--id", "0", "--run", "a/b"], "--run"),
+        (vec!["robot", "--id", "0", "--run", "a/b"], "--run"),
         (
             vec![
                 "robot",
-                "PAPER",
                 "--id",
                 "0",
                 "--run",

@@ -237,11 +237,22 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     let (run, port) = (format!("same{}", std::process::id()), free_port());
     let mut child = launch(&dist, &run, port, &[]);
     let attack = rogue(port, &run);
+    // A robot process with an id the run does not have: the world tells it
+    // so, whenever it comes, and it takes no part.
+    let mut stranger = bin();
+    stranger
+        .args(["robot", "--id", "36", "--run", &run])
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}")]);
+    let stranger = std::thread::spawn(move || stranger.output());
     let stderr = await_up(&mut child);
     let status = child.wait().unwrap();
     let stderr = stderr.join().unwrap();
     assert!(status.success(), "{stderr}");
     assert!(attack.join().unwrap() > 0);
+    let stranger = stranger.join().unwrap().unwrap();
+    let says = String::from_utf8_lossy(&stranger.stderr);
+    assert_eq!(stranger.status.code(), Some(2), "{says}");
+    assert!(says.contains("--id 36: this run has 36 robots"), "{says}");
     no_orphans(&run, port);
     for f in ["trajectories.csv", "events.jsonl"] {
         let a = std::fs::read(local.join(f)).unwrap();

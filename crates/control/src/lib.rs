@@ -15,6 +15,8 @@ pub mod behavior;
 pub mod consensus;
 pub mod drive;
 pub mod estimation;
+pub mod fleet;
+pub mod spec;
 
 use serde::{Deserialize, Serialize};
 use swarmform_core::{Channel, Envelope, Message, Pose, RobotId, Vec2};
@@ -49,7 +51,8 @@ pub struct Inputs<'a> {
     pub sensors: Sensors,
     /// Messages received since the last step, in arrival order.
     pub inbox: &'a [Envelope],
-    /// Robots its range sensor sees (empty unless avoidance is on).
+    /// Robots its range sensor sees: filled when avoidance is on, and for
+    /// the row protocol's proximity guard; empty otherwise.
     pub neighbours: &'a [Neighbour],
 }
 
@@ -94,12 +97,14 @@ pub enum Phase {
     Blocked,
     /// Declared failed by the swarm: stopped and silent (ours).
     Evicted,
-    /// Crashed (set by the simulator's fault injection, never by a
-    /// controller).
+    /// Crashed: set by the fleet when the robot dies (fault injection,
+    /// or a robot process that stopped answering), never by a behaviour.
     Crashed,
 }
 
-/// What a controller reports about itself (telemetry, never used by the world).
+/// What a controller reports about itself: telemetry for the recorder, and
+/// one fact the world acts on, `terminated`, to end a run that cannot
+/// complete (as an operator reading the robots' reports would).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Status {
@@ -140,9 +145,6 @@ pub struct AvoidStats {
     pub relaxed: u64,
     /// Steps in which avoidance changed the command.
     pub overrides: u64,
-    /// Wall-clock time spent choosing velocities, s: the one counter that
-    /// differs between identical runs.
-    pub wall_s: f64,
 }
 
 /// A robot's controller: called once per fixed step.
@@ -151,11 +153,4 @@ pub trait Controller: Send {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs;
     /// Telemetry about the controller's state after the last step.
     fn status(&self) -> Status;
-    /// Hands this step's inputs to a controller that runs elsewhere (in
-    /// another process) and returns at once; the following `step` with the
-    /// same inputs then collects its outputs. The world posts to every
-    /// controller before stepping any, so remote robots compute in
-    /// parallel. An in-process controller (the default) does nothing here
-    /// and all its work in `step`.
-    fn post(&mut self, _inputs: &Inputs<'_>) {}
 }

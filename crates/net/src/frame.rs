@@ -7,6 +7,7 @@
 //! for bit.
 
 use serde::{Deserialize, Serialize};
+use swarmform_control::spec::RobotSpec;
 use swarmform_control::{Neighbour, Outputs, Phase, Sensors, Status};
 use swarmform_core::{Envelope, PROTOCOL_VERSION};
 
@@ -18,6 +19,14 @@ pub enum Frame {
     Hello {
         /// Its id.
         robot: u32,
+    },
+    /// The world to one robot, once, before the first step: its share of
+    /// the plan, from which it builds its controller.
+    Assign {
+        /// Its id.
+        robot: u32,
+        /// Everything its controller is built from.
+        spec: RobotSpec,
     },
     /// The world to one robot: everything its controller gets this step.
     Step {

@@ -158,7 +158,6 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
         for i in 0..o.robots {
             let mut r = Command::new(&o.exe);
             r.arg("robot")
-                .arg(&o.file)
                 .args([
                     "--id",
                     &i.to_string(),
@@ -169,7 +168,6 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
                 ])
                 .stdout(log(&format!("robot-{i}.log"))?)
                 .stderr(log(&format!("robot-{i}.log"))?);
-            with_sets(&mut r);
             children.push((format!("robot {i}"), spawn(&mut r, &format!("robot {i}"))?));
         }
         loop {

@@ -1,24 +1,29 @@
-//! The world's side of a distributed run: one [`RemoteRobot`] per robot
-//! process stands where its controller would, behind the same
-//! [`Controller`] trait, so the simulator runs unchanged.
+//! The world's side of a distributed run: a [`RemoteFleet`] stands where
+//! the in-process fleet would, behind the same [`Fleet`] interface, so the
+//! simulator runs unchanged.
 //!
-//! Lockstep: the world posts every robot its step (`post`), then collects
-//! the answers in id order (`step`), so the robots compute side by side and
-//! the world applies their commands in the same order as in-process.
+//! Start: every robot process says hello; the fleet answers each with its
+//! share of the plan ([`Frame::Assign`]), from which the process builds
+//! its controller.
 //!
-//! Real time: the world paces its steps to the wall clock (times a speed
-//! factor) and never waits. Each step a robot's proxy takes whatever
-//! answers have come since the last one: the newest command (or the last
-//! one again, if none came: a base keeps its last command), every message
-//! of every answer in step order, the newest status. What the network
-//! delays is delayed in the simulation too.
+//! Lockstep: each step the fleet hands every robot its inputs, then waits
+//! for all answers at once (one deadline for the step, not one per robot),
+//! and applies them in id order, as in-process.
+//!
+//! Real time: the fleet paces its steps to the wall clock (times a speed
+//! factor) and never waits. Each step a robot takes whatever answers have
+//! come since the last one: the newest command (or the last one again, if
+//! none came: a base keeps its last command), every message of every
+//! answer in step order, the newest status. What the network delays is
+//! delayed in the simulation too.
 
 use crate::frame::Frame;
 use crate::keys;
-use std::collections::BTreeMap;
-use std::sync::{Arc, Mutex};
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
-use swarmform_control::{Controller, Inputs, Outputs, Phase, Status, Twist};
+use swarmform_control::fleet::{crashed, Batch, Fleet};
+use swarmform_control::spec::RobotSpec;
+use swarmform_control::{Outputs, Status, Twist};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
@@ -65,55 +70,183 @@ pub struct LinkStats {
     pub exchange_s: Vec<f64>,
 }
 
-/// The world's end of the connection to every robot process.
-pub struct Link {
+/// Why a distributed run could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NetError {
+    /// A Zenoh call failed.
+    #[error("zenoh: {what}: {err}")]
+    Zenoh {
+        /// What was being done.
+        what: String,
+        /// Zenoh's error.
+        err: String,
+    },
+    /// Not every robot process came up in time.
+    #[error("{up} of {n} robot processes up after {secs} s; missing {missing:?}")]
+    Startup {
+        /// Processes that said hello.
+        up: usize,
+        /// Processes expected.
+        n: usize,
+        /// The wait, s.
+        secs: u64,
+        /// Ids that never said hello.
+        missing: Vec<u32>,
+    },
+}
+
+fn zenoh_err(what: impl Into<String>) -> impl FnOnce(zenoh::Error) -> NetError {
+    let what = what.into();
+    move |e| NetError::Zenoh {
+        what,
+        err: e.to_string(),
+    }
+}
+
+/// How long the fleet waits for its robots.
+#[derive(Debug, Clone, Copy)]
+pub struct FleetOptions {
+    /// How long every robot process has to say hello.
+    pub startup: Duration,
+    /// How long a robot may take to answer one step before it is taken
+    /// for crashed.
+    pub answer: Duration,
+    /// Lockstep or real time.
+    pub timing: Timing,
+}
+
+impl Default for FleetOptions {
+    fn default() -> Self {
+        FleetOptions {
+            startup: Duration::from_secs(120),
+            answer: Duration::from_secs(10),
+            timing: Timing::Lockstep,
+        }
+    }
+}
+
+/// One robot process, as the fleet sees it.
+struct Robot {
+    publisher: Publisher<'static>,
+    lost: bool,
+    /// Real time: the command held until the next answer, the newest step
+    /// answered, and when the last answer came.
+    cmd: Twist,
+    answered: Option<u64>,
+    answered_at: Instant,
+}
+
+/// Every robot process of a run, behind the [`Fleet`] interface.
+pub struct RemoteFleet {
     session: Session,
     run: String,
     replies: Subscriber<FifoChannelHandler<Sample>>,
+    /// Hellos go on being read through the run, so that a process with an
+    /// id the run does not have is told so whenever it comes.
+    hellos: Subscriber<FifoChannelHandler<Sample>>,
+    strangers: BTreeSet<u32>,
+    robots: Vec<Robot>,
+    statuses: Vec<Status>,
     /// Answers not yet taken, by robot, in step order (lockstep: only the
     /// current step's).
     pending: BTreeMap<u32, Vec<(u64, Outputs, Status)>>,
-    /// Real time: the newest step answered, by robot.
-    answered: BTreeMap<u32, u64>,
     timing: Timing,
+    timeout: Duration,
     started: Option<Instant>,
     lag_sum: f64,
     taken: u64,
     /// The step being exchanged.
-    current: u64,
-    posted_at: Option<Instant>,
-    timeout: Duration,
+    step: u64,
     /// What it saw.
     pub stats: LinkStats,
 }
 
-impl Link {
-    /// Subscribes to every robot's answers. `timeout` is how long an answer
-    /// may take before its robot is taken for dead.
-    pub fn new(
-        session: Session,
+impl RemoteFleet {
+    /// Waits until the process of every robot in `specs` has said hello
+    /// (reporting `k` of `n` to `up`), answers a hello from an id the run
+    /// does not have with a Stop, and hands every robot its spec.
+    pub fn connect(
+        session: &Session,
         run: &str,
-        timeout: Duration,
-        timing: Timing,
-    ) -> Result<Link, String> {
+        specs: &[RobotSpec],
+        opts: FleetOptions,
+        up: &mut dyn FnMut(usize, usize),
+    ) -> Result<RemoteFleet, NetError> {
         let replies = session
             .declare_subscriber(keys::cmd_all(run))
             .with(zenoh::handlers::FifoChannel::new(1 << 16))
             .wait()
-            .map_err(|e| format!("zenoh: subscribe {}: {e}", keys::cmd_all(run)))?;
-        Ok(Link {
-            session,
+            .map_err(zenoh_err(format!("subscribe {}", keys::cmd_all(run))))?;
+        let n = specs.len();
+        let hellos = session
+            .declare_subscriber(keys::hello_all(run))
+            .wait()
+            .map_err(zenoh_err("subscribe hello"))?;
+        let mut strangers = BTreeSet::new();
+        let mut up_ids = BTreeSet::new();
+        let deadline = Instant::now() + opts.startup;
+        while up_ids.len() < n {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let Ok(Some(s)) = hellos.recv_timeout(left) else {
+                return Err(NetError::Startup {
+                    up: up_ids.len(),
+                    n,
+                    secs: opts.startup.as_secs(),
+                    missing: (0..n as u32).filter(|i| !up_ids.contains(i)).collect(),
+                });
+            };
+            match hello_of(&s, run) {
+                Some(id) if (id as usize) < n => {
+                    if up_ids.insert(id) {
+                        up(up_ids.len(), n);
+                    }
+                }
+                Some(id) => refuse(session, run, n, id, &mut strangers),
+                None => {}
+            }
+        }
+        let mut robots = Vec::with_capacity(n);
+        for (i, spec) in specs.iter().enumerate() {
+            let key = keys::sensors(run, i as u32);
+            let publisher = session
+                .declare_publisher(key.clone())
+                .congestion_control(CongestionControl::Block)
+                .wait()
+                .map_err(zenoh_err(format!("publish {key}")))?;
+            let assign = Frame::Assign {
+                robot: i as u32,
+                spec: spec.clone(),
+            };
+            publisher
+                .put(assign.encode(run))
+                .wait()
+                .map_err(zenoh_err(format!("assign robot {i}")))?;
+            robots.push(Robot {
+                publisher,
+                lost: false,
+                cmd: Twist::default(),
+                answered: None,
+                answered_at: Instant::now(),
+            });
+        }
+        // Each process builds the same controller from the same spec: its
+        // status before the first step is this one.
+        let statuses = specs.iter().map(|s| s.build().status()).collect();
+        Ok(RemoteFleet {
+            session: session.clone(),
             run: run.to_string(),
             replies,
+            hellos,
+            strangers,
+            robots,
+            statuses,
             pending: BTreeMap::new(),
-            answered: BTreeMap::new(),
-            timing,
+            timing: opts.timing,
+            timeout: opts.answer,
             started: None,
             lag_sum: 0.0,
             taken: 0,
-            current: 0,
-            posted_at: None,
-            timeout,
+            step: 0,
             stats: LinkStats::default(),
         })
     }
@@ -129,16 +262,17 @@ impl Link {
     /// key names, or a rejection.
     fn file(&mut self, sample: &Sample) {
         let key = sample.key_expr().as_str().to_string();
-        let Some(id) = keys::robot_of(&key) else {
-            return self.reject(format!("{key}: not a robot key"));
+        let Some(id) = keys::robot_of(&key).filter(|&i| (i as usize) < self.robots.len()) else {
+            return self.reject(format!("{key}: not a robot key of this run"));
         };
+        let (current, lockstep) = (self.step, self.timing == Timing::Lockstep);
         match Frame::decode(&sample.payload().to_bytes(), &self.run) {
             Ok(Frame::Reply {
                 robot,
                 step,
                 outputs,
                 status,
-            }) if robot == id && step == self.current && self.timing == Timing::Lockstep => {
+            }) if robot == id && lockstep && step == current => {
                 let q = self.pending.entry(id).or_default();
                 if q.is_empty() {
                     q.push((step, outputs, status));
@@ -152,19 +286,18 @@ impl Link {
                 outputs,
                 status,
             }) if robot == id
-                && step <= self.current
-                && !matches!(self.answered.get(&id), Some(&a) if step <= a)
-                && matches!(self.timing, Timing::RealTime { .. }) =>
+                && !lockstep
+                && step <= current
+                && !matches!(self.robots[id as usize].answered, Some(a) if step <= a) =>
             {
-                self.answered.insert(id, step);
+                self.robots[id as usize].answered = Some(step);
                 self.pending
                     .entry(id)
                     .or_default()
                     .push((step, outputs, status));
             }
             Ok(Frame::Reply { robot, step, .. }) => self.reject(format!(
-                "{key}: answer of robot {robot} to step {step} during step {}",
-                self.current
+                "{key}: answer of robot {robot} to step {step} during step {current}"
             )),
             Ok(other) => self.reject(format!("{key}: unexpected {other:?}")),
             // Malformed, another version, another run.
@@ -172,56 +305,108 @@ impl Link {
         }
     }
 
-    /// Waits for robot `id`'s answer to the current step.
-    fn wait_for(&mut self, id: u32) -> Option<(Outputs, Status)> {
+    /// Lockstep: waits, with one deadline, until every live robot has
+    /// answered the current step; robots that have not by then are lost.
+    fn await_all(&mut self) {
         let deadline = Instant::now() + self.timeout;
         loop {
-            if let Some(mut q) = self.pending.remove(&id) {
-                if let Some((_, outputs, status)) = q.pop() {
-                    return Some((outputs, status));
-                }
+            let waiting = (0..self.robots.len() as u32)
+                .any(|i| !self.robots[i as usize].lost && !self.pending.contains_key(&i));
+            if !waiting {
+                return;
             }
             let left = deadline.saturating_duration_since(Instant::now());
             match self.replies.recv_timeout(left) {
                 Ok(Some(sample)) => self.file(&sample),
-                Ok(None) | Err(_) => return None,
+                Ok(None) | Err(_) => return,
             }
         }
     }
 
-    /// Real time: files every answer that has come, without waiting, and
-    /// hands over robot `id`'s.
-    fn take(&mut self, id: u32) -> Vec<(u64, Outputs, Status)> {
+    /// Real time: files every answer that has come, without waiting.
+    fn drain(&mut self) {
         while let Ok(Some(sample)) = self.replies.try_recv() {
             self.file(&sample);
         }
-        let q = self.pending.remove(&id).unwrap_or_default();
-        for (step, ..) in &q {
-            let lag = self.current - step;
-            if lag > 0 {
-                self.stats.late_answers += 1;
-            }
-            self.lag_sum += lag as f64;
-        }
-        if q.is_empty() {
-            self.stats.missing_answers += 1;
-        }
-        self.taken += q.len() as u64;
-        q
     }
 
-    /// Real time: sleeps until step `step`'s wall-clock slot.
-    fn pace(&mut self, step: u64, dt: f64) {
+    /// Real time: sleeps until the current step's wall-clock slot.
+    fn pace(&mut self, dt: f64) {
         let Timing::RealTime { speed } = self.timing else {
             return;
         };
         let t0 = *self.started.get_or_insert_with(Instant::now);
-        let due = t0 + Duration::from_secs_f64(step as f64 * dt / speed);
+        let due = t0 + Duration::from_secs_f64(self.step as f64 * dt / speed);
         let now = Instant::now();
         if due > now {
             std::thread::sleep(due - now);
         } else if now - due > Duration::from_secs_f64(dt / speed) {
             self.stats.late_steps += 1;
+        }
+    }
+
+    /// Robot `id`'s process stopped answering: it is taken for crashed.
+    fn lose(&mut self, id: usize) {
+        self.robots[id].lost = true;
+        self.statuses[id] = crashed(self.statuses[id]);
+        self.stats.lost.push((id as u32, self.step));
+        eprintln!(
+            "robot {id}: its process did not answer step {}; taken for crashed",
+            self.step
+        );
+    }
+
+    /// Lockstep: robot `id`'s answer to this step.
+    fn lockstep_answer(&mut self, id: usize) -> Outputs {
+        if self.robots[id].lost {
+            return Outputs::default();
+        }
+        match self.pending.remove(&(id as u32)).and_then(|mut q| q.pop()) {
+            Some((_, outputs, status)) => {
+                self.statuses[id] = status;
+                outputs
+            }
+            None => {
+                self.lose(id);
+                Outputs::default()
+            }
+        }
+    }
+
+    /// Real time: whatever answers of robot `id` have come since the last
+    /// step.
+    fn realtime_answer(&mut self, id: usize) -> Outputs {
+        if self.robots[id].lost {
+            return Outputs::default();
+        }
+        let answers = self.pending.remove(&(id as u32)).unwrap_or_default();
+        for (step, ..) in &answers {
+            let lag = self.step - step;
+            if lag > 0 {
+                self.stats.late_answers += 1;
+            }
+            self.lag_sum += lag as f64;
+        }
+        self.taken += answers.len() as u64;
+        let Some((_, last, status)) = answers.last().cloned() else {
+            self.stats.missing_answers += 1;
+            if self.robots[id].answered_at.elapsed() > self.timeout {
+                self.lose(id);
+                return Outputs::default();
+            }
+            // A base keeps its last command until a new one comes.
+            return Outputs {
+                cmd: self.robots[id].cmd,
+                outbox: Vec::new(),
+            };
+        };
+        let r = &mut self.robots[id];
+        r.answered_at = Instant::now();
+        r.cmd = last.cmd;
+        self.statuses[id] = status;
+        Outputs {
+            cmd: last.cmd,
+            outbox: answers.into_iter().flat_map(|(_, o, _)| o.outbox).collect(),
         }
     }
 
@@ -241,179 +426,95 @@ impl Link {
     }
 }
 
-/// Stands in the world for the controller of one robot process.
-pub struct RemoteRobot {
-    id: u32,
-    run: String,
-    link: Arc<Mutex<Link>>,
-    publisher: Publisher<'static>,
-    status: Status,
-    step: u64,
-    lost: bool,
-    /// Real time: the command held until the next answer, and when the
-    /// last answer came.
-    cmd: Twist,
-    answered_at: Instant,
-    /// The world posts to robots in id order and then steps them in id
-    /// order: the first to post starts the step's clock, the last to step
-    /// stops it.
-    last: bool,
-}
-
-impl RemoteRobot {
-    /// The proxy of robot `id`, starting from `status` (its planned
-    /// controller's, which the robot process builds alike).
-    pub fn new(
-        link: &Arc<Mutex<Link>>,
-        session: &Session,
-        run: &str,
-        id: u32,
-        status: Status,
-        last: bool,
-    ) -> Result<RemoteRobot, String> {
-        let publisher = session
-            .declare_publisher(keys::sensors(run, id))
-            .congestion_control(CongestionControl::Block)
-            .wait()
-            .map_err(|e| format!("zenoh: publish {}: {e}", keys::sensors(run, id)))?;
-        Ok(RemoteRobot {
-            id,
-            run: run.to_string(),
-            link: Arc::clone(link),
-            publisher,
-            status,
-            step: 0,
-            lost: false,
-            cmd: Twist::default(),
-            answered_at: Instant::now(),
-            last,
-        })
+impl Fleet for RemoteFleet {
+    fn len(&self) -> usize {
+        self.robots.len()
     }
 
-    fn link(&self) -> std::sync::MutexGuard<'_, Link> {
-        // A panic elsewhere cannot leave the link half-updated in a way
-        // that matters here: take it as it is.
-        self.link.lock().unwrap_or_else(|p| p.into_inner())
-    }
-
-    fn lose(&mut self) {
-        self.lost = true;
-        self.status.phase = Phase::Crashed;
-        self.status.terminated = true;
-        let (id, step) = (self.id, self.step);
-        self.link().stats.lost.push((id, step));
-        eprintln!("robot {id}: its process did not answer step {step}; taken for crashed");
-    }
-}
-
-impl Controller for RemoteRobot {
-    fn post(&mut self, inputs: &Inputs<'_>) {
-        {
-            let mut link = self.link();
-            if link.posted_at.is_none() {
-                // The step's first post: wait for its wall-clock slot.
-                link.pace(self.step, inputs.dt);
-                link.posted_at = Some(Instant::now());
-            }
-            link.current = self.step;
-        }
-        if self.lost {
-            return;
-        }
-        let frame = Frame::Step {
-            step: self.step,
-            now: inputs.now,
-            dt: inputs.dt,
-            sensors: inputs.sensors,
-            inbox: inputs.inbox.to_vec(),
-            neighbours: inputs.neighbours.to_vec(),
-        };
-        if self.publisher.put(frame.encode(&self.run)).wait().is_err() {
-            self.lose();
-        }
-    }
-
-    fn step(&mut self, _inputs: &Inputs<'_>) -> Outputs {
-        let realtime = matches!(self.link().timing, Timing::RealTime { .. });
-        let out = if realtime {
-            self.take_answers()
-        } else {
-            self.await_answer()
-        };
-        self.step += 1;
-        if self.last {
-            let mut link = self.link();
-            if let Some(t0) = link.posted_at.take() {
-                link.stats.exchange_s.push(t0.elapsed().as_secs_f64());
-            }
-            link.stats.steps += 1;
-        }
-        out
-    }
-
-    fn status(&self) -> Status {
-        self.status
-    }
-}
-
-impl RemoteRobot {
-    /// Lockstep: this step's answer, waited for.
-    fn await_answer(&mut self) -> Outputs {
-        let answer = if self.lost {
-            None
-        } else {
-            let id = self.id;
-            self.link().wait_for(id)
-        };
-        match answer {
-            Some((outputs, status)) => {
-                self.status = status;
-                outputs
-            }
-            None => {
-                if !self.lost {
-                    self.lose();
-                }
-                Outputs::default()
+    fn step_all(&mut self, batch: &Batch<'_>, outputs: &mut [Outputs]) {
+        while let Ok(Some(s)) = self.hellos.try_recv() {
+            if let Some(id) = hello_of(&s, &self.run).filter(|&i| i as usize >= self.robots.len()) {
+                refuse(&self.session, &self.run, self.robots.len(), id, &mut self.strangers);
             }
         }
-    }
-
-    /// Real time: whatever answers have come since the last step.
-    fn take_answers(&mut self) -> Outputs {
-        if self.lost {
-            return Outputs::default();
-        }
-        let id = self.id;
-        let answers = self.link().take(id);
-        let Some((_, last, status)) = answers.last().cloned() else {
-            let timeout = self.link().timeout;
-            if self.answered_at.elapsed() > timeout {
-                self.lose();
-                return Outputs::default();
+        self.pace(batch.dt);
+        let posted = Instant::now();
+        for i in 0..self.robots.len() {
+            if self.robots[i].lost {
+                continue;
             }
-            // A base keeps its last command until a new one comes.
-            return Outputs {
-                cmd: self.cmd,
-                outbox: Vec::new(),
+            let inputs = batch.inputs(i);
+            let frame = Frame::Step {
+                step: self.step,
+                now: inputs.now,
+                dt: inputs.dt,
+                sensors: inputs.sensors,
+                inbox: inputs.inbox.to_vec(),
+                neighbours: inputs.neighbours.to_vec(),
             };
+            if self.robots[i]
+                .publisher
+                .put(frame.encode(&self.run))
+                .wait()
+                .is_err()
+            {
+                self.lose(i);
+            }
+        }
+        match self.timing {
+            Timing::Lockstep => self.await_all(),
+            Timing::RealTime { .. } => self.drain(),
+        }
+        for (i, out) in outputs.iter_mut().enumerate() {
+            *out = match self.timing {
+                Timing::Lockstep => self.lockstep_answer(i),
+                Timing::RealTime { .. } => self.realtime_answer(i),
+            };
+        }
+        self.stats.exchange_s.push(posted.elapsed().as_secs_f64());
+        self.stats.steps += 1;
+        self.step += 1;
+    }
+
+    fn statuses(&self) -> &[Status] {
+        &self.statuses
+    }
+
+    fn crash(&mut self, id: usize) {
+        let Some(r) = self.robots.get_mut(id) else {
+            return;
         };
-        self.answered_at = Instant::now();
-        self.status = status;
-        self.cmd = last.cmd;
-        Outputs {
-            cmd: last.cmd,
-            outbox: answers.into_iter().flat_map(|(_, o, _)| o.outbox).collect(),
+        if !r.lost {
+            r.lost = true;
+            self.statuses[id] = crashed(self.statuses[id]);
+            let stop = Frame::Stop {
+                reason: "crashed".into(),
+            };
+            let _ = r.publisher.put(stop.encode(&self.run)).wait();
         }
     }
 }
 
-impl Drop for RemoteRobot {
-    /// Replaced (a crash fault) or the run is over: the process stops.
-    fn drop(&mut self) {
-        let stop = Frame::Stop {
-            reason: "crashed or run over".into(),
-        };
-        let _ = self.publisher.put(stop.encode(&self.run)).wait();
+/// The id of a well-formed hello of run `run` whose key names the same id.
+fn hello_of(sample: &Sample, run: &str) -> Option<u32> {
+    let key = keys::robot_of(sample.key_expr().as_str())?;
+    match Frame::decode(&sample.payload().to_bytes(), run) {
+        Ok(Frame::Hello { robot }) if robot == key => Some(robot),
+        _ => None,
     }
+}
+
+/// Tells the process of robot `id`, which a run of `n` robots does not
+/// have, to stop, once.
+fn refuse(session: &Session, run: &str, n: usize, id: u32, told: &mut BTreeSet<u32>) {
+    if !told.insert(id) {
+        return;
+    }
+    let stop = Frame::Stop {
+        reason: format!(
+            "--id {id}: this run has {n} robots (ids 0 to {})",
+            n.saturating_sub(1)
+        ),
+    };
+    let _ = session.put(keys::sensors(run, id), stop.encode(run)).wait();
 }

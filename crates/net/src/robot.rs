@@ -1,8 +1,10 @@
-//! One robot as its own process: the same controller as in-process runs
-//! (built from the same scenario and plan), fed by Zenoh instead of the
-//! simulator's pipeline. It answers each step of the world with its
-//! command, its messages and its status, publishes telemetry once per
-//! simulated second, and can mirror its command to a ROS 2 base.
+//! One robot as its own process: the same controller as in-process runs,
+//! built from the share of the plan the world sends it
+//! ([`Frame::Assign`]), fed by Zenoh instead of the simulator's pipeline.
+//! It answers each step of the world with its command, its messages and
+//! its status, publishes telemetry once per simulated second, and can
+//! mirror its command to a ROS 2 base. It links the controllers and the
+//! transport, never the simulator or the planner.
 
 use crate::frame::{Frame, Telemetry};
 use crate::keys;
@@ -10,7 +12,6 @@ use crate::ros::{self, TwistKind};
 use std::time::{Duration, Instant};
 use swarmform_control::{Controller, Inputs};
 use swarmform_core::PROTOCOL_VERSION;
-use swarmform_sim::Scenario;
 use zenoh::qos::CongestionControl;
 use zenoh::{Session, Wait};
 
@@ -44,25 +45,30 @@ pub const IDLE_TIMEOUT: Duration = Duration::from_secs(120);
 /// every robot to come up first, which takes minutes for hundreds.
 pub const FIRST_STEP_TIMEOUT: Duration = Duration::from_secs(900);
 
-/// Runs robot `id` of `scenario` until the world stops it.
+/// Why a robot process stopped short of the world's Stop.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobotError {
+    /// A Zenoh call failed.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// The world refused this robot before the run (an id it does not
+    /// have).
+    #[error("{0}")]
+    Refused(String),
+    /// The world went quiet.
+    #[error("no step from the world for {0} s")]
+    Idle(u64),
+}
+
+/// Runs robot `id` of run `run` until the world stops it.
 pub fn run_robot(
-    scenario: &Scenario,
     id: u32,
     run: &str,
     session: &Session,
     ros_bridge: Option<RosBridge>,
-) -> Result<RobotSummary, String> {
-    let mut ctrls = swarmform_sim::setup::controllers(scenario).map_err(|e| e.to_string())?;
-    let n = ctrls.len();
-    if id as usize >= n {
-        return Err(format!(
-            "--id {id}: the scenario has {n} robots (ids 0 to {})",
-            n.saturating_sub(1)
-        ));
-    }
-    let mut ctrl: Box<dyn Controller> = ctrls.swap_remove(id as usize);
-    drop(ctrls);
-    let z = |what: &str, e: zenoh::Error| format!("zenoh: {what}: {e}");
+) -> Result<RobotSummary, RobotError> {
+    let z = |what: &str, e: zenoh::Error| RobotError::Zenoh(format!("{what}: {e}"));
+    let mut ctrl: Option<Box<dyn Controller>> = None;
     let steps = session
         .declare_subscriber(keys::sensors(run, id))
         .with(zenoh::handlers::FifoChannel::new(1 << 12))
@@ -100,7 +106,6 @@ pub fn run_robot(
     let mut started = false;
     let mut last_frame = Instant::now();
     let mut next_hello = Instant::now();
-    let per_second = (1.0 / scenario.dt).round().max(1.0) as u64;
     let hello = Frame::Hello { robot: id }.encode(run);
     loop {
         if !started && Instant::now() >= next_hello {
@@ -135,15 +140,21 @@ pub fn run_robot(
                     FIRST_STEP_TIMEOUT
                 };
                 if last_frame.elapsed() > limit {
-                    return Err(format!("no step from the world for {} s", limit.as_secs()));
+                    return Err(RobotError::Idle(limit.as_secs()));
                 }
                 continue;
             }
-            Err(e) => return Err(format!("zenoh: sensors: {e}")),
+            Err(e) => return Err(RobotError::Zenoh(format!("sensors: {e}"))),
         };
         last_frame = Instant::now();
         let (step, now, dt, sensors, inbox, neighbours) =
             match Frame::decode(&sample.payload().to_bytes(), run) {
+                Ok(Frame::Assign { robot, spec })
+                    if robot == id && spec.config.id == id && ctrl.is_none() =>
+                {
+                    ctrl = Some(spec.build());
+                    continue;
+                }
                 Ok(Frame::Step {
                     step,
                     now,
@@ -151,7 +162,10 @@ pub fn run_robot(
                     sensors,
                     inbox,
                     neighbours,
-                }) if step == next => (step, now, dt, sensors, inbox, neighbours),
+                }) if step == next && ctrl.is_some() => (step, now, dt, sensors, inbox, neighbours),
+                Ok(Frame::Stop { reason }) if ctrl.is_none() && reason.starts_with("--id") => {
+                    return Err(RobotError::Refused(reason));
+                }
                 Ok(Frame::Stop { reason }) => {
                     summary.reason = reason;
                     return Ok(summary);
@@ -162,6 +176,9 @@ pub fn run_robot(
                     continue;
                 }
             };
+        let Some(ctrl) = ctrl.as_mut() else {
+            continue;
+        };
         started = true;
         let outputs = ctrl.step(&Inputs {
             now,
@@ -183,6 +200,7 @@ pub fn run_robot(
         cmd.put(reply.encode(run))
             .wait()
             .map_err(|e| z("answer", e))?;
+        let per_second = (1.0 / dt).round().max(1.0) as u64;
         if step.is_multiple_of(per_second) {
             let t = Telemetry {
                 v: PROTOCOL_VERSION,

@@ -61,7 +61,33 @@ fn samples() -> Vec<Frame> {
         Frame::Stop {
             reason: "run over".into(),
         },
+        Frame::Assign {
+            robot: 7,
+            spec: paper_spec(7),
+        },
     ]
+}
+
+/// Robot `id`'s share of the paper's rows plan, as the world sends it.
+fn paper_spec(id: u32) -> swarmform_control::spec::RobotSpec {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml");
+    let s = swarmform_sim::Scenario::load(std::path::Path::new(file), &[]).unwrap();
+    swarmform_sim::Plan::of(&s).unwrap().spec(&s, id)
+}
+
+#[test]
+fn a_robot_built_from_its_assign_frame_is_the_planned_one() {
+    let spec = paper_spec(7);
+    let bytes = Frame::Assign {
+        robot: 7,
+        spec: spec.clone(),
+    }
+    .encode("r");
+    let Ok(Frame::Assign { spec: got, .. }) = Frame::decode(&bytes, "r") else {
+        panic!("the assign frame decodes");
+    };
+    assert_eq!(got, spec);
+    assert_eq!(got.build().status(), spec.build().status());
 }
 
 #[test]

@@ -9,8 +9,43 @@ use swarmform_core::{Member, RowAssignment, Side, Vec2};
 
 /// Why a scenario cannot be planned with rows.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct RowsError(pub String);
+pub enum RowsError {
+    /// As many robots as targets are needed.
+    #[error("{robots} robots for {targets} targets")]
+    Count {
+        /// Robots in the start formation.
+        robots: usize,
+        /// Cells of the target shape.
+        targets: usize,
+    },
+    /// The start formation is empty.
+    #[error("no robots")]
+    NoRobots,
+    /// A robot has Phase 0 robots on both sides of its line.
+    #[error("robot {robot} cannot leave the target area along its line: robots already on targets (Phase 0) stand on both sides of it (docs/protocol.md, rule 8)")]
+    NoExit {
+        /// The robot.
+        robot: usize,
+    },
+    /// A Phase 0 robot stands between a starting line and a target.
+    #[error("robot {blocker}, already on a target (Phase 0), blocks the way from the {side:?} starting line to target {target} on its line")]
+    Phase0InTheWay {
+        /// The robot in the way.
+        blocker: usize,
+        /// The side of the starting line.
+        side: Side,
+        /// The target it keeps out of reach.
+        target: u32,
+    },
+    /// A robot of another row stands on a robot's way out of the start.
+    #[error("robot {robot} cannot leave the start formation along its line: robot {blocker} of another row stands in the way (rows are k robots in reading order; make the start grid k wide, or leave the last line short)")]
+    StartBlocked {
+        /// The robot that cannot leave.
+        robot: usize,
+        /// The robot in its way.
+        blocker: usize,
+    },
+}
 
 /// Inputs of the row planner.
 #[derive(Debug, Clone)]
@@ -68,13 +103,13 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
     let (starts, targets, k, c) = (inp.starts, inp.targets, inp.row_size.max(1), inp.cell);
     let n = starts.len();
     if n != targets.len() {
-        return Err(RowsError(format!(
-            "{n} robots for {} targets",
-            targets.len()
-        )));
+        return Err(RowsError::Count {
+            robots: n,
+            targets: targets.len(),
+        });
     }
     if n == 0 {
-        return Err(RowsError("no robots".into()));
+        return Err(RowsError::NoRobots);
     }
     let bbox = |pts: &[Vec2]| {
         pts.iter().fold(
@@ -129,9 +164,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
             (false, true) => -1,
             (true, false) => 1,
             (true, true) => {
-                return Err(RowsError(format!(
-                    "robot {i} cannot leave the target area along its line: robots already on targets (Phase 0) stand on both sides of it (docs/protocol.md, rule 8)"
-                )))
+                return Err(RowsError::NoExit { robot: i })
             }
         };
         groups.entry((line_of(p), dir)).or_default().push(i);
@@ -398,10 +431,11 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                 && (starts[j].y - tp.y).abs() < 0.5 * c
                 && r.side.sign() * (starts[j].x - tp.x) > 0.0
         }) {
-            return Err(RowsError(format!(
-                "robot {j}, already on a target (Phase 0), blocks the way from the {:?} starting line to target {} on its line",
-                r.side, r.target
-            )));
+            return Err(RowsError::Phase0InTheWay {
+                blocker: j,
+                side: r.side,
+                target: r.target,
+            });
         }
     }
     // Phase 0 robots: done at once; the last robot of an all-Phase-0 row is
@@ -510,9 +544,10 @@ fn check_exit_clear(
                 && starts[j].x > lo
                 && starts[j].x < hi
         }) {
-            return Err(RowsError(format!(
-                "robot {i} cannot leave the start formation along its line: robot {j} of another row stands in the way (rows are k robots in reading order; make the start grid k wide, or leave the last line short)"
-            )));
+            return Err(RowsError::StartBlocked {
+                robot: i,
+                blocker: j,
+            });
         }
     }
     Ok(())
@@ -690,7 +725,7 @@ mod tests {
             epsilon: 0.05,
         })
         .unwrap_err();
-        assert!(e.0.contains("blocks"), "{e}");
+        assert!(matches!(e, RowsError::Phase0InTheWay { .. }), "{e}");
         // ...unless every robot is on a target: then all are Phase 0.
         let p = plan_rows(&RowsInput {
             starts: &t,
@@ -772,6 +807,6 @@ mod tests {
             epsilon: 0.05,
         })
         .unwrap_err();
-        assert!(e.0.contains("both sides"), "{e}");
+        assert!(matches!(e, RowsError::NoExit { .. }), "{e}");
     }
 }

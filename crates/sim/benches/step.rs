@@ -9,12 +9,12 @@ fn main() {
 
 #[divan::bench(args = [100, 1_000, 10_000], sample_count = 30)]
 fn step(bencher: divan::Bencher, n: usize) {
-    let mut w = step_world(n).expect("bench world");
+    let (mut w, mut fleet) = step_world(n).expect("bench world");
     let robots = w.bodies.len();
     for _ in 0..10 {
-        w.step();
+        w.step(&mut fleet);
     }
     bencher
         .counter(divan::counter::ItemsCount::new(robots))
-        .bench_local(|| w.step());
+        .bench_local(|| w.step(&mut fleet));
 }

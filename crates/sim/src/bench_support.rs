@@ -13,15 +13,17 @@ pub fn step_scenario(n: usize) -> Result<Scenario, ScenarioError> {
     Scenario::from_toml("bench", &text, &[])
 }
 
-/// The world of [`step_scenario`], each robot driving to the target cell of
+/// The world of [`step_scenario`] and its fleet, each robot driving to the target cell of
 /// the same index: the blocks are translates, so this is the natural
 /// assignment, and it skips the O(n^3) optimal assignment that would
 /// dominate setup at 10,000 robots.
-pub fn step_world(n: usize) -> Result<crate::World, ScenarioError> {
+pub fn step_world(
+    n: usize,
+) -> Result<(crate::World, swarmform_control::fleet::InProcess), ScenarioError> {
     use swarmform_control::behavior::Direct;
     use swarmform_control::Controller;
     let s = step_scenario(n)?;
-    let (_, targets) = crate::setup::positions(&s);
+    let (_, targets) = crate::plan::positions(&s);
     let mut order: Vec<usize> = (0..targets.len()).collect();
     // Targets in reading order, like the robots.
     order.sort_by(|&a, &b| {
@@ -35,10 +37,12 @@ pub fn step_world(n: usize) -> Result<crate::World, ScenarioError> {
         .enumerate()
         .map(|(i, &t)| {
             Box::new(Direct::new(
-                crate::setup::robot_config(&s, i as u32),
+                crate::plan::robot_config(&s, i as u32),
                 targets[t],
             )) as Box<dyn Controller>
         })
         .collect();
-    Ok(crate::World::new(s, ctrls))
+    let fleet = swarmform_control::fleet::InProcess::new(ctrls);
+    let world = crate::World::new(s, &fleet);
+    Ok((world, fleet))
 }

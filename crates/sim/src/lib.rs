@@ -13,23 +13,20 @@
 pub mod bench_support;
 pub mod body;
 pub mod collision;
-pub mod crowd;
 pub mod event;
 pub mod fault;
 pub mod metrics;
+pub mod plan;
 pub mod radio;
 pub mod recorder;
 pub mod rng;
-pub mod rows_setup;
 pub mod run;
-pub mod rvo2_tree;
 pub mod scenario;
-pub mod setup;
 pub mod spatial;
 pub mod stage;
-pub mod team;
 pub mod world;
 
 pub use metrics::Metrics;
+pub use plan::{Plan, PlanError};
 pub use scenario::{Scenario, ScenarioError};
 pub use world::World;

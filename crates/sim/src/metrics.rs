@@ -98,8 +98,9 @@ pub struct Metrics {
     pub end_time_s: f64,
     /// Distinct footprint-contact events.
     pub collisions: u64,
-    /// Closest centre distance of any pair at any step, m.
-    pub min_separation_m: f64,
+    /// Closest centre distance of any pair at any step, m; null when no
+    /// pair ever came within the contact check's reach (0.5 m or more).
+    pub min_separation_m: Option<f64>,
     /// True position against the nearest target cell, m.
     pub final_error_m: ErrorStats,
     /// Targets with at least one robot within half a cell at the end.
@@ -150,7 +151,8 @@ pub struct AvoidanceMetrics {
     pub lp_fallbacks: u64,
     /// Robot-steps in which avoidance changed the command.
     pub overrides: u64,
-    /// Wall-clock time all robots spent choosing velocities, s (like the
-    /// top-level `wall_s`, not reproducible).
+    /// Wall-clock time of the control stage (behaviours and their
+    /// avoidance layers), as the world measures it around the stage, s; 0
+    /// without avoidance (like the top-level `wall_s`, not reproducible).
     pub wall_s: f64,
 }

@@ -3,7 +3,7 @@
 use crate::body::Body;
 use crate::event::Event;
 use std::io::{self, Write};
-use swarmform_control::Controller;
+use swarmform_control::Status;
 
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w,phase";
@@ -34,7 +34,7 @@ impl Recorder {
         step: u64,
         t: f64,
         bodies: &[Body],
-        ctrls: &[Box<dyn Controller>],
+        statuses: &[Status],
         events: &[Event],
     ) {
         if self.error.is_some() {
@@ -46,8 +46,7 @@ impl Recorder {
                 self.events.write_all(b"\n")?;
             }
             if step % self.every == 1 || self.every == 1 {
-                for (i, (b, c)) in bodies.iter().zip(ctrls).enumerate() {
-                    let s = c.status();
+                for (i, (b, s)) in bodies.iter().zip(statuses).enumerate() {
                     writeln!(
                         self.traj,
                         "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",

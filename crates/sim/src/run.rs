@@ -1,31 +1,27 @@
 //! Running a scenario to an output directory.
 
+use crate::plan::{Plan, PlanError};
 use crate::recorder::Recorder;
-use crate::scenario::{PlannerKind, Scenario};
-use crate::setup::{controllers, lower_bound_s, SetupError};
+use crate::scenario::Scenario;
 use crate::world::World;
 use crate::Metrics;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use swarmform_control::Controller;
-use swarmform_core::scene::{Scene, SceneRobot};
+use swarmform_control::fleet::{Fleet, InProcess};
 
 /// Why a run did not produce outputs.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The scenario cannot be planned.
     #[error("{file}: key `{}`: {}", .err.key, .err.message)]
-    Setup {
+    Plan {
         /// Scenario file.
         file: String,
         /// The planning error.
-        err: SetupError,
+        err: PlanError,
     },
-    /// The controllers could not be handed to their robot processes.
-    #[error("{0}")]
-    Remote(String),
     /// An output could not be written.
     #[error("cannot write {path}: {err}")]
     Io {
@@ -36,51 +32,45 @@ pub enum RunError {
     },
 }
 
-/// Plans and simulates `scenario`, writing `trajectories.csv`,
-/// `events.jsonl` and, last, `metrics.json` into `out` (created if needed).
-/// `file` names the scenario in errors.
+/// Plans `scenario` and simulates it with every controller in this
+/// process, writing `scene.json`, `trajectories.csv`, `events.jsonl` and,
+/// last, `metrics.json` into `out` (created if needed). `file` names the
+/// scenario in errors.
 pub fn run_to_dir(
     scenario: Scenario,
     file: &str,
     out: &Path,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Metrics, RunError> {
-    run_to_dir_with(scenario, file, out, progress, None)
-}
-
-/// Swaps planned controllers for proxies of controllers that run in other
-/// processes (the distributed world), or says why it cannot.
-pub type Remote<'a> =
-    &'a mut dyn FnMut(Vec<Box<dyn Controller>>) -> Result<Vec<Box<dyn Controller>>, String>;
-
-/// [`run_to_dir`], with the planned controllers handed to `remote` first
-/// when it is given; the world then posts inputs to every controller before
-/// stepping any ([`Controller::post`]).
-pub fn run_to_dir_with(
-    scenario: Scenario,
-    file: &str,
-    out: &Path,
-    progress: &mut dyn FnMut(f64),
-    remote: Option<Remote<'_>>,
-) -> Result<Metrics, RunError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |err| RunError::Io { path, err }
-    };
-    let metrics_path = out.join("metrics.json");
-    remove_stale_metrics(out).map_err(io(&metrics_path))?;
-    let ctrls = controllers(&scenario).map_err(|err| RunError::Setup {
+    remove_stale_metrics(out).map_err(io(&out.join("metrics.json")))?;
+    let plan = Plan::of(&scenario).map_err(|err| RunError::Plan {
         file: file.to_string(),
         err,
     })?;
-    let is_remote = remote.is_some();
-    let ctrls = match remote {
-        None => ctrls,
-        Some(swap) => swap(ctrls).map_err(RunError::Remote)?,
-    };
+    let mut fleet = InProcess::new(plan.controllers(&scenario));
+    run_fleet_to_dir(scenario, &plan, &mut fleet, out, progress)
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError {
+    let path = path.to_path_buf();
+    move |err| RunError::Io { path, err }
+}
+
+/// Simulates `scenario`, already planned as `plan`, with `fleet` standing
+/// for its robots (in this process, or each in a process of its own), and
+/// writes the outputs of [`run_to_dir`] into `out`.
+pub fn run_fleet_to_dir(
+    scenario: Scenario,
+    plan: &Plan,
+    fleet: &mut dyn Fleet,
+    out: &Path,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Metrics, RunError> {
+    let metrics_path = out.join("metrics.json");
+    remove_stale_metrics(out).map_err(io(&metrics_path))?;
     std::fs::create_dir_all(out).map_err(io(out))?;
     let scene_path = out.join("scene.json");
-    let scene = serde_json::to_string(&scene_of(&scenario)).unwrap_or_default();
+    let scene = serde_json::to_string(&plan.scene(&scenario)).unwrap_or_default();
     std::fs::write(&scene_path, scene).map_err(io(&scene_path))?;
     let traj_path = out.join("trajectories.csv");
     let events_path = out.join("events.jsonl");
@@ -89,66 +79,22 @@ pub fn run_to_dir_with(
     let every = (scenario.output.trajectory_dt / scenario.dt)
         .round()
         .max(1.0) as u64;
-    let lower = lower_bound_s(&scenario);
-    let mut world = World::new(scenario, ctrls);
-    world.remote = is_remote;
+    let mut world = World::new(scenario, fleet);
     world.recorder = Some(Recorder::new(
         Box::new(BufWriter::new(traj)),
         Box::new(BufWriter::new(events)),
         every,
     ));
     let t0 = Instant::now();
-    world.run(progress);
+    world.run(fleet, progress);
     let wall = t0.elapsed().as_secs_f64();
     if let Some(rec) = world.recorder.take() {
         rec.finish().map_err(io(out))?;
     }
-    let metrics = world.metrics(lower, wall);
+    let metrics = world.metrics(fleet.statuses(), plan.lower_bound_s, wall);
     let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
     std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
     Ok(metrics)
-}
-
-/// The static facts of a scenario a viewer needs (`scene.json`).
-pub fn scene_of(s: &Scenario) -> Scene {
-    let (_, targets) = crate::setup::positions(s);
-    let plan = match s.planner.kind {
-        PlannerKind::Rows => crate::rows_setup::plan(s).ok(),
-        PlannerKind::Direct => None,
-    };
-    let direct = match s.planner.kind {
-        PlannerKind::Direct => Some(crate::setup::direct_goals(s)),
-        PlannerKind::Rows => None,
-    };
-    let robots = (0..s.start.len())
-        .map(|i| match (&plan, &direct) {
-            (Some(p), _) => SceneRobot {
-                row: Some(p.robots[i].row),
-                side: Some(p.robots[i].side),
-                target: Some(p.robots[i].target_pos),
-            },
-            (None, Some(g)) => SceneRobot {
-                row: None,
-                side: None,
-                target: Some(g[i]),
-            },
-            _ => SceneRobot {
-                row: None,
-                side: None,
-                target: None,
-            },
-        })
-        .collect();
-    Scene {
-        name: s.name.clone(),
-        planner: s.planner.kind.name().to_string(),
-        dt: s.dt,
-        cell: s.target.cell,
-        footprint: s.robot.footprint,
-        targets,
-        robots,
-        start_lines: plan.map(|p| p.start_lines),
-    }
 }
 
 /// Removes `out/metrics.json` if a previous run left one, so that a run
@@ -161,12 +107,12 @@ pub fn remove_stale_metrics(out: &Path) -> std::io::Result<()> {
 }
 
 /// Plans and simulates without writing anything; for tests and sweeps.
-pub fn run_in_memory(scenario: Scenario) -> Result<(Metrics, World), SetupError> {
-    let ctrls = controllers(&scenario)?;
-    let lower = lower_bound_s(&scenario);
-    let mut world = World::new(scenario, ctrls);
+pub fn run_in_memory(scenario: Scenario) -> Result<(Metrics, World), PlanError> {
+    let plan = Plan::of(&scenario)?;
+    let mut fleet = InProcess::new(plan.controllers(&scenario));
+    let mut world = World::new(scenario, &fleet);
     let t0 = Instant::now();
-    world.run(&mut |_| {});
-    let m = world.metrics(lower, t0.elapsed().as_secs_f64());
+    world.run(&mut fleet, &mut |_| {});
+    let m = world.metrics(fleet.statuses(), plan.lower_bound_s, t0.elapsed().as_secs_f64());
     Ok((m, world))
 }

@@ -13,7 +13,8 @@ use crate::stage;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
-use swarmform_control::{Controller, Outputs, Phase, Sensors};
+use swarmform_control::fleet::Fleet;
+use swarmform_control::{Outputs, Phase, Sensors, Status};
 use swarmform_core::{Envelope, Vec2};
 
 /// Wall time spent in each stage, for `swarmform bench`.
@@ -42,8 +43,6 @@ pub struct World {
     pub scenario: Scenario,
     /// True state of every robot.
     pub bodies: Vec<Body>,
-    /// Every robot's controller.
-    pub controllers: Vec<Box<dyn Controller>>,
     /// The radio medium.
     pub radio: Radio,
     /// Steps taken so far.
@@ -67,9 +66,6 @@ pub struct World {
     pub timers: StageTimers,
     /// The recorder, if outputs are written.
     pub recorder: Option<Recorder>,
-    /// Some controllers run in other processes: post inputs to all before
-    /// stepping any ([`Controller::post`]).
-    pub remote: bool,
     pub(crate) sensors: Vec<Sensors>,
     pub(crate) inboxes: Vec<Vec<Envelope>>,
     pub(crate) neighbours: Vec<Vec<swarmform_control::Neighbour>>,
@@ -94,10 +90,10 @@ pub struct World {
 }
 
 impl World {
-    /// A world at time zero with these controllers (one per start pose).
-    pub fn new(scenario: Scenario, controllers: Vec<Box<dyn Controller>>) -> World {
+    /// A world at time zero for the robots of `fleet` (one per start pose).
+    pub fn new(scenario: Scenario, fleet: &dyn Fleet) -> World {
         let n = scenario.start.len();
-        assert_eq!(controllers.len(), n, "one controller per robot");
+        assert_eq!(fleet.len(), n, "one controller per robot");
         let seed = scenario.seed;
         let per = |p: Purpose| {
             (0..n as u32)
@@ -130,7 +126,7 @@ impl World {
             .enumerate()
             .map(|(i, &c)| (c, i))
             .collect();
-        let phases = controllers.iter().map(|c| c.status().phase).collect();
+        let phases = fleet.statuses().iter().map(|s| s.phase).collect();
         World {
             bodies: scenario.start.iter().map(|&p| Body::at(p)).collect(),
             radio: Radio::new(medium, n),
@@ -144,7 +140,6 @@ impl World {
             effects: Effects::none(n),
             timers: StageTimers::default(),
             recorder: None,
-            remote: false,
             sensors: vec![Sensors::default(); n],
             inboxes: vec![Vec::new(); n],
             neighbours: vec![Vec::new(); n],
@@ -165,7 +160,6 @@ impl World {
             scratch_pairs: Vec::new(),
             target_index,
             held: vec![0; scenario.target.len()],
-            controllers,
             scenario,
         }
     }
@@ -176,32 +170,36 @@ impl World {
         (self.step_index as f64 * self.scenario.dt * 1e6).round() / 1e6
     }
 
-    /// Advances one fixed step through the pipeline.
-    pub fn step(&mut self) {
+    /// Advances one fixed step through the pipeline, with `fleet` standing
+    /// for the robots' controllers.
+    pub fn step(&mut self, fleet: &mut dyn Fleet) {
         macro_rules! timed {
-            ($field:ident, $f:expr) => {{
+            ($field:ident, $e:expr) => {{
                 let t0 = Instant::now();
-                $f(self);
+                $e;
                 self.timers.$field += t0.elapsed();
             }};
         }
-        stage::faults::faults(self);
-        timed!(sense, stage::sense::sense);
-        timed!(deliver, stage::deliver::deliver);
-        timed!(control, stage::control::control);
-        timed!(transmit, stage::transmit::transmit);
-        timed!(integrate, stage::integrate::integrate);
-        timed!(collide, stage::collide::collide);
-        timed!(record, stage::record::record);
+        stage::faults::faults(self, fleet);
+        timed!(sense, stage::sense::sense(self));
+        timed!(deliver, stage::deliver::deliver(self));
+        timed!(control, stage::control::control(self, fleet));
+        timed!(transmit, stage::transmit::transmit(self));
+        timed!(integrate, stage::integrate::integrate(self));
+        // The clock moves once the bodies have: contacts and records are
+        // of the new time.
+        self.step_index += 1;
+        timed!(collide, stage::collide::collide(self));
+        timed!(record, stage::record::record(self, fleet.statuses()));
     }
 
     /// Runs until the formation is complete or `max_time` passes; calls
     /// `progress` with the simulated time now and then.
-    pub fn run(&mut self, progress: &mut dyn FnMut(f64)) {
+    pub fn run(&mut self, fleet: &mut dyn Fleet, progress: &mut dyn FnMut(f64)) {
         let max_steps = (self.scenario.max_time / self.scenario.dt).round() as u64;
         let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
         while self.completed_at.is_none() && self.ended.is_none() && self.step_index < max_steps {
-            self.step();
+            self.step(fleet);
             if self.step_index.is_multiple_of(every) {
                 progress(self.now());
             }
@@ -236,8 +234,9 @@ impl World {
         self.held.iter().all(|&h| h == 1)
     }
 
-    /// The run's metrics; `lower_bound_s` and `wall_s` come from the caller.
-    pub fn metrics(&self, lower_bound_s: f64, wall_s: f64) -> Metrics {
+    /// The run's metrics, from the robots' last `statuses`; `lower_bound_s`
+    /// and `wall_s` come from the caller.
+    pub fn metrics(&self, statuses: &[Status], lower_bound_s: f64, wall_s: f64) -> Metrics {
         let t = &self.scenario.target;
         let errors: Vec<f64> = self
             .bodies
@@ -260,7 +259,7 @@ impl World {
         } else if let Some((_, why)) = &self.ended {
             (Outcome::Infeasible, Some(why.clone()))
         } else {
-            (Outcome::Timeout, Some(self.timeout_reason()))
+            (Outcome::Timeout, Some(self.timeout_reason(statuses)))
         };
         Metrics {
             name: self.scenario.name.clone(),
@@ -275,11 +274,7 @@ impl World {
             makespan_s: self.completed_at,
             end_time_s: self.now(),
             collisions: self.collisions,
-            min_separation_m: if self.min_separation.is_finite() {
-                self.min_separation
-            } else {
-                crate::stage::collide::REACH
-            },
+            min_separation_m: self.min_separation.is_finite().then_some(self.min_separation),
             final_error_m: ErrorStats::of(&errors),
             targets_filled: held.iter().filter(|&&h| h >= 1).count(),
             unfilled_targets: (0..held.len()).filter(|&i| held[i] == 0).collect(),
@@ -291,23 +286,18 @@ impl World {
                 heartbeats: self.heartbeats,
                 relayed: self.relayed,
             },
-            faults: self.fault_metrics(),
-            guard_holds: self
-                .controllers
-                .iter()
-                .map(|c| c.status().guard_holds)
-                .sum(),
-            detours: self.controllers.iter().map(|c| c.status().detours).sum(),
-            failure_detector: self.detector_metrics(),
+            faults: self.fault_metrics(statuses),
+            guard_holds: statuses.iter().map(|s| s.guard_holds).sum(),
+            detours: statuses.iter().map(|s| s.detours).sum(),
+            failure_detector: Self::detector_metrics(statuses),
             avoidance: {
                 use swarmform_control::behavior::AvoidKind;
-                let sum = self.controllers.iter().map(|c| c.status().avoid).fold(
+                let sum = statuses.iter().map(|s| s.avoid).fold(
                     swarmform_control::AvoidStats::default(),
                     |a, b| swarmform_control::AvoidStats {
                         constraints: a.constraints + b.constraints,
                         relaxed: a.relaxed + b.relaxed,
                         overrides: a.overrides + b.overrides,
-                        wall_s: a.wall_s + b.wall_s,
                     },
                 );
                 crate::metrics::AvoidanceMetrics {
@@ -320,7 +310,12 @@ impl World {
                     constraints: sum.constraints,
                     lp_fallbacks: sum.relaxed,
                     overrides: sum.overrides,
-                    wall_s: sum.wall_s,
+                    // Measured by the world around the control stage: a
+                    // controller has no clock.
+                    wall_s: match self.scenario.avoidance.avoid {
+                        Some(_) => self.timers.control.as_secs_f64(),
+                        None => 0.0,
+                    },
                 }
             },
             lower_bound_s,
@@ -330,20 +325,18 @@ impl World {
     }
 
     /// Robots in each end phase, by id.
-    fn in_phase(&self, phase: Phase) -> Vec<u32> {
-        self.controllers
+    fn in_phase(statuses: &[Status], phase: Phase) -> Vec<u32> {
+        statuses
             .iter()
             .enumerate()
-            .filter(|(_, c)| c.status().phase == phase)
+            .filter(|(_, s)| s.phase == phase)
             .map(|(i, _)| i as u32)
             .collect()
     }
 
-    fn detector_metrics(&self) -> Option<crate::metrics::DetectorMetrics> {
-        let live: Vec<(f64, f64)> = self
-            .controllers
+    fn detector_metrics(statuses: &[Status]) -> Option<crate::metrics::DetectorMetrics> {
+        let live: Vec<(f64, f64)> = statuses
             .iter()
-            .map(|c| c.status())
             .filter(|s| !matches!(s.phase, Phase::Crashed | Phase::Evicted))
             .filter_map(|s| Some((s.agreed_loss?, s.fail_timeout_s?)))
             .collect();
@@ -360,18 +353,18 @@ impl World {
         })
     }
 
-    fn fault_metrics(&self) -> FaultMetrics {
+    fn fault_metrics(&self, statuses: &[Status]) -> FaultMetrics {
         FaultMetrics {
             injected: self.faults.len(),
-            crashed: self.in_phase(Phase::Crashed),
-            evicted: self.in_phase(Phase::Evicted),
-            blocked: self.in_phase(Phase::Blocked),
+            crashed: Self::in_phase(statuses, Phase::Crashed),
+            evicted: Self::in_phase(statuses, Phase::Evicted),
+            blocked: Self::in_phase(statuses, Phase::Blocked),
         }
     }
 
     /// Why the run is over short of completion, in numbers.
-    pub fn end_reason(&self) -> String {
-        let f = self.fault_metrics();
+    pub fn end_reason(&self, statuses: &[Status]) -> String {
+        let f = self.fault_metrics(statuses);
         let live = self.bodies.len() - f.crashed.len() - f.evicted.len();
         let unfilled = self.scenario.target.len()
             - self
@@ -462,19 +455,18 @@ impl World {
         parts
     }
 
-    fn timeout_reason(&self) -> String {
-        let busy: Vec<u32> = self
-            .controllers
+    fn timeout_reason(&self, statuses: &[Status]) -> String {
+        let busy: Vec<u32> = statuses
             .iter()
             .enumerate()
-            .filter(|(_, c)| !c.status().terminated)
+            .filter(|(_, s)| !s.terminated)
             .map(|(i, _)| i as u32)
             .collect();
         format!(
             "max_time {} s passed with robots {} still busy; {}",
             self.scenario.max_time,
             id_list(&busy),
-            self.end_reason()
+            self.end_reason(statuses)
         )
     }
 }

@@ -19,7 +19,7 @@ fn orca_removes_direct_planner_contacts() {
     ))
     .unwrap();
     assert_eq!(orca.collisions, 0, "{orca:?}");
-    assert!(orca.min_separation_m >= 0.2, "{orca:?}");
+    assert!(orca.min_separation_m.is_some_and(|d| d >= 0.2), "{orca:?}");
     assert_eq!(orca.avoidance.kind, "orca");
     assert!(orca.avoidance.constraints > 0 && orca.avoidance.overrides > 0);
     assert!(orca.avoidance.wall_s > 0.0 && none.avoidance.wall_s == 0.0);

@@ -2,7 +2,12 @@
 
 mod common;
 
-use swarmform_sim::run::run_to_dir;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use swarmform_control::fleet::{crashed, Batch, Fleet};
+use swarmform_control::{Controller, Outputs, Status};
+use swarmform_sim::run::{run_fleet_to_dir, run_to_dir};
+use swarmform_sim::Plan;
 
 fn run_twice(name: &str, set: &[&str]) {
     let mut outs = Vec::new();
@@ -11,6 +16,11 @@ fn run_twice(name: &str, set: &[&str]) {
         run_to_dir(common::load(name, set), name, &dir, &mut |_| {}).expect("run");
         outs.push(dir);
     }
+    same_outputs(name, &outs);
+}
+
+/// The outputs in both folders are the same, but for wall times.
+fn same_outputs(name: &str, outs: &[std::path::PathBuf]) {
     for f in ["trajectories.csv", "events.jsonl"] {
         let a = std::fs::read(outs[0].join(f)).unwrap();
         let b = std::fs::read(outs[1].join(f)).unwrap();
@@ -53,4 +63,67 @@ fn different_seeds_differ() {
         a.final_error_m.mean.to_bits(),
         b.final_error_m.mean.to_bits()
     );
+}
+
+/// A fleet that steps its robots in a new random order every step.
+struct Shuffled {
+    controllers: Vec<Option<Box<dyn Controller>>>,
+    statuses: Vec<Status>,
+    order: Vec<usize>,
+    rng: rand_chacha::ChaCha8Rng,
+}
+
+impl Fleet for Shuffled {
+    fn len(&self) -> usize {
+        self.controllers.len()
+    }
+
+    fn step_all(&mut self, batch: &Batch<'_>, outputs: &mut [Outputs]) {
+        self.order.shuffle(&mut self.rng);
+        for &i in &self.order {
+            outputs[i] = match &mut self.controllers[i] {
+                Some(c) => {
+                    let out = c.step(&batch.inputs(i));
+                    self.statuses[i] = c.status();
+                    out
+                }
+                None => Outputs::default(),
+            };
+        }
+    }
+
+    fn statuses(&self) -> &[Status] {
+        &self.statuses
+    }
+
+    fn crash(&mut self, id: usize) {
+        self.controllers[id] = None;
+        self.statuses[id] = crashed(self.statuses[id]);
+    }
+}
+
+/// The docs' claim: every command is computed from the same old state, so
+/// the order robots are visited in changes nothing.
+#[test]
+fn the_order_robots_are_stepped_in_changes_nothing() {
+    let set = [
+        "sensors.estimator=ekf",
+        "radio.loss=0.2",
+        "faults=[{kind=\"crash\",count=2,between=[0.0,60.0]}]",
+        "max_time=120",
+    ];
+    let plain = common::temp_dir("order-plain");
+    run_to_dir(common::load("paper", &set), "paper", &plain, &mut |_| {}).expect("run");
+    let s = common::load("paper", &set);
+    let plan = Plan::of(&s).expect("plans");
+    let controllers = plan.controllers(&s);
+    let mut fleet = Shuffled {
+        statuses: controllers.iter().map(|c| c.status()).collect(),
+        order: (0..controllers.len()).collect(),
+        controllers: controllers.into_iter().map(Some).collect(),
+        rng: rand_chacha::ChaCha8Rng::seed_from_u64(99),
+    };
+    let shuffled = common::temp_dir("order-shuffled");
+    run_fleet_to_dir(s, &plan, &mut fleet, &shuffled, &mut |_| {}).expect("run");
+    same_outputs("paper in a shuffled order", &[plain, shuffled]);
 }

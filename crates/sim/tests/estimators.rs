@@ -2,6 +2,7 @@
 //! error matches what alpha and sigma predict, and the EKF's is lower.
 
 use swarmform_control::estimation::ComplementaryFilter;
+use swarmform_control::fleet::{Fleet, InProcess};
 use swarmform_sim::run::run_in_memory;
 use swarmform_sim::{Scenario, World};
 
@@ -16,12 +17,12 @@ fn scenario(estimator: &str, seed: u64, dx: i32) -> Scenario {
 
 /// Per-axis position errors sampled right after each GPS fix, from time
 /// `from` on, over `steps` steps.
-fn errors(world: &mut World, from: f64, steps: usize) -> Vec<f64> {
+fn errors((world, fleet): &mut (World, InProcess), from: f64, steps: usize) -> Vec<f64> {
     let mut out = Vec::new();
     for _ in 0..steps {
-        world.step();
+        world.step(fleet);
         if world.now() >= from && (world.step_index - 1).is_multiple_of(world.gps_period) {
-            let est = world.controllers[0].status().estimate.p;
+            let est = fleet.statuses()[0].estimate.p;
             let truth = world.bodies[0].pose.p;
             out.push(est.x - truth.x);
             out.push(est.y - truth.y);
@@ -34,10 +35,10 @@ fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
 }
 
-fn world(estimator: &str, seed: u64, dx: i32) -> World {
+fn world(estimator: &str, seed: u64, dx: i32) -> (World, InProcess) {
     let s = scenario(estimator, seed, dx);
-    let ctrls = swarmform_sim::setup::controllers(&s).unwrap();
-    World::new(s, ctrls)
+    let fleet = InProcess::new(swarmform_sim::Plan::of(&s).unwrap().controllers(&s));
+    (World::new(s, &fleet), fleet)
 }
 
 #[test]

@@ -23,7 +23,10 @@ fn check(name: &str) {
             ],
         );
         let n = s.start.len();
-        let rows_of: Vec<u32> = swarmform_sim::rows_setup::plan(&s)
+        let rows_of: Vec<u32> = swarmform_sim::Plan::of(&s)
+            .unwrap()
+            .rows()
+            .cloned()
             .unwrap()
             .robots
             .iter()
@@ -135,7 +138,7 @@ fn start_right_of_the_target() {
 #[test]
 fn in_place_parks_robots_already_on_targets_at_once() {
     let s = common::load("paper-inplace", &["sensors.estimator=ekf"]);
-    let plan = swarmform_sim::rows_setup::plan(&s).unwrap();
+    let plan = swarmform_sim::Plan::of(&s).unwrap().rows().cloned().unwrap();
     let on_target = plan.phase0.iter().filter(|&&b| b).count();
     assert_eq!(
         on_target, 23,

@@ -66,7 +66,8 @@ impl<S: Copy> AsDisk<S> for Disk<S> {
 }
 
 /// ORCA parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct OrcaParams {
     /// Time horizon tau, s.
     pub time_horizon: f64,

@@ -18,7 +18,8 @@ use crate::{AvoidStats, Controller, Inputs, Outputs, Status, Twist};
 use swarmform_core::{RobotParams, Vec2};
 
 /// Which avoider.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum AvoidKind {
     /// The paper's velocity obstacles.
     Vo,
@@ -27,7 +28,8 @@ pub enum AvoidKind {
 }
 
 /// Settings of the avoidance layer.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AvoidConfig {
     /// Which avoider.
     pub kind: AvoidKind,
@@ -98,7 +100,6 @@ impl Controller for Avoiding {
         );
         if !self.agents.is_empty() {
             let pref = heading * out.cmd.v;
-            let t0 = std::time::Instant::now();
             let (v_h, relaxed) = match self.cfg.kind {
                 AvoidKind::Orca(p) => new_velocity(&me, pref, &self.agents, &p, &mut self.lines),
                 AvoidKind::Vo => (
@@ -106,7 +107,6 @@ impl Controller for Avoiding {
                     false,
                 ),
             };
-            self.stats.wall_s += t0.elapsed().as_secs_f64();
             self.stats.constraints += self.agents.len() as u64;
             self.stats.relaxed += relaxed as u64;
             if (v_h - pref).norm() > 1e-6 {

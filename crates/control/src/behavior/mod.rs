@@ -19,7 +19,8 @@ use crate::{Inputs, Twist};
 use swarmform_core::{Pose, RobotId, RobotParams, Vec2};
 
 /// Which drive controller moves the robot to a point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum DriveKind {
     /// The paper's axis-aligned controller, Y first.
     Axis,
@@ -28,7 +29,8 @@ pub enum DriveKind {
 }
 
 /// What every robot's controller is configured with, whatever its behaviour.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RobotConfig {
     /// The robot's id.
     pub id: RobotId,

@@ -8,10 +8,26 @@ use swarmform_core::{wrap_angle, Pose, Vec2};
 /// For the double integrator `q'' = u` that condition makes the closed loop
 /// overdamped: it converges without overshoot, which is what a robot
 /// parking 0.25 m from its neighbours needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "RawGains")]
 pub struct PdGains {
     kp: f64,
     kd: f64,
+}
+
+/// Gains as read, before the stability check.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGains {
+    kp: f64,
+    kd: f64,
+}
+
+impl TryFrom<RawGains> for PdGains {
+    type Error = PdGainsError;
+    fn try_from(r: RawGains) -> Result<Self, Self::Error> {
+        PdGains::new(r.kp, r.kd)
+    }
 }
 
 /// Gains that break the paper's stability condition.

@@ -6,7 +6,8 @@ use nalgebra::{Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector2, Vector3};
 use swarmform_core::{wrap_angle, Pose, Vec2};
 
 /// Noise model of the EKF.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EkfNoise {
     /// GPS standard deviation per axis, m.
     pub gps_sigma: f64,

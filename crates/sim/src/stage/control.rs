@@ -2,26 +2,16 @@
 //! only their own sensors and inbox.
 
 use crate::world::World;
-use swarmform_control::Inputs;
+use swarmform_control::fleet::{Batch, Fleet};
 
-/// Fills `world.outputs`. Controllers in other processes get their inputs
-/// first, all of them, so they compute side by side; then every controller
-/// steps, in id order.
-pub fn control(world: &mut World) {
-    let (now, dt) = (world.now(), world.scenario.dt);
-    let inputs = |i: usize| Inputs {
-        now,
-        dt,
-        sensors: world.sensors[i],
-        inbox: &world.inboxes[i],
-        neighbours: &world.neighbours[i],
+/// Fills `world.outputs`: the fleet steps every robot on its own inputs.
+pub fn control(world: &mut World, fleet: &mut dyn Fleet) {
+    let batch = Batch {
+        now: world.now(),
+        dt: world.scenario.dt,
+        sensors: &world.sensors,
+        inboxes: &world.inboxes,
+        neighbours: &world.neighbours,
     };
-    if world.remote {
-        for (i, c) in world.controllers.iter_mut().enumerate() {
-            c.post(&inputs(i));
-        }
-    }
-    for (i, c) in world.controllers.iter_mut().enumerate() {
-        world.outputs[i] = c.step(&inputs(i));
-    }
+    fleet.step_all(&batch, &mut world.outputs);
 }

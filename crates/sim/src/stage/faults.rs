@@ -1,25 +1,13 @@
-//! Stage 0: faults start and end. A crashed robot's controller is replaced
-//! by a dead one (no commands, no messages) and its body stops where it is.
+//! Stage 0: faults start and end. A crashed robot's controller stops (no
+//! commands, no messages, its last status frozen) and its body stops where
+//! it is.
 
 use crate::event::Event;
 use crate::world::World;
-use swarmform_control::{Controller, Inputs, Outputs, Phase, Status};
-
-/// A crashed robot: silent and still, its last telemetry frozen.
-struct Dead(Status);
-
-impl Controller for Dead {
-    fn step(&mut self, _: &Inputs<'_>) -> Outputs {
-        Outputs::default()
-    }
-
-    fn status(&self) -> Status {
-        self.0
-    }
-}
+use swarmform_control::fleet::Fleet;
 
 /// Applies this step's faults and logs every one that starts or ends.
-pub fn faults(world: &mut World) {
+pub fn faults(world: &mut World, fleet: &mut dyn Fleet) {
     if world.faults.is_empty() {
         return;
     }
@@ -41,10 +29,7 @@ pub fn faults(world: &mut World) {
     world.effects.at(&world.faults, t);
     for (i, (&now, &before)) in world.effects.crashed.iter().zip(&was).enumerate() {
         if now && !before {
-            let mut last = world.controllers[i].status();
-            last.phase = Phase::Crashed;
-            last.terminated = true;
-            world.controllers[i] = Box::new(Dead(last));
+            fleet.crash(i);
             let b = &mut world.bodies[i];
             b.v = 0.0;
             b.w = 0.0;

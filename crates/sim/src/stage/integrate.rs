@@ -30,5 +30,4 @@ pub fn integrate(world: &mut World) {
             &mut world.slip_rng[i],
         );
     }
-    world.step_index += 1;
 }

@@ -3,12 +3,13 @@
 
 use crate::event::Event;
 use crate::world::World;
+use swarmform_control::Status;
 
 /// Logs phase changes, checks completion and writes this step's records.
-pub fn record(world: &mut World) {
+pub fn record(world: &mut World, statuses: &[Status]) {
     let t = world.now();
-    for (i, c) in world.controllers.iter().enumerate() {
-        let phase = c.status().phase;
+    for (i, s) in statuses.iter().enumerate() {
+        let phase = s.phase;
         if phase != world.phases[i] {
             world.events.push(Event::Phase {
                 t,
@@ -19,8 +20,8 @@ pub fn record(world: &mut World) {
             world.phases[i] = phase;
         }
     }
-    for (i, c) in world.controllers.iter().enumerate() {
-        let failed = c.status().known_failed;
+    for (i, s) in statuses.iter().enumerate() {
+        let failed = s.known_failed;
         if failed > world.known_failed[i] {
             world.known_failed[i] = failed;
             world.events.push(Event::Declared {
@@ -35,12 +36,12 @@ pub fn record(world: &mut World) {
         world.events.push(Event::Completed { t });
     } else if world.completed_at.is_none()
         && world.ended.is_none()
-        && world.controllers.iter().all(|c| c.status().terminated)
+        && statuses.iter().all(|s| s.terminated)
         && world.bodies.iter().all(crate::body::Body::stopped)
     {
         // Every robot still running says nobody has anything left to do
         // (a crashed robot's frozen status says so too).
-        let reason = world.end_reason();
+        let reason = world.end_reason(statuses);
         world.events.push(Event::Ended {
             t,
             reason: reason.clone(),
@@ -52,7 +53,7 @@ pub fn record(world: &mut World) {
             world.step_index,
             t,
             &world.bodies,
-            &world.controllers,
+            statuses,
             &world.events,
         );
     }

@@ -10,7 +10,7 @@
 //! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
 use crate::rvo2_tree::Tree;
-use crate::spatial::CellHash;
+use swarmform_sim::spatial::CellHash;
 use crate::team::{share, Team};
 use std::ops::Range;
 use std::sync::{Mutex, PoisonError, RwLock, RwLockWriteGuard};

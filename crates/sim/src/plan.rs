@@ -1,0 +1,179 @@
+//! The plan of a scenario as one value, computed once: the centralised
+//! planning step of whichever planner the scenario names, and everything
+//! that follows from it (each robot's share, the scene a viewer draws, the
+//! completion-time lower bound).
+//!
+//! Nothing else in the workspace plans: the in-process run, the
+//! distributed world (which sends every robot process its [`RobotSpec`])
+//! and the scene all read the same [`Plan`].
+
+use crate::scenario::{PlannerKind, Scenario};
+use swarmform_control::behavior::RobotConfig;
+use swarmform_control::estimation::EkfNoise;
+use swarmform_control::spec::{Behavior, RobotSpec};
+use swarmform_control::Controller;
+use swarmform_core::scene::{Scene, SceneRobot};
+use swarmform_core::Vec2;
+use swarmform_plan::rows::{plan_rows, RowsInput, RowsPlan};
+use swarmform_plan::{bottleneck_assignment, min_sum_assignment};
+
+/// Why a scenario cannot be planned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct PlanError {
+    /// Scenario key the problem is about.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// What the planner decided, by kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Planned {
+    /// `direct`: every robot's min-sum goal, by id, m.
+    Direct(Vec<Vec2>),
+    /// `rows`: the paper's rows, sides, targets and routes.
+    Rows(RowsPlan),
+}
+
+/// The plan of one scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The planner's decision.
+    pub planned: Planned,
+    /// The completion-time lower bound: the bottleneck assignment's longest
+    /// straight-line trip over v_max, s. No robot can finish sooner than
+    /// the trip it must make, and no assignment makes the longest trip
+    /// shorter.
+    pub lower_bound_s: f64,
+}
+
+impl Plan {
+    /// Plans `s` with the planner it names.
+    pub fn of(s: &Scenario) -> Result<Plan, PlanError> {
+        let (starts, targets) = positions(s);
+        let planned = match s.planner.kind {
+            PlannerKind::Direct => {
+                let a = min_sum_assignment(&starts, &targets);
+                Planned::Direct(a.target.into_iter().map(|t| targets[t]).collect())
+            }
+            PlannerKind::Rows => Planned::Rows(
+                plan_rows(&RowsInput {
+                    starts: &starts,
+                    targets: &targets,
+                    row_size: s.planner.row_size,
+                    cell: s.target.cell,
+                    epsilon: s.epsilon,
+                })
+                .map_err(|e| PlanError {
+                    key: "planner.kind".into(),
+                    message: format!("rows cannot plan this scenario: {e}"),
+                })?,
+            ),
+        };
+        let lower_bound_s = bottleneck_assignment(&starts, &targets).max / s.robot.v_max;
+        Ok(Plan {
+            planned,
+            lower_bound_s,
+        })
+    }
+
+    /// The rows plan, when the planner is `rows`.
+    pub fn rows(&self) -> Option<&RowsPlan> {
+        match &self.planned {
+            Planned::Rows(p) => Some(p),
+            Planned::Direct(_) => None,
+        }
+    }
+
+    /// Robot `id`'s share of the plan: everything its controller is built
+    /// from.
+    pub fn spec(&self, s: &Scenario, id: u32) -> RobotSpec {
+        let behavior = match &self.planned {
+            Planned::Direct(goals) => Behavior::Direct {
+                goal: goals[id as usize],
+            },
+            Planned::Rows(p) => Behavior::Rows(p.robots[id as usize].clone()),
+        };
+        RobotSpec {
+            config: robot_config(s, id),
+            behavior,
+            relay_ttl: (!s.radio.global).then_some(s.radio.relay_ttl),
+            avoid: s.avoidance.avoid,
+        }
+    }
+
+    /// Every robot's share, in id order.
+    pub fn specs(&self, s: &Scenario) -> Vec<RobotSpec> {
+        (0..s.start.len() as u32).map(|i| self.spec(s, i)).collect()
+    }
+
+    /// One controller per robot, in id order, built from its share.
+    pub fn controllers(&self, s: &Scenario) -> Vec<Box<dyn Controller>> {
+        (0..s.start.len() as u32)
+            .map(|i| self.spec(s, i).build())
+            .collect()
+    }
+
+    /// The static facts a viewer needs (`scene.json`).
+    pub fn scene(&self, s: &Scenario) -> Scene {
+        let (_, targets) = positions(s);
+        let robots = (0..s.start.len())
+            .map(|i| match &self.planned {
+                Planned::Rows(p) => SceneRobot {
+                    row: Some(p.robots[i].row),
+                    side: Some(p.robots[i].side),
+                    target: Some(p.robots[i].target_pos),
+                },
+                Planned::Direct(goals) => SceneRobot {
+                    row: None,
+                    side: None,
+                    target: Some(goals[i]),
+                },
+            })
+            .collect();
+        Scene {
+            name: s.name.clone(),
+            planner: s.planner.kind.name().to_string(),
+            dt: s.dt,
+            cell: s.target.cell,
+            footprint: s.robot.footprint,
+            targets,
+            robots,
+            start_lines: self.rows().map(|p| p.start_lines),
+        }
+    }
+}
+
+/// The configuration every robot's controller starts from.
+pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
+    RobotConfig {
+        id,
+        params: s.robot,
+        initial: s.start[id as usize],
+        estimator: s.sensors.estimator,
+        alpha: s.sensors.alpha,
+        noise: EkfNoise {
+            gps_sigma: s.sensors.gps_sigma.max(1e-4),
+            k1: s.sensors.k1,
+            k2: s.sensors.k2,
+            floor: 1e-8,
+        },
+        initial_sigma: 0.01,
+        epsilon: s.epsilon,
+        drive: s.planner.drive,
+        radio_range: (!s.radio.global).then_some(s.radio.local_range),
+    }
+}
+
+/// Start positions and target positions of a scenario.
+pub fn positions(s: &Scenario) -> (Vec<Vec2>, Vec<Vec2>) {
+    let starts = s.start.iter().map(|p| p.p).collect();
+    let targets = s
+        .target
+        .cells
+        .iter()
+        .map(|&c| s.target.cell_pos(c))
+        .collect();
+    (starts, targets)
+}
