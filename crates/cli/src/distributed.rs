@@ -1,12 +1,12 @@
 //! `swarmform launch | world | robot | router`: the distributed mode
 //! (`swarmform-net`).
 
+use crate::dist_world::{run_world, Progress, WorldError};
 use crate::{finish, progress_bar, run_error, BadInput};
 use anyhow::Context;
 use std::path::PathBuf;
 use std::time::Duration;
 use swarmform_net::launch::{launch as start, stop_on_signals, LaunchOptions};
-use crate::dist_world::{run_world, Progress, WorldError};
 use swarmform_net::remote::{FleetOptions, Timing};
 use swarmform_net::robot::{run_robot, RobotError, RosBridge};
 use swarmform_net::ros::TwistKind;

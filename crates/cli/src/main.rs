@@ -57,8 +57,9 @@ enum Cmd {
         #[arg(long)]
         height: Option<u32>,
     },
-    /// Measure the simulator's step time.
-    Bench(bench::BenchArgs),
+    /// Benchmarks: the simulator's step time, RVO2's circle under our ORCA.
+    #[command(subcommand)]
+    Bench(bench::BenchCmd),
     /// Draw a finished run: an animated GIF and/or a PNG snapshot.
     Render(render::RenderArgs),
     /// Run a scenario over many seeds and a grid of overrides, in parallel.

@@ -2,16 +2,16 @@
 //! with point agents (`--holonomic`, RVO2's model) or with differential-drive
 //! robots (footprints, acceleration limits, NH-ORCA tracking).
 
-use crate::bench::{BenchArgs, OrcaMode};
+use crate::bench::{CircleArgs, OrcaMode};
 use anyhow::Context;
 use std::io::Write;
 use std::time::Instant;
 use swarmform_control::avoid::diff_drive::track_within;
 use swarmform_control::avoid::orca::{Mode, OrcaParams};
 use swarmform_core::{Pose, RobotParams, Vec2};
+use swarmform_crowd::{circle as circle_layout, in_team, preferred, Crowd, NeighbourParams};
 use swarmform_sim::body::{Body, Slip};
 use swarmform_sim::collision::{footprints_touch, near_pairs};
-use swarmform_crowd::{circle as circle_layout, in_team, preferred, Crowd, NeighbourParams};
 
 /// Radius of an agent, m (the Burger's avoidance disk).
 const RADIUS: f64 = 0.105;
@@ -22,6 +22,24 @@ const GOAL_TOL: f64 = 0.05;
 /// Tracking-error allowance of the differential-drive robots, m (NH-ORCA's
 /// E): the disk ORCA plans with is inflated by it.
 const TRACKING_E: f64 = 0.03;
+
+/// What `bench orca-circle --json` prints.
+#[derive(serde::Serialize)]
+struct CircleReport {
+    agents: usize,
+    model: &'static str,
+    mode: OrcaMode,
+    threads: usize,
+    median_step_ms: f64,
+    per_agent_us: f64,
+    steps_to_goal: Option<usize>,
+    steps: usize,
+    min_pair_distance_m: Option<f64>,
+    overlap_steps: usize,
+    contacts: u64,
+    lp3_agent_steps: u64,
+    arrived: usize,
+}
 
 struct Report {
     step_s: Vec<f64>,
@@ -36,7 +54,7 @@ struct Report {
 }
 
 /// Runs the benchmark and prints its report.
-pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
+pub fn circle(a: &CircleArgs) -> anyhow::Result<()> {
     let n = a.agents.max(2);
     let burger = RobotParams::turtlebot3_burger();
     let (pos, goals) = circle_layout(n);
@@ -190,27 +208,29 @@ pub fn circle(a: &BenchArgs) -> anyhow::Result<()> {
     let goal = rep
         .steps_to_goal
         .map_or("null".to_string(), |v| v.to_string());
-    // Null when no pair ever came within the checked reach (JSON has no
-    // infinity).
-    let min_pair = if rep.min_pair.is_finite() {
-        format!("{:.5}", rep.min_pair)
-    } else {
-        "null".to_string()
-    };
     if a.json {
-        println!(
-            "{{\"agents\":{n},\"model\":\"{}\",\"mode\":\"{}\",\"threads\":{},\"median_step_ms\":{:.4},\"per_agent_us\":{:.4},\"steps_to_goal\":{goal},\"steps\":{},\"min_pair_distance_m\":{min_pair},\"overlap_steps\":{},\"contacts\":{},\"lp3_agent_steps\":{},\"arrived\":{}}}",
-            if a.holonomic { "holonomic" } else { "diff-drive" },
-            if a.mode == OrcaMode::Rvo2 { "rvo2" } else { "safe" },
+        let report = CircleReport {
+            agents: n,
+            model: if a.holonomic {
+                "holonomic"
+            } else {
+                "diff-drive"
+            },
+            mode: a.mode,
             threads,
-            median * 1e3,
+            median_step_ms: median * 1e3,
             per_agent_us,
-            rep.steps,
-            rep.overlap_steps,
-            rep.contacts,
-            rep.lp3,
-            rep.arrived
-        );
+            steps_to_goal: rep.steps_to_goal,
+            steps: rep.steps,
+            // Null when no pair ever came within the checked reach (JSON
+            // has no infinity).
+            min_pair_distance_m: rep.min_pair.is_finite().then_some(rep.min_pair),
+            overlap_steps: rep.overlap_steps,
+            contacts: rep.contacts,
+            lp3_agent_steps: rep.lp3,
+            arrived: rep.arrived,
+        };
+        println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
             "{n} {} agents ({} mode, {} thread(s)): median step {:.3} ms, {per_agent_us:.3} us per agent-step; steps to goal {goal} of {} ({} of {n} arrived); min pair distance {:.4} m ({}); {} steps with overlap; {} footprint contacts; {} LP3 fallbacks",

@@ -19,7 +19,7 @@ pub mod fleet;
 pub mod spec;
 
 use serde::{Deserialize, Serialize};
-use swarmform_core::{Channel, Envelope, Message, Pose, RobotId, Vec2};
+use swarmform_core::{Channel, Envelope, Message, Pose, Progress, RobotId, Vec2};
 
 /// A velocity command for a differential-drive base.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -100,6 +100,22 @@ pub enum Phase {
     /// Crashed: set by the fleet when the robot dies (fault injection,
     /// or a robot process that stopped answering), never by a behaviour.
     Crashed,
+}
+
+impl Phase {
+    /// The phase as a heartbeat reports it: the wire has one word for
+    /// every robot that will not move again of its own accord.
+    pub fn progress(self) -> Progress {
+        match self {
+            Phase::Staging => Progress::Staging,
+            Phase::Waiting => Progress::Waiting,
+            Phase::ToStart => Progress::ToStart,
+            Phase::AtStart => Progress::AtStart,
+            Phase::ToTarget => Progress::ToTarget,
+            Phase::Done => Progress::Done,
+            Phase::Blocked | Phase::Evicted | Phase::Crashed => Progress::Blocked,
+        }
+    }
 }
 
 /// What a controller reports about itself: telemetry for the recorder, and

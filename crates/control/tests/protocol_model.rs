@@ -8,8 +8,11 @@
 //! crash and the other without: the explorer takes one side, rows n and
 //! n + 2, with the crash optional, which covers every interleaving of both.
 //!
-//! The model keeps the rules of `behavior/rows.rs` that decide who may do
-//! what, and abstracts motion away:
+//! The rules that decide who may do what are the robots' own: the model
+//! calls `behavior::rows::rules` (when a row may move, when the last robot
+//! may send ROW_MOVING, when a robot may leave after the one of the slot
+//! before) on what each model robot knows, through the same `Knows` trait
+//! `RowRobot` implements. Motion is abstracted away:
 //!
 //! - Messages are facts (DONE(j, cell), FAILED(j), BLOCKED(j), MOVING(r)).
 //!   Every heartbeat repeats what its sender knows of itself, so a fact can
@@ -42,6 +45,8 @@
 //! recovery, must find the deadlock the paper has.
 
 use std::collections::{HashSet, VecDeque};
+use swarmform_control::behavior::rows::rules::{self, Knows};
+use swarmform_core::{Member, RobotId, Vec2};
 
 /// One side: row n (robots 0, 1) and row n + 2 (robots 2, 3).
 const ROBOTS: usize = 4;
@@ -141,6 +146,37 @@ fn planned_holder(s: usize, c: usize) -> usize {
         .expect("one robot per cell")
 }
 
+/// The plan's roster of the side, as every robot holds it.
+fn roster() -> Vec<Member> {
+    (0..ROBOTS)
+        .map(|i| Member {
+            row: row(i) as u32,
+            target: planned_cell(i) as u32,
+            stages: false,
+            is_last: is_last(i),
+            slot: slot(i),
+            start: Vec2::new(i as f64, 0.0),
+        })
+        .collect()
+}
+
+/// What a model robot knows, as the protocol's rules read it.
+struct View<'a>(&'a Robot);
+
+impl Knows for View<'_> {
+    fn done(&self, j: RobotId, _row: u32) -> bool {
+        self.0.knows & any_done(j as usize) != 0
+    }
+
+    fn failed(&self, j: RobotId) -> bool {
+        self.0.knows & failed(j as usize) != 0
+    }
+
+    fn blocked(&self, j: RobotId) -> bool {
+        self.0.knows & blocked(j as usize) != 0
+    }
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Variant {
     /// The protocol of `behavior/rows.rs`.
@@ -152,6 +188,7 @@ enum Variant {
 
 struct Explorer {
     variant: Variant,
+    roster: Vec<Member>,
     seen: HashSet<State>,
     queue: VecDeque<State>,
     finals: usize,
@@ -162,6 +199,7 @@ impl Explorer {
     fn new(variant: Variant) -> Self {
         Explorer {
             variant,
+            roster: roster(),
             seen: HashSet::new(),
             queue: VecDeque::new(),
             finals: 0,
@@ -175,20 +213,14 @@ impl Explorer {
         }
     }
 
-    fn accounted(&self, r: &Robot, j: usize) -> bool {
-        r.knows & (any_done(j) | failed(j) | blocked(j)) != 0
-    }
-
     fn can_move(&self, s: &State, i: usize) -> bool {
         let r = &s.robots[i];
         if row(i) <= 2 || r.knows & moving(row(i) - 2) != 0 {
             return true;
         }
         // The last robot of row n - 2 failed: everyone accounted for.
-        let prev = members(row(i) - 2);
         self.variant == Variant::Recovering
-            && r.knows & failed(prev[1]) != 0
-            && prev.iter().all(|&j| self.accounted(r, j))
+            && rules::row_before_finished_silently(&View(r), &self.roster, row(i) as u32)
     }
 
     /// The robot of the slot before has been heard to leave, or is
@@ -196,12 +228,14 @@ impl Explorer {
     /// CLAIM, AT_START or a heartbeat; in the model, through knowing it is
     /// done, failed or blocked, or seeing it gone from the start formation.
     fn predecessor_clear(&self, s: &State, i: usize) -> bool {
-        if slot(i) == 0 {
-            return true;
-        }
-        let j = i - 1;
-        let r = &s.robots[i];
-        self.variant == Variant::Paper || s.robots[j].dep > 0 || self.accounted(r, j)
+        self.variant == Variant::Paper
+            || rules::predecessor_clear(
+                &View(&s.robots[i]),
+                &self.roster,
+                row(i) as u32,
+                slot(i),
+                |j| s.robots[j as usize].dep > 0,
+            )
     }
 
     /// A dead robot stands in `i`'s way (the truth, whatever `i` knows).
@@ -346,10 +380,14 @@ impl Explorer {
                     }
                     let row_n = row(i);
                     if is_last(i) && r.knows & moving(row_n) == 0 {
-                        let all = members(row_n).iter().all(|&j| match self.variant {
-                            Variant::Recovering => j == i || self.accounted(&r, j),
-                            Variant::Paper => r.knows & any_done(j) != 0,
-                        });
+                        let all = match self.variant {
+                            Variant::Recovering => {
+                                rules::row_complete(&View(&r), &self.roster, row_n as u32, 2)
+                            }
+                            Variant::Paper => {
+                                members(row_n).iter().all(|&j| r.knows & any_done(j) != 0)
+                            }
+                        };
                         if all {
                             let mut t = s.clone();
                             Self::create(&mut t, i, moving(row_n));

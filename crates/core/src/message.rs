@@ -326,17 +326,12 @@ mod tests {
             ),
             Err(DecodeError::Version { got: 1 })
         ));
-        assert!(Envelope::decode(
-            br#"{"v":3,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1,"x":0}}"#
-        )
-        .is_err());
-        assert!(
-            Envelope::decode(br#"{"v":3,"from":1,"channel":"global","msg":{"type":"HELLO"}}"#)
-                .is_err()
-        );
-        assert!(Envelope::decode(
-            br#"{"v":3,"from":1,"channel":"global","msg":{"type":"ROW_MOVING","row":1}}"#
-        )
-        .is_ok());
+        let v = PROTOCOL_VERSION;
+        let with = |msg: &str| {
+            format!(r#"{{"v":{v},"from":1,"channel":"global","msg":{msg}}}"#).into_bytes()
+        };
+        assert!(Envelope::decode(&with(r#"{"type":"ROW_MOVING","row":1,"x":0}"#)).is_err());
+        assert!(Envelope::decode(&with(r#"{"type":"HELLO"}"#)).is_err());
+        assert!(Envelope::decode(&with(r#"{"type":"ROW_MOVING","row":1}"#)).is_ok());
     }
 }

@@ -41,13 +41,10 @@ pub struct RowAssignment {
     /// Per staging waypoint, how long to wait after the previous step's
     /// STAGED from everyone before driving to it, s.
     pub staging_delays: Vec<f64>,
-    /// How many robots stage: after each staging waypoint a robot waits
-    /// until it has heard STAGED for that step from all of them (itself
-    /// included).
-    pub stagers: usize,
     /// Every robot's row, planned target and whether it stages, by robot
-    /// id (ours): what the recovery mechanisms need to know of the others
-    /// (whose target a failed robot leaves, which rows a failure completes).
+    /// id (ours): what the protocol needs to know of the others (who
+    /// completes a row, who stages, whose target a failed robot leaves).
+    /// Always complete: every robot of the plan, this one included.
     pub roster: Vec<Member>,
 }
 

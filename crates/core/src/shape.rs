@@ -352,6 +352,36 @@ fn min_max(it: impl Iterator<Item = i32>) -> (i32, i32) {
     it.fold((i32::MAX, i32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)))
 }
 
+/// Reads a shape from an image: one cell per pixel, a pixel is a cell when
+/// it is opaque (alpha >= 0.5) and darker than `threshold` (luma in [0, 1]).
+/// The image's top row is the shape's top line.
+pub fn from_image(
+    path: &std::path::Path,
+    threshold: f64,
+    cell: f64,
+    origin: Vec2,
+) -> Result<Shape, String> {
+    let img = image::open(path)
+        .map_err(|e| format!("cannot read image {}: {e}", path.display()))?
+        .to_rgba8();
+    let (w, h) = img.dimensions();
+    let mut cells = Vec::new();
+    for (x, y, p) in img.enumerate_pixels() {
+        let [r, g, b, a] = p.0;
+        let luma = (0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64) / 255.0;
+        if a >= 128 && luma < threshold {
+            cells.push((x as i32, (h - 1 - y) as i32));
+        }
+    }
+    if cells.is_empty() {
+        return Err(format!(
+            "image {} ({w} x {h} px) has no pixel darker than threshold {threshold}",
+            path.display()
+        ));
+    }
+    Ok(Shape::from_cells(cells, cell, origin))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

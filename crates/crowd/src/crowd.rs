@@ -10,7 +10,6 @@
 //! ([`crate::rvo2_tree`]) and reproduces RVO2's steps bit for bit.
 
 use crate::rvo2_tree::Tree;
-use swarmform_sim::spatial::CellHash;
 use crate::team::{share, Team};
 use std::ops::Range;
 use std::sync::{Mutex, PoisonError, RwLock, RwLockWriteGuard};
@@ -18,6 +17,7 @@ use swarmform_control::avoid::orca::{new_velocity, orca_velocity, Disk, Line, Mo
 use swarmform_control::avoid::real::V2;
 use swarmform_control::avoid::Agent;
 use swarmform_core::Vec2;
+use swarmform_sim::spatial::CellHash;
 
 /// Neighbour selection.
 #[derive(Debug, Clone, Copy, PartialEq)]

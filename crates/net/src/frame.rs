@@ -25,8 +25,9 @@ pub enum Frame {
     Assign {
         /// Its id.
         robot: u32,
-        /// Everything its controller is built from.
-        spec: RobotSpec,
+        /// Everything its controller is built from (boxed: it is far
+        /// larger than the other frames).
+        spec: Box<RobotSpec>,
     },
     /// The world to one robot: everything its controller gets this step.
     Step {

@@ -196,11 +196,8 @@ impl RemoteFleet {
                 });
             };
             match hello_of(&s, run) {
-                Some(id) if (id as usize) < n => {
-                    if up_ids.insert(id) {
-                        up(up_ids.len(), n);
-                    }
-                }
+                Some(id) if (id as usize) < n && up_ids.insert(id) => up(up_ids.len(), n),
+                Some(id) if (id as usize) < n => {}
                 Some(id) => refuse(session, run, n, id, &mut strangers),
                 None => {}
             }
@@ -215,7 +212,7 @@ impl RemoteFleet {
                 .map_err(zenoh_err(format!("publish {key}")))?;
             let assign = Frame::Assign {
                 robot: i as u32,
-                spec: spec.clone(),
+                spec: Box::new(spec.clone()),
             };
             publisher
                 .put(assign.encode(run))
@@ -434,7 +431,13 @@ impl Fleet for RemoteFleet {
     fn step_all(&mut self, batch: &Batch<'_>, outputs: &mut [Outputs]) {
         while let Ok(Some(s)) = self.hellos.try_recv() {
             if let Some(id) = hello_of(&s, &self.run).filter(|&i| i as usize >= self.robots.len()) {
-                refuse(&self.session, &self.run, self.robots.len(), id, &mut self.strangers);
+                refuse(
+                    &self.session,
+                    &self.run,
+                    self.robots.len(),
+                    id,
+                    &mut self.strangers,
+                );
             }
         }
         self.pace(batch.dt);

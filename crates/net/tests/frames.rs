@@ -63,7 +63,7 @@ fn samples() -> Vec<Frame> {
         },
         Frame::Assign {
             robot: 7,
-            spec: paper_spec(7),
+            spec: Box::new(paper_spec(7)),
         },
     ]
 }
@@ -80,13 +80,13 @@ fn a_robot_built_from_its_assign_frame_is_the_planned_one() {
     let spec = paper_spec(7);
     let bytes = Frame::Assign {
         robot: 7,
-        spec: spec.clone(),
+        spec: Box::new(spec.clone()),
     }
     .encode("r");
     let Ok(Frame::Assign { spec: got, .. }) = Frame::decode(&bytes, "r") else {
         panic!("the assign frame decodes");
     };
-    assert_eq!(got, spec);
+    assert_eq!(*got, spec);
     assert_eq!(got.build().status(), spec.build().status());
 }
 

@@ -10,7 +10,7 @@ fn main() {
 #[divan::bench(args = [100, 1_000, 10_000], sample_count = 30)]
 fn step(bencher: divan::Bencher, n: usize) {
     let (mut w, mut fleet) = step_world(n).expect("bench world");
-    let robots = w.bodies.len();
+    let robots = w.state.bodies.len();
     for _ in 0..10 {
         w.step(&mut fleet);
     }

@@ -1,7 +1,9 @@
 //! The metrics of one run, as written to `metrics.json` (DESIGN.md's
 //! contract).
 
+use crate::world::World;
 use serde::Serialize;
+use swarmform_control::{Phase, Status};
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -155,4 +157,122 @@ pub struct AvoidanceMetrics {
     /// avoidance layers), as the world measures it around the stage, s; 0
     /// without avoidance (like the top-level `wall_s`, not reproducible).
     pub wall_s: f64,
+}
+
+impl Metrics {
+    /// The metrics of the run in `world`, from the robots' last
+    /// `statuses`; `lower_bound_s` and `wall_s` come from the caller.
+    pub fn of(world: &World, statuses: &[Status], lower_bound_s: f64, wall_s: f64) -> Metrics {
+        let (s, state, tally) = (&world.scenario, &world.state, &world.tally);
+        let t = &s.target;
+        let errors: Vec<f64> = state
+            .bodies
+            .iter()
+            .map(|b| {
+                t.cells
+                    .iter()
+                    .map(|&c| b.pose.p.dist(t.cell_pos(c)))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let holding = crate::outcome::holding(s, state);
+        let mut held = vec![0u32; t.len()];
+        for idx in holding.into_iter().flatten() {
+            held[idx] += 1;
+        }
+        let completed = tally.completed_at.is_some();
+        let (outcome, reason) = if completed {
+            (Outcome::Completed, None)
+        } else if let Some((_, why)) = &tally.ended {
+            (Outcome::Infeasible, Some(why.clone()))
+        } else {
+            (
+                Outcome::Timeout,
+                Some(crate::outcome::timeout_reason(s, state, statuses)),
+            )
+        };
+        Metrics {
+            name: s.name.clone(),
+            seed: s.seed,
+            planner: s.planner.kind.name().to_string(),
+            estimator: format!("{:?}", s.sensors.estimator).to_lowercase(),
+            robots: state.bodies.len(),
+            targets: t.len(),
+            completed,
+            outcome,
+            reason,
+            makespan_s: tally.completed_at,
+            end_time_s: state.now(),
+            collisions: tally.collisions,
+            min_separation_m: tally
+                .min_separation
+                .is_finite()
+                .then_some(tally.min_separation),
+            final_error_m: ErrorStats::of(&errors),
+            targets_filled: held.iter().filter(|&&h| h >= 1).count(),
+            unfilled_targets: (0..held.len()).filter(|&i| held[i] == 0).collect(),
+            messages: Messages {
+                sent: state.radio.stats.sent,
+                delivered: state.radio.stats.delivered,
+                dropped: state.radio.stats.dropped,
+                duplicated: state.radio.stats.duplicated,
+                heartbeats: tally.heartbeats,
+                relayed: tally.relayed,
+            },
+            faults: crate::outcome::fault_metrics(state, statuses),
+            guard_holds: statuses.iter().map(|s| s.guard_holds).sum(),
+            detours: statuses.iter().map(|s| s.detours).sum(),
+            failure_detector: detector_metrics(statuses),
+            avoidance: {
+                use swarmform_control::behavior::AvoidKind;
+                let sum = statuses.iter().map(|s| s.avoid).fold(
+                    swarmform_control::AvoidStats::default(),
+                    |a, b| swarmform_control::AvoidStats {
+                        constraints: a.constraints + b.constraints,
+                        relaxed: a.relaxed + b.relaxed,
+                        overrides: a.overrides + b.overrides,
+                    },
+                );
+                crate::metrics::AvoidanceMetrics {
+                    kind: match s.avoidance.avoid.map(|a| a.kind) {
+                        None => "none",
+                        Some(AvoidKind::Vo) => "vo",
+                        Some(AvoidKind::Orca(_)) => "orca",
+                    }
+                    .to_string(),
+                    constraints: sum.constraints,
+                    lp_fallbacks: sum.relaxed,
+                    overrides: sum.overrides,
+                    // Measured by the world around the control stage: a
+                    // controller has no clock.
+                    wall_s: match s.avoidance.avoid {
+                        Some(_) => world.timers.control.as_secs_f64(),
+                        None => 0.0,
+                    },
+                }
+            },
+            lower_bound_s,
+            sim_steps: state.clock.step,
+            wall_s,
+        }
+    }
+}
+
+fn detector_metrics(statuses: &[Status]) -> Option<crate::metrics::DetectorMetrics> {
+    let live: Vec<(f64, f64)> = statuses
+        .iter()
+        .filter(|s| !matches!(s.phase, Phase::Crashed | Phase::Evicted))
+        .filter_map(|s| Some((s.agreed_loss?, s.fail_timeout_s?)))
+        .collect();
+    if live.is_empty() {
+        return None;
+    }
+    let fold = |f: fn(f64, f64) -> f64, init: f64, pick: fn(&(f64, f64)) -> f64| {
+        live.iter().map(pick).fold(init, f)
+    };
+    Some(crate::metrics::DetectorMetrics {
+        agreed_loss_min: fold(f64::min, f64::INFINITY, |l| l.0),
+        agreed_loss_max: fold(f64::max, f64::NEG_INFINITY, |l| l.0),
+        timeout_s_max: fold(f64::max, f64::NEG_INFINITY, |l| l.1),
+    })
 }

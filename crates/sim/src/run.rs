@@ -91,7 +91,7 @@ pub fn run_fleet_to_dir(
     if let Some(rec) = world.recorder.take() {
         rec.finish().map_err(io(out))?;
     }
-    let metrics = world.metrics(fleet.statuses(), plan.lower_bound_s, wall);
+    let metrics = Metrics::of(&world, fleet.statuses(), plan.lower_bound_s, wall);
     let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
     std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
     Ok(metrics)
@@ -113,6 +113,11 @@ pub fn run_in_memory(scenario: Scenario) -> Result<(Metrics, World), PlanError> 
     let mut world = World::new(scenario, &fleet);
     let t0 = Instant::now();
     world.run(&mut fleet, &mut |_| {});
-    let m = world.metrics(fleet.statuses(), plan.lower_bound_s, t0.elapsed().as_secs_f64());
+    let m = Metrics::of(
+        &world,
+        fleet.statuses(),
+        plan.lower_bound_s,
+        t0.elapsed().as_secs_f64(),
+    );
     Ok((m, world))
 }

@@ -21,9 +21,11 @@ fn errors((world, fleet): &mut (World, InProcess), from: f64, steps: usize) -> V
     let mut out = Vec::new();
     for _ in 0..steps {
         world.step(fleet);
-        if world.now() >= from && (world.step_index - 1).is_multiple_of(world.gps_period) {
+        if world.now() >= from
+            && (world.state.clock.step - 1).is_multiple_of(world.state.gps_period)
+        {
             let est = fleet.statuses()[0].estimate.p;
-            let truth = world.bodies[0].pose.p;
+            let truth = world.state.bodies[0].pose.p;
             out.push(est.x - truth.x);
             out.push(est.y - truth.y);
         }

@@ -60,7 +60,11 @@ fn a_lost_row_robot_done_is_healed_by_heartbeats() {
     // check the row still moved.
     let dir = common::temp_dir("lost-done");
     let s = paper(2, &["radio.loss=0.5"]);
-    let plan = swarmform_sim::Plan::of(&s).unwrap().rows().cloned().unwrap();
+    let plan = swarmform_sim::Plan::of(&s)
+        .unwrap()
+        .rows()
+        .cloned()
+        .unwrap();
     let last: BTreeMap<u32, u32> = plan
         .robots
         .iter()
@@ -128,7 +132,11 @@ fn a_robot_that_dies_before_moving_leaves_one_hole_and_rows_go_on() {
     // its ROW_MOVING, and the 35 others fill 35 targets.
     let dir = common::temp_dir("dead-last");
     let s = paper(1, &["faults=[{kind=\"crash\",robot=0,at=1.0}]"]);
-    let plan = swarmform_sim::Plan::of(&s).unwrap().rows().cloned().unwrap();
+    let plan = swarmform_sim::Plan::of(&s)
+        .unwrap()
+        .rows()
+        .cloned()
+        .unwrap();
     assert!(plan.robots[0].is_last && plan.robots[0].row == 1);
     let m = run_to_dir(s, "paper", &dir, &mut |_| {}).unwrap();
     ended_honestly(&m, "robot 0 dead");

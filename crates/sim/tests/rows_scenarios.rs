@@ -138,7 +138,11 @@ fn start_right_of_the_target() {
 #[test]
 fn in_place_parks_robots_already_on_targets_at_once() {
     let s = common::load("paper-inplace", &["sensors.estimator=ekf"]);
-    let plan = swarmform_sim::Plan::of(&s).unwrap().rows().cloned().unwrap();
+    let plan = swarmform_sim::Plan::of(&s)
+        .unwrap()
+        .rows()
+        .cloned()
+        .unwrap();
     let on_target = plan.phase0.iter().filter(|&&b| b).count();
     assert_eq!(
         on_target, 23,
@@ -147,7 +151,7 @@ fn in_place_parks_robots_already_on_targets_at_once() {
     let (m, world) = swarmform_sim::run::run_in_memory(s).unwrap();
     assert!(m.completed && m.collisions == 0, "{m:?}");
     // Phase 0 robots never moved.
-    for (i, b) in world.bodies.iter().enumerate() {
+    for (i, b) in world.state.bodies.iter().enumerate() {
         if plan.phase0[i] {
             assert!(
                 b.pose.p.dist(world.scenario.start[i].p) < 1e-9,

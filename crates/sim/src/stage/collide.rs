@@ -2,7 +2,10 @@
 
 use crate::collision::{footprints_touch, near_pairs};
 use crate::event::Event;
-use crate::world::World;
+use crate::scenario::Scenario;
+use crate::scratch::Scratch;
+use crate::state::State;
+use crate::tally::Tally;
 
 /// Centre distance within which pairs are examined, m. Footprints cannot
 /// touch beyond their diagonal (0.225 m for the Burger); the closest
@@ -11,39 +14,32 @@ pub const REACH: f64 = 0.5;
 
 /// Counts new contacts (a pair that touches now and did not touch in the
 /// previous step is one event) and tracks the minimum centre distance.
-pub fn collide(world: &mut World) {
-    let t = world.now();
-    world.positions.clear();
-    world
+pub fn collide(s: &Scenario, state: &State, scratch: &mut Scratch, tally: &mut Tally) {
+    let t = state.now();
+    scratch.positions.clear();
+    scratch
         .positions
-        .extend(world.bodies.iter().map(|b| b.pose.p));
-    let reach = REACH.max(
-        world
-            .scenario
-            .robot
-            .footprint
-            .length
-            .hypot(world.scenario.robot.footprint.width),
-    );
+        .extend(state.bodies.iter().map(|b| b.pose.p));
+    let f = s.robot.footprint;
+    let reach = REACH.max(f.length.hypot(f.width));
     near_pairs(
-        &world.positions,
+        &scratch.positions,
         reach,
-        &mut world.scratch_cells,
-        &mut world.scratch_pairs,
+        &mut scratch.cells,
+        &mut scratch.pairs,
     );
-    let f = world.scenario.robot.footprint;
-    let mut touching = std::mem::take(&mut world.touching_next);
+    let mut touching = std::mem::take(&mut scratch.touching);
     touching.clear();
-    for &(a, b) in &world.scratch_pairs {
-        let (pa, pb) = (world.bodies[a as usize].pose, world.bodies[b as usize].pose);
-        world.min_separation = world.min_separation.min(pa.p.dist(pb.p));
+    for &(a, b) in &scratch.pairs {
+        let (pa, pb) = (state.bodies[a as usize].pose, state.bodies[b as usize].pose);
+        tally.min_separation = tally.min_separation.min(pa.p.dist(pb.p));
         if footprints_touch(pa, pb, f) {
             touching.push((a, b));
-            if world.touching.binary_search(&(a, b)).is_err() {
-                world.collisions += 1;
-                world.events.push(Event::Collision { t, a, b });
+            if tally.touching.binary_search(&(a, b)).is_err() {
+                tally.collisions += 1;
+                scratch.events.push(Event::Collision { t, a, b });
             }
         }
     }
-    world.touching_next = std::mem::replace(&mut world.touching, touching);
+    scratch.touching = std::mem::replace(&mut tally.touching, touching);
 }

@@ -1,12 +1,13 @@
 //! Stage 2: the radio hands over every message due this step.
 
 use crate::event::Event;
-use crate::world::World;
+use crate::scratch::Scratch;
+use crate::state::State;
 
-/// Fills `world.inboxes`.
-pub fn deliver(world: &mut World) {
-    let t = world.now();
-    for (id, to) in world.radio.deliver(world.step_index, &mut world.inboxes) {
-        world.events.push(Event::Delivered { t, id, to });
+/// Fills the inboxes.
+pub fn deliver(state: &mut State, scratch: &mut Scratch) {
+    let t = state.now();
+    for (id, to) in state.radio.deliver(state.clock.step, &mut scratch.inboxes) {
+        scratch.events.push(Event::Delivered { t, id, to });
     }
 }

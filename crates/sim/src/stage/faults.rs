@@ -3,21 +3,21 @@
 //! it is.
 
 use crate::event::Event;
-use crate::world::World;
+use crate::state::State;
 use swarmform_control::fleet::Fleet;
 
 /// Applies this step's faults and logs every one that starts or ends.
-pub fn faults(world: &mut World, fleet: &mut dyn Fleet) {
-    if world.faults.is_empty() {
+pub fn faults(state: &mut State, fleet: &mut dyn Fleet, events: &mut Vec<Event>) {
+    if state.faults.is_empty() {
         return;
     }
-    let t = world.now();
-    let dt = world.scenario.dt;
-    for f in &world.faults {
+    let t = state.now();
+    let dt = state.clock.dt;
+    for f in &state.faults {
         let starts = f.start <= t && t < f.start + dt;
         let ends = f.end.is_finite() && f.end <= t && t < f.end + dt;
         if starts || ends {
-            world.events.push(Event::Fault {
+            events.push(Event::Fault {
                 t,
                 robot: f.robot,
                 fault: f.kind.name().to_string(),
@@ -25,12 +25,12 @@ pub fn faults(world: &mut World, fleet: &mut dyn Fleet) {
             });
         }
     }
-    let was: Vec<bool> = world.effects.crashed.clone();
-    world.effects.at(&world.faults, t);
-    for (i, (&now, &before)) in world.effects.crashed.iter().zip(&was).enumerate() {
+    let was: Vec<bool> = state.effects.crashed.clone();
+    state.effects.at(&state.faults, t);
+    for (i, (&now, &before)) in state.effects.crashed.iter().zip(&was).enumerate() {
         if now && !before {
             fleet.crash(i);
-            let b = &mut world.bodies[i];
+            let b = &mut state.bodies[i];
             b.v = 0.0;
             b.w = 0.0;
         }

@@ -2,60 +2,67 @@
 //! recorder.
 
 use crate::event::Event;
-use crate::world::World;
+use crate::outcome::{end_reason, formation_complete};
+use crate::recorder::Recorder;
+use crate::scenario::Scenario;
+use crate::scratch::Scratch;
+use crate::state::State;
+use crate::tally::Tally;
 use swarmform_control::Status;
 
 /// Logs phase changes, checks completion and writes this step's records.
-pub fn record(world: &mut World, statuses: &[Status]) {
-    let t = world.now();
-    for (i, s) in statuses.iter().enumerate() {
-        let phase = s.phase;
-        if phase != world.phases[i] {
-            world.events.push(Event::Phase {
+pub fn record(
+    s: &Scenario,
+    state: &State,
+    statuses: &[Status],
+    scratch: &mut Scratch,
+    tally: &mut Tally,
+    recorder: Option<&mut Recorder>,
+) {
+    let t = state.now();
+    let events = &mut scratch.events;
+    for (i, st) in statuses.iter().enumerate() {
+        let phase = st.phase;
+        if phase != tally.phases[i] {
+            events.push(Event::Phase {
                 t,
                 robot: i as u32,
-                from: world.phases[i],
+                from: tally.phases[i],
                 to: phase,
             });
-            world.phases[i] = phase;
+            tally.phases[i] = phase;
         }
     }
-    for (i, s) in statuses.iter().enumerate() {
-        let failed = s.known_failed;
-        if failed > world.known_failed[i] {
-            world.known_failed[i] = failed;
-            world.events.push(Event::Declared {
+    for (i, st) in statuses.iter().enumerate() {
+        let failed = st.known_failed;
+        if failed > tally.known_failed[i] {
+            tally.known_failed[i] = failed;
+            events.push(Event::Declared {
                 t,
                 robot: i as u32,
                 failed,
             });
         }
     }
-    if world.completed_at.is_none() && world.formation_complete() {
-        world.completed_at = Some(t);
-        world.events.push(Event::Completed { t });
-    } else if world.completed_at.is_none()
-        && world.ended.is_none()
-        && statuses.iter().all(|s| s.terminated)
-        && world.bodies.iter().all(crate::body::Body::stopped)
+    if tally.completed_at.is_none() && formation_complete(s, state, &mut scratch.held) {
+        tally.completed_at = Some(t);
+        events.push(Event::Completed { t });
+    } else if tally.completed_at.is_none()
+        && tally.ended.is_none()
+        && statuses.iter().all(|st| st.terminated)
+        && state.bodies.iter().all(crate::body::Body::stopped)
     {
         // Every robot still running says nobody has anything left to do
         // (a crashed robot's frozen status says so too).
-        let reason = world.end_reason(statuses);
-        world.events.push(Event::Ended {
+        let reason = end_reason(s, state, statuses);
+        events.push(Event::Ended {
             t,
             reason: reason.clone(),
         });
-        world.ended = Some((t, reason));
+        tally.ended = Some((t, reason));
     }
-    if let Some(rec) = world.recorder.as_mut() {
-        rec.step(
-            world.step_index,
-            t,
-            &world.bodies,
-            statuses,
-            &world.events,
-        );
+    if let Some(rec) = recorder {
+        rec.step(state.clock.step, t, &state.bodies, statuses, events);
     }
-    world.events.clear();
+    events.clear();
 }

@@ -2,44 +2,47 @@
 //! controllers decided from.
 
 use crate::event::Event;
-use crate::world::World;
+use crate::scenario::Scenario;
+use crate::scratch::Scratch;
+use crate::state::State;
+use crate::tally::Tally;
 use swarmform_core::{Channel, Message};
 
 /// Sends every robot's outbox, robots in id order.
-pub fn transmit(world: &mut World) {
-    let t = world.now();
-    world.radio.advance_links(&mut world.link_rng);
-    world.positions.clear();
-    world
+pub fn transmit(s: &Scenario, state: &mut State, scratch: &mut Scratch, tally: &mut Tally) {
+    let t = state.now();
+    state.radio.advance_links(&mut state.rng.link);
+    scratch.positions.clear();
+    scratch
         .positions
-        .extend(world.bodies.iter().map(|b| b.pose.p));
-    for i in 0..world.outputs.len() {
-        for (channel, msg) in std::mem::take(&mut world.outputs[i].outbox) {
+        .extend(state.bodies.iter().map(|b| b.pose.p));
+    for i in 0..scratch.outputs.len() {
+        for (channel, msg) in std::mem::take(&mut scratch.outputs[i].outbox) {
             let kind = classify(&msg, i as u32);
             match kind {
-                Kind::Heartbeat => world.heartbeats += 1,
-                Kind::Forwarded => world.relayed += 1,
+                Kind::Heartbeat => tally.heartbeats += 1,
+                Kind::Forwarded => tally.relayed += 1,
                 Kind::Logged(_) => {}
             }
             // Without a global channel everything goes out locally.
-            let channel = if world.scenario.radio.global {
+            let channel = if s.radio.global {
                 channel
             } else {
                 Channel::Local
             };
-            let rec = world.radio.send(
-                world.step_index,
+            let rec = state.radio.send(
+                state.clock.step,
                 i as u32,
                 channel,
                 msg,
-                &world.positions,
-                &mut world.radio_rng[i],
+                &scratch.positions,
+                &mut state.rng.radio[i],
                 !matches!(kind, Kind::Logged(_)),
             );
             let Kind::Logged(msg) = kind else {
                 continue;
             };
-            world.events.push(Event::Sent {
+            scratch.events.push(Event::Sent {
                 t,
                 id: rec.id,
                 from: i as u32,
@@ -48,7 +51,7 @@ pub fn transmit(world: &mut World) {
                 receivers: rec.queued.len(),
             });
             if !rec.dropped.is_empty() {
-                world.events.push(Event::Dropped {
+                scratch.events.push(Event::Dropped {
                     t,
                     id: rec.id,
                     to: rec.dropped,

@@ -1,0 +1,342 @@
+//! The paper's distributed part of "Row-Based Formation with Distributed
+//! Completion Tracking", run by each robot on its own, hardened against lost
+//! messages and dead robots.
+//!
+//! A robot knows only its [`RowAssignment`] (from the centralised plan), what
+//! its own sensors say and what it has received. Everything it learns of the
+//! others comes through messages: ROW_ROBOT_DONE fills
+//! `completed_robots[n]`, ROW_MOVING(n - 2) sets `can_my_row_move`, the last
+//! robot of a row re-checks completion every second and sends ROW_MOVING once
+//! (`row_start_broadcast`), CLAIM reserves a target and OCCUPIED announces a
+//! parked robot. See `docs/protocol.md` for the mapping to the paper.
+//!
+//! Recovery (ours, `docs/protocol.md`, "Faults"): every robot repeats its
+//! whole state in a HEARTBEAT every [`HEARTBEAT_PERIOD_S`], so a lost event
+//! message is healed; a robot nobody has had news of for the failure
+//! timeout is declared failed, and a robot declared failed stops for good
+//! (eviction). The timeout is sized from the swarm's heartbeat-loss rate,
+//! on which the robots agree with the paper's consensus update
+//! ([`crate::consensus`]); failed and blocked robots count
+//! as finished for their row; a robot whose way is blocked by a failed or
+//! blocked robot gives up; parked robots move inward along their line into a
+//! target a failed robot left; and every robot reports when, by what it
+//! knows, nobody has anything left to do.
+
+mod detector;
+mod hear;
+mod heartbeat;
+mod protocol;
+mod recovery;
+pub mod rules;
+#[cfg(test)]
+mod tests;
+
+pub use detector::{
+    fail_timeout, DETECTOR_WARMUP_S, FAIL_TIMEOUT_MIN_S, FALSE_SUSPICION_P, HEARTBEAT_PERIOD_S,
+    LOCAL_EVIDENCE_S, LOSS_MEMORY, PRIOR_LOSS, STRANDED_TIMEOUT_S,
+};
+pub use protocol::{
+    ALIGN_ALLOWANCE_S, DEPART_SLACK_S, DEPART_STAGGER_S, ROUTE_TOLERANCE_FACTOR,
+    STAGE_TOLERANCE_FACTOR,
+};
+pub use recovery::{BLOCK_CLEARANCE_M, DETOUR_CELLS, GUARD_GIVE_UP_S, PROGRESS_TIMEOUT_S};
+
+use super::{Localizer, RobotConfig};
+use crate::drive::guard::{guard, GUARD_AHEAD_M, GUARD_AHEAD_ROUTE_M};
+use crate::drive::{AxisAligned, AxisOrder, Leg};
+use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
+use rules::Knows;
+use std::collections::{BTreeMap, BTreeSet};
+use swarmform_core::paper::{COMPLETION_CHECK_PERIOD_S, DELAY_BASE_S, DELAY_STEP_S};
+use swarmform_core::{
+    Channel, Heartbeat, Message, Pose, Progress, RobotId, RowAssignment, Side, Vec2,
+};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    /// Staging: stepping out of the target's lines, then waiting for every
+    /// staged robot (ours).
+    Staging {
+        step: usize,
+        arrived: bool,
+        go_at: f64,
+    },
+    /// Waiting for `can_my_row_move`, then for the departure slot.
+    Waiting { depart_at: Option<f64> },
+    /// Phase 1, driving leg `leg` of the route.
+    ToStart { leg: usize },
+    /// Phase 2, at the starting point with arrival order `order`.
+    AtStart { release_at: f64 },
+    /// Phase 2, driving to the target (or, recovering, inward along its
+    /// line to a target a failed robot left).
+    ToTarget,
+    /// Parked on the target.
+    Done,
+    /// Gave up: the way is blocked for good (ours).
+    Blocked,
+    /// Declared failed by the swarm: stopped and silent for good (ours).
+    Evicted,
+}
+
+impl State {
+    /// The phase it reports, in the one vocabulary of telemetry (and, via
+    /// [`Phase::progress`], of heartbeats).
+    fn phase(self) -> Phase {
+        match self {
+            State::Staging { .. } => Phase::Staging,
+            State::Waiting { .. } => Phase::Waiting,
+            State::ToStart { .. } => Phase::ToStart,
+            State::AtStart { .. } => Phase::AtStart,
+            State::ToTarget => Phase::ToTarget,
+            State::Done => Phase::Done,
+            State::Blocked => Phase::Blocked,
+            State::Evicted => Phase::Evicted,
+        }
+    }
+}
+
+/// What a robot knows of another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Peer {
+    /// When it was last heard from, s.
+    last_heard: f64,
+    /// Newest heartbeat number seen from it directly.
+    seq: Option<u32>,
+    /// Newest heartbeat number of it known to anyone this robot heard, plus
+    /// one (0: none): it goes up only when it has sent something new.
+    gossip: u32,
+    /// Phase from its newest heartbeat.
+    progress: Option<Progress>,
+    /// Target from its newest heartbeat (its planned one until then).
+    target: Option<u32>,
+    /// Position from its newest heartbeat or OCCUPIED.
+    pos: Option<Vec2>,
+    /// Its newest heartbeat said it has nothing left to do.
+    settled: bool,
+    /// Declared failed (by this robot or by anyone it heard).
+    failed: bool,
+    /// Its consensus value of the loss rate, from its newest heartbeat.
+    loss: Option<f64>,
+    /// A heartbeat of it came since the last consensus update.
+    loss_fresh: bool,
+}
+
+/// One robot running the row protocol.
+#[derive(Debug, Clone)]
+pub struct RowRobot {
+    cfg: RobotConfig,
+    plan: RowAssignment,
+    loc: Localizer,
+    axis: AxisAligned,
+    route_axis: AxisAligned,
+    stage_axis: AxisAligned,
+    estimate: Pose,
+    state: State,
+    started: bool,
+    /// `completed_robots[n]`: robots known to have finished, by row.
+    completed_robots: BTreeMap<u32, BTreeSet<RobotId>>,
+    /// `can_my_row_move`.
+    can_my_row_move: bool,
+    /// `row_start_broadcast`.
+    row_start_broadcast: bool,
+    next_check: f64,
+    /// Row-mates heard to have reached their starting points.
+    arrived_before: BTreeSet<RobotId>,
+    claimed: BTreeSet<u32>,
+    occupied: BTreeSet<u32>,
+    staged: BTreeMap<u32, BTreeSet<RobotId>>,
+    /// Target held now (the plan's, until recovery moves the robot inward).
+    target: u32,
+    target_pos: Vec2,
+    /// Every robot of the roster, by id (this one's own entry unused).
+    peers: Vec<Peer>,
+    /// Planned holder of each target.
+    planned_holder: Vec<Option<RobotId>>,
+    /// When the next heartbeat is due.
+    beat: heartbeat::Beat,
+    /// The progress watchdog and the guard's clock.
+    watchdog: recovery::Watchdog,
+    /// When each robot was first heard to have left its place.
+    departed_seen: Vec<Option<f64>>,
+    /// When anything last changed, by what this robot heard.
+    last_news: f64,
+    /// Time of the last step, s.
+    now: f64,
+    /// Phase 1 waypoints still to drive (the plan's, until a detour).
+    route: Vec<Vec2>,
+    detours: u32,
+    /// Heartbeat loss, measured and agreed.
+    loss: detector::LossEstimate,
+}
+
+impl RowRobot {
+    /// A robot with its share of the plan.
+    pub fn new(cfg: RobotConfig, plan: RowAssignment) -> Self {
+        let mut planned_holder = vec![None; plan.all_targets.len()];
+        for (id, m) in plan.roster.iter().enumerate() {
+            if let Some(h) = planned_holder.get_mut(m.target as usize) {
+                *h = Some(id as RobotId);
+            }
+        }
+        let peers = plan
+            .roster
+            .iter()
+            .map(|m| Peer {
+                last_heard: 0.0,
+                seq: None,
+                gossip: 0,
+                progress: None,
+                target: Some(m.target),
+                pos: None,
+                settled: false,
+                failed: false,
+                loss: None,
+                loss_fresh: false,
+            })
+            .collect();
+        RowRobot {
+            loc: Localizer::new(&cfg),
+            axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
+            stage_axis: AxisAligned::new(
+                &cfg.params,
+                STAGE_TOLERANCE_FACTOR * cfg.epsilon,
+                AxisOrder::YThenX,
+            ),
+            route_axis: AxisAligned::new(
+                &cfg.params,
+                ROUTE_TOLERANCE_FACTOR * cfg.epsilon,
+                AxisOrder::YThenX,
+            ),
+            estimate: cfg.initial,
+            // Rows 1 and 2 have no row n - 2 to wait for.
+            can_my_row_move: plan.row <= 2,
+            state: if !plan.staging.is_empty() {
+                State::Staging {
+                    step: 0,
+                    arrived: false,
+                    go_at: 0.0,
+                }
+            } else {
+                State::Waiting { depart_at: None }
+            },
+            started: false,
+            completed_robots: BTreeMap::new(),
+            row_start_broadcast: false,
+            next_check: 0.0,
+            arrived_before: BTreeSet::new(),
+            claimed: BTreeSet::new(),
+            occupied: BTreeSet::new(),
+            staged: BTreeMap::new(),
+            target: plan.target,
+            target_pos: plan.target_pos,
+            peers,
+            planned_holder,
+            beat: heartbeat::Beat::default(),
+            watchdog: recovery::Watchdog::default(),
+            departed_seen: vec![None; plan.roster.len()],
+            last_news: 0.0,
+            now: 0.0,
+            route: plan.route.clone(),
+            detours: 0,
+            loss: detector::LossEstimate::prior(),
+            cfg,
+            plan,
+        }
+    }
+
+    fn row_of(&self, id: RobotId) -> Option<u32> {
+        self.plan.roster.get(id as usize).map(|m| m.row)
+    }
+
+    fn arrived(&self) -> bool {
+        matches!(
+            self.state,
+            State::AtStart { .. } | State::ToTarget | State::Done
+        )
+    }
+}
+
+impl rules::Knows for RowRobot {
+    fn done(&self, id: RobotId, row: u32) -> bool {
+        self.completed_robots
+            .get(&row)
+            .is_some_and(|s| s.contains(&id))
+    }
+
+    fn failed(&self, id: RobotId) -> bool {
+        self.peers.get(id as usize).is_some_and(|p| p.failed)
+    }
+
+    fn blocked(&self, id: RobotId) -> bool {
+        if id == self.cfg.id {
+            return self.state == State::Blocked;
+        }
+        self.peers
+            .get(id as usize)
+            .is_some_and(|p| p.progress == Some(Progress::Blocked))
+    }
+}
+
+impl Controller for RowRobot {
+    fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
+        if self.state == State::Evicted {
+            return Outputs::default();
+        }
+        let now = inputs.now;
+        self.now = now;
+        self.estimate = self.loc.update(inputs);
+        self.hear(inputs);
+        self.detect_failures(now);
+        if self.state == State::Evicted {
+            return Outputs::default();
+        }
+        let mut out = Vec::new();
+        if !self.started {
+            self.started = true;
+            // Phase 0, early check.
+            if self.on_target() {
+                self.finish(&mut out);
+            }
+        }
+        if !self.can_my_row_move && self.row_before_finished_silently() {
+            self.can_my_row_move = true;
+        }
+        self.recover(now);
+        let cmd = self.advance(now, &mut out);
+        // Legs that end in a corner, where the robot ahead may be turning in
+        // place, keep a cell's distance; the last leg ends a cell behind the
+        // robot ahead in a queue, and the final approach next to parked ones.
+        let ahead = match self.state {
+            State::ToStart { leg } if leg + 1 < self.route.len() => GUARD_AHEAD_ROUTE_M,
+            _ => GUARD_AHEAD_M,
+        };
+        let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
+        self.watch(now, held);
+        self.heartbeat(now, &mut out);
+        Outputs {
+            cmd: if self.state == State::Blocked {
+                Twist::default()
+            } else {
+                cmd
+            },
+            outbox: out,
+        }
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            id: self.cfg.id,
+            phase: self.state.phase(),
+            estimate: self.estimate,
+            target: Some(self.target_pos),
+            row: Some(self.plan.row),
+            avoid: Default::default(),
+            terminated: self.terminated(),
+            known_failed: self.peers.iter().filter(|p| p.failed).count() as u32,
+            guard_holds: self.watchdog.guard_holds,
+            detours: self.detours,
+            agreed_loss: Some(self.loss.agreed),
+            fail_timeout_s: Some(self.fail_timeout()),
+        }
+    }
+}

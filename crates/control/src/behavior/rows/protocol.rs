@@ -1,0 +1,305 @@
+//! The paper's rules, each robot on its own: Phase 0 (already on a
+//! target), Phase 1 (to the starting point, row n after row n - 2), Phase 2
+//! (the staggered delay, then the target), and the last robot's periodic
+//! completion check; with our staging and departure spacing
+//! (`docs/protocol.md`).
+
+use super::*;
+
+/// Seconds between departures of consecutive robots of one row (ours). The
+/// paper staggers only the final approach (Phase 2); robots that leave the
+/// start formation together along one line and turn the same corner need the
+/// same: at 0.25 m spacing the next robot reaches the corner while the one
+/// ahead is still turning. We reuse the paper's 3 s.
+pub const DEPART_STAGGER_S: f64 = DELAY_STEP_S;
+
+/// Waypoints of Phase 1 are reached within this many epsilons (ours). Only
+/// the target needs the paper's epsilon; holding a corner to epsilon / 2 with
+/// the complementary filter's 3.7 cm jitter made robots dither there for
+/// seconds while the next robot caught up.
+pub const ROUTE_TOLERANCE_FACTOR: f64 = 2.0;
+
+/// Time a departing robot is given to turn along its first leg, s (ours):
+/// a quarter turn under the Burger's limits takes about 1.2 s.
+pub const ALIGN_ALLOWANCE_S: f64 = 1.5;
+
+/// Staging waypoints are reached within this many epsilons (ours): 0.4
+/// epsilon leaves each axis within 1 cm.
+pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
+
+/// Slack on the departure spacing, s (ours): a robot may start turning
+/// to leave once the robot of the slot before has been heard to leave at
+/// least `DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S` ago, so it
+/// drives off at least 2.9 s after it, however late the news came.
+pub const DEPART_SLACK_S: f64 = 0.1;
+
+impl RowRobot {
+    /// Phase 0: within epsilon of the assigned target already.
+    pub(super) fn on_target(&self) -> bool {
+        self.estimate.p.dist(self.target_pos) <= self.cfg.epsilon
+    }
+
+    pub(super) fn finish(&mut self, out: &mut Vec<(Channel, Message)>) {
+        let id = self.cfg.id;
+        out.push((
+            Channel::Global,
+            Message::Occupied {
+                robot: id,
+                target: self.target,
+                pos: self.estimate.p,
+            },
+        ));
+        out.push((
+            Channel::Global,
+            Message::RowRobotDone {
+                row: self.plan.row,
+                robot: id,
+            },
+        ));
+        self.completed_robots
+            .entry(self.plan.row)
+            .or_default()
+            .insert(id);
+        self.occupied.insert(self.target);
+        self.state = State::Done;
+    }
+
+    /// The last robot's periodic verification: every second after it is
+    /// done, ROW_MOVING once the whole row is known to be done (a failed or
+    /// blocked robot counts as finished, ours).
+    pub(super) fn verify_row(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) {
+        if !self.plan.is_last || self.row_start_broadcast || now + 1e-9 < self.next_check {
+            return;
+        }
+        self.next_check = now + COMPLETION_CHECK_PERIOD_S;
+        let row = self.plan.row;
+        if rules::row_complete(self, &self.plan.roster, row, self.plan.row_size) {
+            out.push((Channel::Global, Message::RowMoving { row }));
+            self.row_start_broadcast = true;
+        }
+    }
+
+    /// (ours) Row n - 2 finished without its last robot to say so: every
+    /// robot of it is accounted for and the last one has failed.
+    pub(super) fn row_before_finished_silently(&self) -> bool {
+        rules::row_before_finished_silently(self, &self.plan.roster, self.plan.row)
+    }
+
+    /// (ours) The robot of the slot before in this row has been heard to
+    /// leave long enough ago (or never will), so leaving now keeps the
+    /// stagger however late the news of the row's release came.
+    pub(super) fn predecessor_clear(&self, now: f64) -> bool {
+        rules::predecessor_clear(
+            self,
+            &self.plan.roster,
+            self.plan.row,
+            self.plan.slot,
+            |j| {
+                self.departed_seen[j as usize].is_some_and(|t| {
+                    now + 1e-9 >= t + DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S
+                })
+            },
+        )
+    }
+
+    /// Everyone who stages has staged `step`, or failed or gave up.
+    pub(super) fn all_staged(&self, step: u32) -> bool {
+        let heard = self.staged.get(&step);
+        self.plan.roster.iter().enumerate().all(|(j, m)| {
+            let j = j as RobotId;
+            !m.stages || heard.is_some_and(|s| s.contains(&j)) || self.failed(j) || self.blocked(j)
+        })
+    }
+
+    /// The paper's state machine, with our staging and departure rules:
+    /// moves through as many states as this step allows and returns the
+    /// drive command of the one it stops in.
+    pub(super) fn advance(&mut self, now: f64, out: &mut Vec<(Channel, Message)>) -> Twist {
+        let mut cmd = Twist::default();
+        loop {
+            match self.state {
+                State::Staging {
+                    step,
+                    arrived: false,
+                    go_at,
+                } => {
+                    if now + 1e-9 < go_at {
+                        break;
+                    }
+                    // Staged robots stand 0.25 m apart and turn in place
+                    // next; two turning footprints need 0.225 m, so the
+                    // staged lattice is held tighter than the paper's epsilon.
+                    let goal = self.plan.staging[step];
+                    let (c, arrived) = self.stage_axis.command(self.estimate, goal);
+                    if arrived {
+                        let id = self.cfg.id;
+                        out.push((
+                            Channel::Global,
+                            Message::Staged {
+                                robot: id,
+                                step: step as u32,
+                            },
+                        ));
+                        self.staged.entry(step as u32).or_default().insert(id);
+                        self.state = State::Staging {
+                            step,
+                            arrived: true,
+                            go_at,
+                        };
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::Staging {
+                    step,
+                    arrived: true,
+                    ..
+                } => {
+                    if self.all_staged(step as u32) {
+                        self.stage_axis.reset();
+                        self.state = if step + 1 < self.plan.staging.len() {
+                            State::Staging {
+                                step: step + 1,
+                                arrived: false,
+                                go_at: now
+                                    + self
+                                        .plan
+                                        .staging_delays
+                                        .get(step + 1)
+                                        .copied()
+                                        .unwrap_or(0.0),
+                            }
+                        } else {
+                            State::Waiting { depart_at: None }
+                        };
+                        continue;
+                    }
+                }
+                State::Waiting { depart_at: None } => {
+                    if self.can_my_row_move {
+                        self.state = State::Waiting {
+                            depart_at: Some(now + self.plan.slot as f64 * DEPART_STAGGER_S),
+                        };
+                        continue;
+                    }
+                }
+                State::Waiting { depart_at: Some(t) } => {
+                    if now + 1e-9 < t || !self.predecessor_clear(now) {
+                        break;
+                    }
+                    // (ours) At its departure time a robot first turns along
+                    // its first leg, then leaves at `t + ALIGN_ALLOWANCE_S`
+                    // whatever turn it needed, so the 3 s between departures
+                    // stay 3 s on the way. Its neighbours stand still then.
+                    let aligned = match self.route.first() {
+                        Some(&first) => {
+                            let leg = if (first.x - self.estimate.p.x).abs()
+                                >= (first.y - self.estimate.p.y).abs()
+                            {
+                                Leg::X
+                            } else {
+                                Leg::Y
+                            };
+                            let (c, done) = self.route_axis.align(self.estimate, leg);
+                            cmd = c;
+                            done
+                        }
+                        None => true,
+                    };
+                    if aligned && now + 1e-9 >= t + ALIGN_ALLOWANCE_S {
+                        self.route_axis.reset();
+                        self.state = State::ToStart { leg: 0 };
+                        continue;
+                    }
+                }
+                State::ToStart { leg } => {
+                    let Some(&goal) = self.route.get(leg) else {
+                        // Reached the starting point: arrival order is the
+                        // number of row-mates heard arriving before.
+                        let order = self.arrived_before.len();
+                        out.push((
+                            Channel::Global,
+                            Message::AtStart {
+                                row: self.plan.row,
+                                robot: self.cfg.id,
+                            },
+                        ));
+                        self.state = State::AtStart {
+                            release_at: now + DELAY_BASE_S + DELAY_STEP_S * order as f64,
+                        };
+                        continue;
+                    };
+                    let (c, arrived) = self.route_axis.command(self.estimate, goal);
+                    if arrived {
+                        self.state = State::ToStart { leg: leg + 1 };
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::AtStart { release_at } => {
+                    // The robot ahead in the queue has claimed its target,
+                    // or it will never move again (ours).
+                    let leader_gone = self.plan.leader_target.is_none_or(|t| {
+                        self.claimed.contains(&t)
+                            || self
+                                .planned_holder
+                                .get(t as usize)
+                                .copied()
+                                .flatten()
+                                .is_some_and(|j| self.failed(j) || self.blocked(j))
+                    });
+                    if now + 1e-9 >= release_at && leader_gone {
+                        // Phase 0, late check.
+                        if self.on_target() {
+                            self.finish(out);
+                            continue;
+                        }
+                        out.push((
+                            Channel::Global,
+                            Message::Claim {
+                                robot: self.cfg.id,
+                                target: self.target,
+                            },
+                        ));
+                        self.claimed.insert(self.target);
+                        self.axis.reset();
+                        self.state = State::ToTarget;
+                        continue;
+                    }
+                }
+                State::ToTarget => {
+                    let (c, arrived) = self.axis.command(self.estimate, self.target_pos);
+                    if arrived {
+                        self.finish(out);
+                        continue;
+                    }
+                    cmd = c;
+                }
+                State::Done => {
+                    self.verify_row(now, out);
+                    if let Some(h) = self.hole_inward() {
+                        // (ours) Move inward along the line into the target
+                        // a failed robot left, and announce it.
+                        self.target = h;
+                        self.target_pos = self.plan.all_targets[h as usize];
+                        out.push((
+                            Channel::Global,
+                            Message::Claim {
+                                robot: self.cfg.id,
+                                target: h,
+                            },
+                        ));
+                        self.claimed.insert(h);
+                        self.axis.reset();
+                        self.state = State::ToTarget;
+                        continue;
+                    }
+                }
+                State::Blocked => self.verify_row(now, out),
+                State::Evicted => {}
+            }
+            break;
+        }
+        cmd
+    }
+}

@@ -1,0 +1,87 @@
+//! The row protocol's coordination rules, as plain functions of what a
+//! robot knows of the others ([`Knows`]) and of the plan's roster: when a
+//! row may move, when a row is complete, when a robot may leave after the
+//! one of the slot before. [`super::RowRobot`] decides with these, and the
+//! exhaustive model check (`control/tests/protocol_model.rs`) explores
+//! them over every interleaving, so what is checked is what the robots run.
+
+use swarmform_core::{Member, RobotId};
+
+/// What a robot knows of the others (and of itself).
+pub trait Knows {
+    /// Robot `j` is known to have finished row `row` (ROW_ROBOT_DONE, or a
+    /// heartbeat saying it is parked).
+    fn done(&self, j: RobotId, row: u32) -> bool;
+    /// Robot `j` is declared failed, by this robot or by anyone it heard.
+    fn failed(&self, j: RobotId) -> bool;
+    /// Robot `j` has given up (blocked for good).
+    fn blocked(&self, j: RobotId) -> bool;
+}
+
+/// Done, failed or blocked: nothing more will come of robot `j` for its
+/// row `row`.
+pub fn accounted(k: &impl Knows, j: RobotId, row: u32) -> bool {
+    k.done(j, row) || k.failed(j) || k.blocked(j)
+}
+
+/// The robots of row `row`, by id.
+pub fn members(roster: &[Member], row: u32) -> impl Iterator<Item = RobotId> + '_ {
+    roster
+        .iter()
+        .enumerate()
+        .filter(move |(_, m)| m.row == row)
+        .map(|(i, _)| i as RobotId)
+}
+
+/// The last robot's check (the paper, with failed and blocked robots
+/// counted as finished, ours): every one of the `row_size` robots of row
+/// `row` is accounted for.
+pub fn row_complete(k: &impl Knows, roster: &[Member], row: u32, row_size: usize) -> bool {
+    members(roster, row)
+        .filter(|&j| accounted(k, j, row))
+        .count()
+        >= row_size
+}
+
+/// (ours) Row `row - 2` finished without its last robot to say so: every
+/// robot of it is accounted for and its last robot has failed. Row `row`
+/// may then move without ROW_MOVING.
+pub fn row_before_finished_silently(k: &impl Knows, roster: &[Member], row: u32) -> bool {
+    let Some(r) = row.checked_sub(2).filter(|&r| r >= 1) else {
+        return false;
+    };
+    if members(roster, r).next().is_none() {
+        return false;
+    }
+    let last_failed = roster
+        .iter()
+        .enumerate()
+        .any(|(j, m)| m.row == r && m.is_last && k.failed(j as RobotId));
+    last_failed && members(roster, r).all(|j| accounted(k, j, r))
+}
+
+/// (ours) The robot of slot `slot - 1` in row `row`, which must have left
+/// (or never will) before the robot of slot `slot` leaves.
+pub fn predecessor(roster: &[Member], row: u32, slot: usize) -> Option<RobotId> {
+    let slot = slot.checked_sub(1)?;
+    roster
+        .iter()
+        .position(|m| m.row == row && m.slot == slot)
+        .map(|j| j as RobotId)
+}
+
+/// (ours) The robot of slot `slot` of row `row` may leave: it has no
+/// predecessor, or the predecessor is accounted for, or it `departed`
+/// (heard to leave, long enough ago).
+pub fn predecessor_clear(
+    k: &impl Knows,
+    roster: &[Member],
+    row: u32,
+    slot: usize,
+    departed: impl Fn(RobotId) -> bool,
+) -> bool {
+    match predecessor(roster, row, slot) {
+        None => true,
+        Some(j) => accounted(k, j, row) || departed(j),
+    }
+}

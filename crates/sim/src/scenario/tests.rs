@@ -1,0 +1,81 @@
+//! Scenario loading: defaults, errors with file, key and line, `--set`,
+//! and shapes from images.
+
+use super::*;
+
+#[test]
+fn shapes_from_images() {
+    let dir = std::env::temp_dir().join(format!("swarmform-img-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 3 x 2 image: dark top-left and bottom-right, one grey pixel.
+    let mut img = image::RgbaImage::from_pixel(3, 2, image::Rgba([255, 255, 255, 255]));
+    img.put_pixel(0, 0, image::Rgba([0, 0, 0, 255]));
+    img.put_pixel(2, 1, image::Rgba([10, 10, 10, 255]));
+    img.put_pixel(1, 0, image::Rgba([140, 140, 140, 255]));
+    img.save(dir.join("s.png")).unwrap();
+    let text = "[start]\ngrid = \"##\"\n[target]\nimage = \"s.png\"\norigin = [2.0, 0.0]\n";
+    let file = dir.join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let s = Scenario::load(&file, &[]).unwrap();
+    assert_eq!(s.target.cells, vec![(2, 0), (0, 1)]);
+    // A higher threshold takes the grey pixel too.
+    let s = Scenario::load(&file, &["target.threshold=0.6".into()]);
+    assert!(s.is_err(), "3 cells for 2 robots");
+    let e = Scenario::load(&file, &["target.threshold=0".into()]).unwrap_err();
+    assert!(e.message.contains("no pixel darker"), "{e}");
+    let e = Scenario::load(&file, &["target.image=missing.png".into()]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("target.image"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+const OK: &str = r#"
+seed = 3
+[start]
+grid = """
+##
+##
+"""
+[target]
+shape = "rectangle"
+width = 4
+height = 1
+"#;
+
+#[test]
+fn defaults_fill_in() {
+    let s = Scenario::from_toml("t.toml", OK, &[]).unwrap();
+    assert_eq!(s.seed, 3);
+    assert_eq!(s.dt, 0.02);
+    assert_eq!(s.start.len(), 4);
+    assert_eq!(s.sensors.alpha, 0.7);
+    // Reading order: top-left robot first.
+    assert_eq!(s.start[0].p, Vec2::new(0.0, 0.25));
+}
+
+#[test]
+fn errors_name_file_key_and_line() {
+    let bad = OK.replace("seed = 3", "seed = 3\ndt = -1.0");
+    let e = Scenario::from_toml("t.toml", &bad, &[]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("dt"));
+    assert_eq!(e.line, Some(3));
+    assert!(e.to_string().starts_with("t.toml:3: key `dt`"), "{e}");
+
+    let unknown = OK.replace("[target]", "[target]\ncolour = 1");
+    let e = Scenario::from_toml("t.toml", &unknown, &[]).unwrap_err();
+    assert!(e.message.contains("unknown field `colour`"), "{e}");
+    assert_eq!(e.line, Some(9));
+}
+
+#[test]
+fn set_overrides_and_reports_set() {
+    let s = Scenario::from_toml(
+        "t.toml",
+        OK,
+        &["sensors.estimator=ekf".into(), "radio.loss=0.5".into()],
+    )
+    .unwrap();
+    assert_eq!(s.sensors.estimator, EstimatorKind::Ekf);
+    assert_eq!(s.radio.loss, 0.5);
+    let e = Scenario::from_toml("t.toml", OK, &["sensors.alpha=2".into()]).unwrap_err();
+    assert!(e.to_string().contains("--set"), "{e}");
+}

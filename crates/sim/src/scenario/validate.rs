@@ -1,0 +1,444 @@
+//! The second layer: raw values checked for units and ranges, and turned
+//! into a [`Scenario`]; faults and shapes resolved.
+
+use super::*;
+
+pub(super) fn check(
+    src: &Source<'_>,
+    key: &str,
+    v: f64,
+    ok: bool,
+    want: &str,
+) -> Result<f64, ScenarioError> {
+    if ok && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(src.err(key, format!("{v} is out of range: must be {want}")))
+    }
+}
+
+pub(super) fn positive(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, v > 0.0, "> 0")
+}
+
+pub(super) fn non_negative(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, v >= 0.0, ">= 0")
+}
+
+pub(super) fn unit(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(src, key, v, (0.0..=1.0).contains(&v), "in [0, 1]")
+}
+
+pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+    let dt = positive(src, "dt", raw.dt.unwrap_or(0.02))?;
+    let max_time = positive(src, "max_time", raw.max_time.unwrap_or(900.0))?;
+    if max_time < dt {
+        return Err(src.err(
+            "max_time",
+            format!("{max_time} s is shorter than one step dt = {dt} s"),
+        ));
+    }
+    let epsilon = positive(src, "epsilon", raw.epsilon.unwrap_or(paper::EPSILON))?;
+
+    let r = &raw.robot;
+    let mut robot = match r.model.as_deref().unwrap_or("turtlebot3-burger") {
+        "turtlebot3-burger" => RobotParams::turtlebot3_burger(),
+        other => {
+            return Err(src.err(
+                "robot.model",
+                format!("unknown robot model {other:?}; known: turtlebot3-burger"),
+            ))
+        }
+    };
+    let set = |key: &str, slot: &mut f64, v: Option<f64>| -> Result<(), ScenarioError> {
+        if let Some(v) = v {
+            *slot = positive(src, key, v)?;
+        }
+        Ok(())
+    };
+    set("robot.v_max", &mut robot.v_max, r.v_max)?;
+    set("robot.w_max", &mut robot.w_max, r.w_max)?;
+    set("robot.a_max", &mut robot.a_max, r.a_max)?;
+    set("robot.alpha_max", &mut robot.alpha_max, r.alpha_max)?;
+    set(
+        "robot.wheel_radius",
+        &mut robot.wheel_radius,
+        r.wheel_radius,
+    )?;
+    set("robot.wheelbase", &mut robot.wheelbase, r.wheelbase)?;
+    set("robot.length", &mut robot.footprint.length, r.length)?;
+    set("robot.width", &mut robot.footprint.width, r.width)?;
+    set("robot.radius", &mut robot.radius, r.radius)?;
+    if let Some(t) = r.ticks_per_rev {
+        if t == 0 {
+            return Err(src.err("robot.ticks_per_rev", "0 is out of range: must be >= 1"));
+        }
+        robot.ticks_per_rev = t;
+    }
+
+    let start_raw = raw.start.as_ref().ok_or_else(|| {
+        src.err(
+            "start",
+            "missing: the scenario needs a [start] table with a grid or shape",
+        )
+    })?;
+    let target_raw = raw.target.as_ref().ok_or_else(|| {
+        src.err(
+            "target",
+            "missing: the scenario needs a [target] table with a shape or grid",
+        )
+    })?;
+    let start_shape = shape_of(src, "start", start_raw)?;
+    let target = shape_of(src, "target", target_raw)?;
+    if target_raw.heading.is_some() {
+        return Err(src.err("target.heading", "only [start] takes a heading"));
+    }
+    let heading = start_raw.heading.unwrap_or(0.0);
+    if !heading.is_finite() {
+        return Err(src.err("start.heading", "must be a finite angle in radians"));
+    }
+    let start: Vec<Pose> = start_shape
+        .positions_reading_order()
+        .into_iter()
+        .map(|p| Pose::new(p.x, p.y, heading))
+        .collect();
+    if start.len() != target.len() {
+        return Err(src.err(
+            "target",
+            format!(
+                "{} robots in [start] but {} cells in [target]: every target needs exactly one robot, so the counts must be equal",
+                start.len(),
+                target.len()
+            ),
+        ));
+    }
+
+    let p = &raw.planner;
+    let drive = match p.drive.as_deref().unwrap_or("axis") {
+        "axis" => {
+            if p.kp.is_some() || p.kd.is_some() {
+                return Err(src.err("planner.kp", "kp and kd are for drive = \"pd\""));
+            }
+            DriveKind::Axis
+        }
+        "pd" => {
+            let kp = p.kp.unwrap_or(1.0);
+            let kd = p.kd.unwrap_or(2.2);
+            DriveKind::Pd(PdGains::new(kp, kd).map_err(|e| src.err("planner.kd", e.to_string()))?)
+        }
+        other => {
+            return Err(src.err(
+                "planner.drive",
+                format!("unknown drive {other:?}; known: axis, pd"),
+            ))
+        }
+    };
+    let row_size = p.row_size.unwrap_or(paper::ROW_SIZE);
+    if row_size == 0 {
+        return Err(src.err("planner.row_size", "0 is out of range: must be >= 1"));
+    }
+    let planner = PlannerConfig {
+        kind: p.kind.unwrap_or(PlannerKind::Rows),
+        drive,
+        row_size,
+    };
+
+    let s = &raw.sensors;
+    let sensors = SensorConfig {
+        gps_sigma: non_negative(
+            src,
+            "sensors.gps_sigma",
+            s.gps_sigma.unwrap_or(paper::GPS_SIGMA),
+        )?,
+        gps_rate: positive(src, "sensors.gps_rate", s.gps_rate.unwrap_or(10.0))?,
+        alpha: unit(src, "sensors.alpha", s.alpha.unwrap_or(paper::ALPHA))?,
+        estimator: s.estimator.unwrap_or(EstimatorKind::Complementary),
+        k1: non_negative(src, "sensors.k1", s.k1.unwrap_or(1e-4))?,
+        k2: non_negative(src, "sensors.k2", s.k2.unwrap_or(1e-4))?,
+    };
+    let rr = &raw.radio;
+    let loss = unit(src, "radio.loss", rr.loss.unwrap_or(0.0))?;
+    let burst = match &rr.burst {
+        None => None,
+        Some(b) => Some(BurstConfig {
+            enter_rate: non_negative(src, "radio.burst.enter_rate", b.enter_rate)?,
+            exit_rate: positive(src, "radio.burst.exit_rate", b.exit_rate)?,
+            loss_bad: unit(src, "radio.burst.loss_bad", b.loss_bad.unwrap_or(1.0))?,
+        }),
+    };
+    let radio = RadioConfig {
+        local_range: non_negative(
+            src,
+            "radio.local_range",
+            rr.local_range.unwrap_or(paper::LOCAL_RANGE),
+        )?,
+        loss,
+        loss_global: unit(src, "radio.loss_global", rr.loss_global.unwrap_or(loss))?,
+        loss_local: unit(src, "radio.loss_local", rr.loss_local.unwrap_or(loss))?,
+        latency: non_negative(src, "radio.latency", rr.latency.unwrap_or(0.0))?,
+        jitter: non_negative(src, "radio.jitter", rr.jitter.unwrap_or(0.0))?,
+        reorder: unit(src, "radio.reorder", rr.reorder.unwrap_or(0.0))?,
+        reorder_delay: non_negative(src, "radio.reorder_delay", rr.reorder_delay.unwrap_or(0.2))?,
+        duplicate: unit(src, "radio.duplicate", rr.duplicate.unwrap_or(0.0))?,
+        burst,
+        global: rr.global.unwrap_or(true),
+        relay_ttl: match rr.relay_ttl {
+            Some(0) => return Err(src.err("radio.relay_ttl", "0 hops: must be >= 1")),
+            Some(t) => t,
+            None => 64,
+        },
+    };
+    let faults = raw
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(i, f)| fault_of(src, i, f, start.len()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let output = OutputConfig {
+        trajectory_dt: non_negative(
+            src,
+            "output.trajectory_dt",
+            raw.output.trajectory_dt.unwrap_or(0.1),
+        )?,
+    };
+    let av = &raw.avoidance;
+    let neighbor_dist = positive(
+        src,
+        "avoidance.neighbor_dist",
+        av.neighbor_dist.unwrap_or(1.5),
+    )?;
+    let time_horizon = positive(
+        src,
+        "avoidance.time_horizon",
+        av.time_horizon.unwrap_or(5.0),
+    )?;
+    let tracking_error = non_negative(
+        src,
+        "avoidance.tracking_error",
+        av.tracking_error.unwrap_or(0.01),
+    )?;
+    let max_neighbors = av.max_neighbors.unwrap_or(10);
+    let safe = match av.mode.as_deref().unwrap_or("safe") {
+        "safe" => true,
+        "rvo2" => false,
+        other => {
+            return Err(src.err(
+                "avoidance.mode",
+                format!("unknown mode {other:?}; known: safe, rvo2"),
+            ))
+        }
+    };
+    use swarmform_control::avoid::orca::OrcaParams;
+    use swarmform_control::behavior::{AvoidConfig, AvoidKind};
+    let kind = match av.kind.as_deref().unwrap_or("none") {
+        "none" => None,
+        "vo" => Some(AvoidKind::Vo),
+        "orca" => Some(AvoidKind::Orca(OrcaParams {
+            time_horizon,
+            dt,
+            max_speed: robot.v_max,
+            min_time_horizon: safe.then_some(dt),
+        })),
+        other => {
+            return Err(src.err(
+                "avoidance.kind",
+                format!("unknown avoidance {other:?}; known: none, vo, orca"),
+            ))
+        }
+    };
+    let avoidance = AvoidanceConfig {
+        avoid: kind.map(|kind| AvoidConfig {
+            kind,
+            max_neighbors,
+            tracking_error,
+        }),
+        neighbor_dist,
+    };
+    Ok(Scenario {
+        avoidance,
+        name: raw.name.clone().unwrap_or_else(|| src.file.clone()),
+        seed: raw.seed.unwrap_or(1),
+        dt,
+        max_time,
+        robot,
+        start,
+        start_shape,
+        target,
+        epsilon,
+        planner,
+        sensors,
+        radio,
+        output,
+        faults,
+    })
+}
+
+pub(super) fn fault_of(
+    src: &Source<'_>,
+    i: usize,
+    f: &RawFault,
+    n: usize,
+) -> Result<FaultSpec, ScenarioError> {
+    let key = |k: &str| format!("faults[{i}].{k}");
+    let duration = match f.duration {
+        Some(d) => Some(positive(src, &key("duration"), d)?),
+        None => None,
+    };
+    let needs_duration = |what: &str| {
+        duration.ok_or_else(|| src.err(&key("duration"), format!("a {what} needs a duration, s")))
+    };
+    let kind = match f.kind.as_str() {
+        "crash" => FaultKind::Crash,
+        "stall" => FaultKind::Stall,
+        "gps_outage" => FaultKind::GpsOutage,
+        "gps_bias" => {
+            let b = f
+                .bias
+                .ok_or_else(|| src.err(&key("bias"), "a gps_bias needs bias = [x, y], m"))?;
+            FaultKind::GpsBias(Vec2::new(b[0], b[1]))
+        }
+        "slip_burst" => FaultKind::SlipBurst(non_negative(
+            src,
+            &key("factor"),
+            f.factor.unwrap_or(100.0),
+        )?),
+        other => {
+            return Err(src.err(
+                &key("kind"),
+                format!(
+                    "unknown fault {other:?}; known: crash, stall, gps_outage, gps_bias, slip_burst"
+                ),
+            ))
+        }
+    };
+    let duration = match kind {
+        FaultKind::Crash => {
+            if duration.is_some() {
+                return Err(src.err(&key("duration"), "a crash lasts for good: no duration"));
+            }
+            f64::INFINITY
+        }
+        FaultKind::GpsBias(_) => duration.unwrap_or(f64::INFINITY),
+        FaultKind::Stall => needs_duration("stall")?,
+        FaultKind::GpsOutage => needs_duration("gps_outage")?,
+        FaultKind::SlipBurst(_) => needs_duration("slip_burst")?,
+    };
+    let robots = match (f.robot, &f.robots, f.count) {
+        (Some(r), None, None) => FaultRobots::List(vec![r]),
+        (None, Some(RawRobots::List(l)), None) => FaultRobots::List(l.clone()),
+        (None, Some(RawRobots::Word(w)), None) if w == "all" => FaultRobots::All,
+        (None, Some(RawRobots::Word(w)), None) => {
+            return Err(src.err(
+                &key("robots"),
+                format!("{w:?}: expected a list of robot ids or \"all\""),
+            ))
+        }
+        (None, None, Some(c)) => {
+            if c == 0 || c > n {
+                return Err(src.err(
+                    &key("count"),
+                    format!("{c} robots: must be in 1..={n} (the scenario has {n})"),
+                ));
+            }
+            FaultRobots::Random(c)
+        }
+        (None, None, None) => {
+            return Err(src.err(
+                &key("kind"),
+                "say whom it strikes: robot = id, robots = [ids] or \"all\", or count = N",
+            ))
+        }
+        _ => return Err(src.err(&key("robot"), "give only one of robot, robots and count")),
+    };
+    if let FaultRobots::List(l) = &robots {
+        if let Some(&bad) = l.iter().find(|&&r| r as usize >= n) {
+            return Err(src.err(
+                &key(if f.robot.is_some() { "robot" } else { "robots" }),
+                format!("robot {bad} does not exist (ids are 0..{n})"),
+            ));
+        }
+    }
+    let time = match (f.at, f.between) {
+        (Some(t), None) => FaultTime::At(non_negative(src, &key("at"), t)?),
+        (None, Some([a, b])) => {
+            let a = non_negative(src, &key("between"), a)?;
+            let b = non_negative(src, &key("between"), b)?;
+            if b < a {
+                return Err(src.err(
+                    &key("between"),
+                    format!("[{a}, {b}]: the end is before the start"),
+                ));
+            }
+            FaultTime::Between(a, b)
+        }
+        (None, None) => {
+            return Err(src.err(&key("kind"), "say when: at = t or between = [a, b], s"))
+        }
+        _ => return Err(src.err(&key("at"), "give only one of at and between")),
+    };
+    Ok(FaultSpec {
+        kind,
+        robots,
+        time,
+        duration,
+    })
+}
+
+pub(super) fn shape_of(
+    src: &Source<'_>,
+    table: &str,
+    r: &RawShape,
+) -> Result<Shape, ScenarioError> {
+    let key = |k: &str| format!("{table}.{k}");
+    let cell = positive(src, &key("cell"), r.cell.unwrap_or(paper::CELL))?;
+    let origin = r.origin.map(|[x, y]| Vec2::new(x, y)).unwrap_or(Vec2::ZERO);
+    if r.origin.is_some_and(|o| !o.iter().all(|v| v.is_finite())) {
+        return Err(src.err(&key("origin"), "must be two finite numbers [x, y]"));
+    }
+    let given = [r.grid.is_some(), r.shape.is_some(), r.image.is_some()]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+    if given > 1 {
+        return Err(src.err(&key("grid"), "give one of `grid`, `shape` or `image`"));
+    }
+    if r.threshold.is_some() && r.image.is_none() {
+        return Err(src.err(&key("threshold"), "`threshold` is for `image`"));
+    }
+    if (r.width.is_some() || r.height.is_some()) && r.shape.is_none() {
+        return Err(src.err(&key("width"), "width and height are for built-in shapes"));
+    }
+    let shape = if let Some(g) = &r.grid {
+        Shape::parse_grid(g, cell, origin).map_err(|e| src.err(&key("grid"), e.to_string()))?
+    } else if let Some(name) = &r.shape {
+        let size = match (r.width, r.height) {
+            (None, None) => None,
+            (Some(w), Some(h)) => Some((w, h)),
+            _ => return Err(src.err(&key("width"), "give both width and height")),
+        };
+        Shape::builtin(name, size, cell, origin)
+            .map_err(|e| src.err(&key("shape"), e.to_string()))?
+    } else if let Some(img) = &r.image {
+        let threshold = unit(src, &key("threshold"), r.threshold.unwrap_or(0.5))?;
+        let path = match &src.base {
+            Some(b) if Path::new(img).is_relative() => b.join(img),
+            _ => Path::new(img).to_path_buf(),
+        };
+        swarmform_core::shape::from_image(&path, threshold, cell, origin)
+            .map_err(|m| src.err(&key("image"), m))?
+    } else {
+        return Err(src.err(
+            table,
+            "needs `grid` (an ASCII grid), `shape` (a built-in name) or `image` (a PNG)",
+        ));
+    };
+    match r.centroid {
+        None => Ok(shape),
+        Some(_) if r.origin.is_some() => Err(src.err(
+            &key("centroid"),
+            "give either `origin` or `centroid`, not both",
+        )),
+        Some([x, y]) if x.is_finite() && y.is_finite() => Ok(shape.centred_at(Vec2::new(x, y))),
+        Some(_) => Err(src.err(&key("centroid"), "must be two finite numbers [x, y]")),
+    }
+}

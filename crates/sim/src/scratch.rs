@@ -1,0 +1,48 @@
+//! Buffers the stages fill and read within one step, kept from step to
+//! step so that a step allocates nothing it does not have to. Nothing in
+//! them outlives the step that wrote it, but the stage outputs of one step
+//! that the next stage reads (sensors, inboxes, outputs).
+
+use crate::event::Event;
+use crate::spatial::CellHash;
+use swarmform_control::{Neighbour, Outputs, Sensors};
+use swarmform_core::{Envelope, Vec2};
+
+/// The step's working buffers.
+#[derive(Default)]
+pub struct Scratch {
+    /// What each robot's devices report this step.
+    pub sensors: Vec<Sensors>,
+    /// What the radio hands each robot this step.
+    pub inboxes: Vec<Vec<Envelope>>,
+    /// What each robot's range sensor sees.
+    pub neighbours: Vec<Vec<Neighbour>>,
+    /// What each controller answered.
+    pub outputs: Vec<Outputs>,
+    /// The step's events, until the recorder takes them.
+    pub events: Vec<Event>,
+    /// Every body's position, for range and contact queries.
+    pub positions: Vec<Vec2>,
+    /// The spatial hash and the pairs it found.
+    pub cells: CellHash,
+    /// Pairs within reach.
+    pub pairs: Vec<(u32, u32)>,
+    /// Pairs touching now (swapped with the tally's of the step before).
+    pub touching: Vec<(u32, u32)>,
+    /// Robots holding each target, for the completion check.
+    pub held: Vec<u32>,
+}
+
+impl Scratch {
+    /// Buffers for `n` robots.
+    pub fn new(n: usize) -> Scratch {
+        Scratch {
+            sensors: vec![Sensors::default(); n],
+            inboxes: vec![Vec::new(); n],
+            neighbours: vec![Vec::new(); n],
+            outputs: vec![Outputs::default(); n],
+            positions: Vec::with_capacity(n),
+            ..Scratch::default()
+        }
+    }
+}
