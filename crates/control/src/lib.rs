@@ -103,6 +103,14 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Still on its way: it has not parked, given up or stopped for good.
+    pub fn underway(self) -> bool {
+        matches!(
+            self,
+            Phase::Staging | Phase::Waiting | Phase::ToStart | Phase::AtStart | Phase::ToTarget
+        )
+    }
+
     /// The phase as a heartbeat reports it: the wire has one word for
     /// every robot that will not move again of its own accord.
     pub fn progress(self) -> Progress {

@@ -23,10 +23,20 @@ pub fn holding(s: &Scenario, state: &State) -> Vec<Option<usize>> {
         .collect()
 }
 
-/// Every target held by exactly one robot and every robot stopped; `held`
-/// is a buffer of one count per target.
-pub fn formation_complete(s: &Scenario, state: &State, held: &mut Vec<u32>) -> bool {
+/// Every target held by exactly one robot, every robot stopped, and none
+/// still on its way by its own report (a robot that pauses short of its
+/// target to settle has not finished); `held` is a buffer of one count per
+/// target.
+pub fn formation_complete(
+    s: &Scenario,
+    state: &State,
+    statuses: &[Status],
+    held: &mut Vec<u32>,
+) -> bool {
     if !state.bodies.iter().all(crate::body::Body::stopped) {
+        return false;
+    }
+    if statuses.iter().any(|st| st.phase.underway()) {
         return false;
     }
     held.clear();

@@ -163,6 +163,7 @@ pub fn robot_config(s: &Scenario, id: u32) -> RobotConfig {
         epsilon: s.epsilon,
         drive: s.planner.drive,
         radio_range: (!s.radio.global).then_some(s.radio.local_range),
+        settle_fixes: s.planner.settle_fixes_for(s.sensors.estimator),
     }
 }
 

@@ -160,3 +160,40 @@ fn in_place_parks_robots_already_on_targets_at_once() {
         }
     }
 }
+
+/// Issue 17: the paper's own scenario as the paper states it, with its
+/// complementary filter (alpha = 0.7, sigma = 0.05 m): over 20 seeds every
+/// run completes with no contact, now that robots settle on their
+/// estimates; acting on every fix as it comes (`paper-literal`) is kept as
+/// a switch and is worse on the same seeds.
+#[test]
+fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
+    use swarmform_sim::run::run_in_memory;
+    let (mut settled, mut literal) = (0u64, 0u64);
+    for seed in 1..=SEEDS {
+        let seed_s = format!("seed={seed}");
+        let s = common::load("paper", &["sensors.estimator=complementary", &seed_s]);
+        let (m, _) = run_in_memory(s).unwrap();
+        assert!(m.completed, "seed {seed}: {m:?}");
+        assert_eq!(m.collisions, 0, "seed {seed}: {} contacts", m.collisions);
+        assert!(
+            m.final_error_m.max < 0.15,
+            "seed {seed}: {:?}",
+            m.final_error_m
+        );
+        settled += m.collisions;
+        let s = common::load(
+            "paper",
+            &[
+                "sensors.estimator=complementary",
+                "planner.settle=paper-literal",
+                &seed_s,
+            ],
+        );
+        literal += run_in_memory(s).unwrap().0.collisions;
+    }
+    assert!(
+        literal > settled,
+        "paper-literal {literal} contacts, settled {settled}"
+    );
+}

@@ -14,7 +14,9 @@ pub use relay::Relaying;
 pub use rows::RowRobot;
 
 use crate::drive::{AxisAligned, AxisOrder, PdGains, PdGoto};
-use crate::estimation::{ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, Odometry};
+use crate::estimation::{
+    ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, Odometry, Settle,
+};
 use crate::{Inputs, Twist};
 use swarmform_core::{Pose, RobotId, RobotParams, Vec2};
 
@@ -52,6 +54,10 @@ pub struct RobotConfig {
     pub drive: DriveKind,
     /// Range of its radio, m; `None` when a global channel reaches everyone.
     pub radio_range: Option<f64>,
+    /// Settling (ours): act on the mean of the estimator's corrections at
+    /// the last this many GPS fixes; 0 acts on every fix as it comes (the
+    /// paper, literally).
+    pub settle_fixes: usize,
 }
 
 /// Odometry plus the chosen estimator: turns [`Inputs`] into a pose estimate.
@@ -59,6 +65,8 @@ pub struct RobotConfig {
 pub struct Localizer {
     odometry: Odometry,
     estimator: Estimator,
+    /// With settling on, what the robot acts on (ours).
+    settle: Option<Settle>,
 }
 
 impl Localizer {
@@ -79,21 +87,50 @@ impl Localizer {
         Localizer {
             odometry: Odometry::new(&cfg.params),
             estimator,
+            settle: (cfg.settle_fixes > 0).then(|| Settle::new(cfg.initial, cfg.settle_fixes)),
         }
     }
 
-    /// Folds in one step's sensors and returns the new estimate.
+    /// Folds in one step's sensors and returns the pose to act on: the
+    /// estimate, or with settling on, its settled form.
     pub fn update(&mut self, inputs: &Inputs<'_>) -> Pose {
         let step = self.odometry.update(inputs.sensors.ticks);
         self.estimator.predict(step);
+        if let Some(s) = &mut self.settle {
+            s.predict(step);
+        }
         if let Some(z) = inputs.sensors.gps {
             self.estimator.correct(z);
+            if let Some(s) = &mut self.settle {
+                s.fix(self.estimator.pose().p);
+            }
         }
-        self.estimator.pose()
+        self.pose()
     }
 
-    /// The current estimate.
+    /// The pose to act on now.
     pub fn pose(&self) -> Pose {
+        let estimate = self.estimator.pose();
+        match &self.settle {
+            Some(s) => s.pose(estimate),
+            None => estimate,
+        }
+    }
+
+    /// Whether settling is on.
+    pub fn settling(&self) -> bool {
+        self.settle.is_some()
+    }
+
+    /// Whether the robot stands and has stood long enough, with settling
+    /// on, to know where it is.
+    pub fn steady(&self) -> bool {
+        self.settle.as_ref().is_some_and(Settle::steady)
+    }
+
+    /// The estimator's own output, as the paper's filter (or the EKF)
+    /// computes it.
+    pub fn estimate(&self) -> Pose {
         self.estimator.pose()
     }
 }

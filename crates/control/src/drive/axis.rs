@@ -55,6 +55,10 @@ pub struct AxisAligned {
     pub k_w: f64,
     /// Heading error above which the robot turns in place, rad.
     pub turn_in_place: f64,
+    /// Arrive only facing along an axis (ours, with settling): a robot
+    /// that stops mid-turn stands diagonally, corners out toward its
+    /// neighbours on the lattice.
+    pub square_up: bool,
 }
 
 impl AxisAligned {
@@ -73,6 +77,7 @@ impl AxisAligned {
             k_v: 1.5,
             k_w: 4.0,
             turn_in_place: 0.15,
+            square_up: false,
         }
     }
 
@@ -97,6 +102,12 @@ impl AxisAligned {
         // (so within epsilon / sqrt 2 overall), not merely entering the
         // epsilon disk, which would park every robot on the disk's rim.
         if err.x.abs() <= tol && err.y.abs() <= tol {
+            if self.square_up {
+                let (c, aligned) = self.align(pose, self.nearest_leg(pose));
+                if !aligned {
+                    return (c, false);
+                }
+            }
             self.reset();
             return (Twist::default(), true);
         }
@@ -117,7 +128,23 @@ impl AxisAligned {
                 Leg::X => Leg::Y,
             };
         }
+        if self.square_up {
+            let (c, aligned) = self.align(pose, self.nearest_leg(pose));
+            if !aligned {
+                return (c, false);
+            }
+        }
         (Twist::default(), true)
+    }
+
+    /// The axis the robot faces most nearly along.
+    fn nearest_leg(&self, pose: Pose) -> Leg {
+        let (s, c) = pose.theta.sin_cos();
+        if c.abs() >= s.abs() {
+            Leg::X
+        } else {
+            Leg::Y
+        }
     }
 
     /// Turns in place to face along `leg`'s axis (either direction, the

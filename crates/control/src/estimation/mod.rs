@@ -8,10 +8,12 @@
 mod complementary;
 mod ekf;
 mod odometry;
+mod settle;
 
 pub use complementary::ComplementaryFilter;
 pub use ekf::{Ekf, EkfNoise};
 pub use odometry::{Odometry, OdometryStep};
+pub use settle::Settle;
 
 use serde::{Deserialize, Serialize};
 use swarmform_core::{Pose, Vec2};

@@ -79,6 +79,43 @@ pub struct PlannerConfig {
     pub drive: DriveKind,
     /// Robots per row (the paper's k).
     pub row_size: usize,
+    /// What a robot acts on (ours, `docs/protocol.md`).
+    pub settle: Settling,
+    /// With settling: over how many GPS fixes the estimator's corrections
+    /// are averaged.
+    pub settle_fixes: usize,
+}
+
+/// What a robot acts on: its estimator's newest output, or the mean of its
+/// last corrections (`planner.settle`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Settling {
+    /// Settle with the paper's complementary filter under the row
+    /// protocol, whose estimate jumps at every fix; act on every fix
+    /// otherwise (the EKF weighs fixes by its own covariance).
+    Auto,
+    /// Always settle.
+    Average,
+    /// Never: act on every fix as it comes, as the paper's text reads.
+    PaperLiteral,
+}
+
+impl PlannerConfig {
+    /// GPS fixes to average over, for robots running `estimator`: 0 means
+    /// none.
+    pub fn settle_fixes_for(&self, estimator: EstimatorKind) -> usize {
+        match self.settle {
+            Settling::PaperLiteral => 0,
+            Settling::Average => self.settle_fixes,
+            Settling::Auto => {
+                if self.kind == PlannerKind::Rows && estimator == EstimatorKind::Complementary {
+                    self.settle_fixes
+                } else {
+                    0
+                }
+            }
+        }
+    }
 }
 
 /// Sensor models and estimator choice.
@@ -351,6 +388,8 @@ struct RawPlanner {
     kp: Option<f64>,
     kd: Option<f64>,
     row_size: Option<usize>,
+    settle: Option<String>,
+    settle_fixes: Option<usize>,
 }
 
 #[derive(Debug, Deserialize, Default)]

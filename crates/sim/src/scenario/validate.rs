@@ -3,6 +3,10 @@
 
 use super::*;
 
+/// GPS fixes a settling robot averages over by default: one second at the
+/// default 10 Hz, where odometry drifts by well under a millimetre.
+pub const DEFAULT_SETTLE_FIXES: usize = 10;
+
 pub(super) fn check(
     src: &Source<'_>,
     key: &str,
@@ -137,10 +141,30 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
     if row_size == 0 {
         return Err(src.err("planner.row_size", "0 is out of range: must be >= 1"));
     }
+    let settle = match p.settle.as_deref().unwrap_or("auto") {
+        "auto" => Settling::Auto,
+        "average" => Settling::Average,
+        "paper-literal" => Settling::PaperLiteral,
+        other => {
+            return Err(src.err(
+                "planner.settle",
+                format!("unknown rule {other:?}; known: auto, average, paper-literal"),
+            ))
+        }
+    };
+    let settle_fixes = p.settle_fixes.unwrap_or(DEFAULT_SETTLE_FIXES);
+    if !(1..=1000).contains(&settle_fixes) {
+        return Err(src.err(
+            "planner.settle_fixes",
+            format!("{settle_fixes} is out of range: must be 1 to 1000"),
+        ));
+    }
     let planner = PlannerConfig {
         kind: p.kind.unwrap_or(PlannerKind::Rows),
         drive,
         row_size,
+        settle,
+        settle_fixes,
     };
 
     let s = &raw.sensors;

@@ -44,7 +44,7 @@ pub fn record(
             });
         }
     }
-    if tally.completed_at.is_none() && formation_complete(s, state, &mut scratch.held) {
+    if tally.completed_at.is_none() && formation_complete(s, state, statuses, &mut scratch.held) {
         tally.completed_at = Some(t);
         events.push(Event::Completed { t });
     } else if tally.completed_at.is_none()

@@ -37,7 +37,7 @@ pub use detector::{
 };
 pub use protocol::{
     ALIGN_ALLOWANCE_S, DEPART_SLACK_S, DEPART_STAGGER_S, ROUTE_TOLERANCE_FACTOR,
-    STAGE_TOLERANCE_FACTOR,
+    SETTLE_RADIUS_FACTOR, STAGE_TOLERANCE_FACTOR,
 };
 pub use recovery::{BLOCK_CLEARANCE_M, DETOUR_CELLS, GUARD_GIVE_UP_S, PROGRESS_TIMEOUT_S};
 
@@ -162,6 +162,9 @@ pub struct RowRobot {
     last_news: f64,
     /// Time of the last step, s.
     now: f64,
+    /// Settling: a small correction decided on a steady estimate is under
+    /// way.
+    correcting: bool,
     /// Phase 1 waypoints still to drive (the plan's, until a detour).
     route: Vec<Vec2>,
     detours: u32,
@@ -196,17 +199,9 @@ impl RowRobot {
             .collect();
         RowRobot {
             loc: Localizer::new(&cfg),
-            axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
-            stage_axis: AxisAligned::new(
-                &cfg.params,
-                STAGE_TOLERANCE_FACTOR * cfg.epsilon,
-                AxisOrder::YThenX,
-            ),
-            route_axis: AxisAligned::new(
-                &cfg.params,
-                ROUTE_TOLERANCE_FACTOR * cfg.epsilon,
-                AxisOrder::YThenX,
-            ),
+            axis: axis_within(&cfg, 1.0),
+            stage_axis: axis_within(&cfg, STAGE_TOLERANCE_FACTOR),
+            route_axis: axis_within(&cfg, ROUTE_TOLERANCE_FACTOR),
             estimate: cfg.initial,
             // Rows 1 and 2 have no row n - 2 to wait for.
             can_my_row_move: plan.row <= 2,
@@ -236,6 +231,7 @@ impl RowRobot {
             departed_seen: vec![None; plan.roster.len()],
             last_news: 0.0,
             now: 0.0,
+            correcting: false,
             route: plan.route.clone(),
             detours: 0,
             loss: detector::LossEstimate::prior(),
@@ -275,6 +271,11 @@ impl rules::Knows for RowRobot {
             .get(id as usize)
             .is_some_and(|p| p.progress == Some(Progress::Blocked))
     }
+}
+
+/// The axis-aligned controller, Y first, to within `factor` epsilons.
+fn axis_within(cfg: &RobotConfig, factor: f64) -> AxisAligned {
+    AxisAligned::new(&cfg.params, factor * cfg.epsilon, AxisOrder::YThenX)
 }
 
 impl Controller for RowRobot {

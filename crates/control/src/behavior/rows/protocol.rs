@@ -27,6 +27,11 @@ pub const ALIGN_ALLOWANCE_S: f64 = 1.5;
 /// epsilon leaves each axis within 1 cm.
 pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 
+/// A settling robot standing within this many epsilons of its goal makes
+/// no correction until it has stood for the settling window (ours): small
+/// corrections are where the estimate's noise is as large as the error.
+pub const SETTLE_RADIUS_FACTOR: f64 = 2.0;
+
 /// Slack on the departure spacing, s (ours): a robot may start turning
 /// to leave once the robot of the slot before has been heard to leave at
 /// least `DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S` ago, so it
@@ -102,6 +107,29 @@ impl RowRobot {
         )
     }
 
+    /// (ours, settling) A correction smaller than
+    /// [`SETTLE_RADIUS_FACTOR`] epsilons from a standstill waits until the
+    /// robot has stood long enough to know where it is: it neither turns
+    /// nor creeps next to its neighbours on one noisy fix.
+    fn unless_unsettled(&mut self, cmd: Twist, goal: Vec2) -> Twist {
+        let near = self.estimate.p.dist(goal) < SETTLE_RADIUS_FACTOR * self.cfg.epsilon;
+        if !near || !self.loc.settling() {
+            self.correcting = false;
+            return cmd;
+        }
+        if self.correcting {
+            // Committed: the correction runs until the controller stops.
+            self.correcting = cmd != Twist::default();
+            return cmd;
+        }
+        if self.loc.steady() {
+            self.correcting = cmd != Twist::default();
+            cmd
+        } else {
+            Twist::default()
+        }
+    }
+
     /// Everyone who stages has staged `step`, or failed or gave up.
     pub(super) fn all_staged(&self, step: u32) -> bool {
         let heard = self.staged.get(&step);
@@ -131,6 +159,7 @@ impl RowRobot {
                     // staged lattice is held tighter than the paper's epsilon.
                     let goal = self.plan.staging[step];
                     let (c, arrived) = self.stage_axis.command(self.estimate, goal);
+                    let c = self.unless_unsettled(c, goal);
                     if arrived {
                         let id = self.cfg.id;
                         out.push((
@@ -230,6 +259,7 @@ impl RowRobot {
                         continue;
                     };
                     let (c, arrived) = self.route_axis.command(self.estimate, goal);
+                    let c = self.unless_unsettled(c, goal);
                     if arrived {
                         self.state = State::ToStart { leg: leg + 1 };
                         continue;
@@ -269,6 +299,7 @@ impl RowRobot {
                 }
                 State::ToTarget => {
                     let (c, arrived) = self.axis.command(self.estimate, self.target_pos);
+                    let c = self.unless_unsettled(c, self.target_pos);
                     if arrived {
                         self.finish(out);
                         continue;

@@ -23,6 +23,7 @@ fn cfg(id: RobotId, at: Vec2) -> RobotConfig {
         epsilon: 0.05,
         drive: DriveKind::Axis,
         radio_range: None,
+        settle_fixes: 0,
     }
 }
 

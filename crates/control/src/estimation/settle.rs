@@ -1,0 +1,175 @@
+//! Settling (ours, `docs/protocol.md`, "Acting on a noisy estimate"): the
+//! robot acts on the mean of its estimator's recent corrections rather
+//! than on the newest one alone, and a robot standing still makes a small
+//! correction only once it has stood long enough to know it needs one.
+//!
+//! The paper's complementary filter moves the estimate by `alpha (z - x)`
+//! at every GPS fix: at alpha = 0.7 and sigma = 0.05 m that is 3.7 cm RMS
+//! per axis, half the 7 cm between two parked Burgers on a 0.25 m
+//! lattice. A robot that reacts to every fix chases the noise: it turns
+//! back and forth and creeps toward its neighbours while it should stand.
+//! The filter is left as the paper states it; what changes is what the
+//! robot does with its output. Odometry is accurate over seconds, so the
+//! robot keeps the filter's correction of dead reckoning (estimate minus
+//! odometry) at each recent fix and acts on odometry plus their mean:
+//! motion without lag, GPS noise averaged over the last `k` fixes while it
+//! moves, and over every fix since it stopped while it stands.
+
+use super::OdometryStep;
+use std::collections::VecDeque;
+use swarmform_core::{Pose, Vec2};
+
+/// At most this many fixes are averaged, however long the robot stands
+/// (ours): 10 s at 10 Hz, where odometry has not moved at all.
+pub const SETTLE_MAX_FIXES: usize = 100;
+
+/// The mean of the recent corrections of dead reckoning.
+#[derive(Debug, Clone)]
+pub struct Settle {
+    k: usize,
+    /// Odometry alone from the deployment pose.
+    dead_reckoning: Pose,
+    /// The estimator's position minus dead reckoning at each recent fix.
+    offsets: VecDeque<Vec2>,
+    /// Fixes since the robot last moved.
+    still: usize,
+    /// The last odometry step moved the robot.
+    moving: bool,
+}
+
+impl Settle {
+    /// Averages over the last `k` fixes (`k >= 1`) while moving, from the
+    /// deployment pose. The robot knows where it was deployed: until `k`
+    /// fixes have come, the missing ones count as corrections of zero, and
+    /// it counts as having stood for them.
+    pub fn new(initial: Pose, k: usize) -> Settle {
+        let k = k.clamp(1, SETTLE_MAX_FIXES);
+        Settle {
+            k,
+            dead_reckoning: initial,
+            offsets: std::iter::repeat_n(Vec2::ZERO, k).collect(),
+            still: k,
+            moving: false,
+        }
+    }
+
+    /// Folds in one odometry increment.
+    pub fn predict(&mut self, s: OdometryStep) {
+        self.dead_reckoning = s.apply(self.dead_reckoning);
+        self.moving = s.ds != 0.0 || s.dtheta != 0.0;
+        if self.moving {
+            self.still = 0;
+        }
+    }
+
+    /// The estimator has fused a fix and now says `estimate`.
+    pub fn fix(&mut self, estimate: Vec2) {
+        self.offsets.push_back(estimate - self.dead_reckoning.p);
+        if !self.moving {
+            self.still += 1;
+        }
+        let window = self.still.clamp(self.k, SETTLE_MAX_FIXES);
+        while self.offsets.len() > window {
+            self.offsets.pop_front();
+        }
+    }
+
+    /// Whether the robot stands still and has for at least `k` fixes: its
+    /// position is then known from them all.
+    pub fn steady(&self) -> bool {
+        !self.moving && self.still >= self.k
+    }
+
+    /// Whether the robot stood still over the last odometry step.
+    pub fn standing(&self) -> bool {
+        !self.moving
+    }
+
+    /// The pose to act on: dead reckoning plus the mean correction, with
+    /// the estimator's heading.
+    pub fn pose(&self, estimate: Pose) -> Pose {
+        if self.offsets.is_empty() {
+            return estimate;
+        }
+        // Summed oldest first, so that the result does not depend on how
+        // the buffer wraps.
+        let sum = self.offsets.iter().fold(Vec2::ZERO, |a, &o| a + o);
+        let mean = sum * (1.0 / self.offsets.len() as f64);
+        Pose::new(
+            self.dead_reckoning.p.x + mean.x,
+            self.dead_reckoning.p.y + mean.y,
+            estimate.theta,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    #[test]
+    fn standing_still_the_mean_beats_the_newest_fix_and_keeps_improving() {
+        // A filter's output around a robot standing at the origin: the
+        // newest fix alone is off by sigma; the settled pose by far less,
+        // and by less the longer it stands.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let noise = Normal::new(0.0, 0.04).unwrap();
+        let (mut newest, mut at_1s, mut at_10s) = (0.0, 0.0, 0.0);
+        let runs = 200;
+        for _ in 0..runs {
+            let mut s = Settle::new(Pose::default(), 10);
+            // It drives 0.1 m first, so that the deployment pose no longer
+            // counts, then stands at (0.1, 0).
+            s.predict(OdometryStep { ds: 0.1, dtheta: 0.0 });
+            let truth = Vec2::new(0.1, 0.0);
+            for k in 1..=100 {
+                s.predict(OdometryStep::default());
+                let z = truth + Vec2::new(noise.sample(&mut rng), noise.sample(&mut rng));
+                s.fix(z);
+                let e = s.pose(Pose::new(z.x, z.y, 0.0)).p.dist(truth);
+                if k == 10 {
+                    at_1s += e * e;
+                }
+                if k == 100 {
+                    at_10s += e * e;
+                    newest += (z - truth).norm_sq();
+                }
+            }
+        }
+        let rms = |v: f64| (v / runs as f64).sqrt();
+        assert!(
+            rms(at_1s) < 0.4 * rms(newest),
+            "{} {}",
+            rms(at_1s),
+            rms(newest)
+        );
+        assert!(
+            rms(at_10s) < 0.5 * rms(at_1s),
+            "{} {}",
+            rms(at_10s),
+            rms(at_1s)
+        );
+    }
+
+    #[test]
+    fn motion_comes_from_odometry_at_once() {
+        let mut s = Settle::new(Pose::default(), 10);
+        assert!(s.steady(), "deployed: it knows where it stands");
+        s.predict(OdometryStep {
+            ds: 0.1,
+            dtheta: 0.0,
+        });
+        assert!(!s.steady());
+        let p = s.pose(Pose::new(0.1, 0.0, 0.0)).p;
+        assert!((p.x - 0.1).abs() < 1e-12 && p.y.abs() < 1e-12, "{p:?}");
+        // Standing again: steady after k fixes.
+        for k in 0..10 {
+            assert!(!s.steady(), "after {k} fixes");
+            s.predict(OdometryStep::default());
+            s.fix(Vec2::new(0.1, 0.0));
+        }
+        assert!(s.steady());
+    }
+}
