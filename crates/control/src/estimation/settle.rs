@@ -122,7 +122,10 @@ mod tests {
             let mut s = Settle::new(Pose::default(), 10);
             // It drives 0.1 m first, so that the deployment pose no longer
             // counts, then stands at (0.1, 0).
-            s.predict(OdometryStep { ds: 0.1, dtheta: 0.0 });
+            s.predict(OdometryStep {
+                ds: 0.1,
+                dtheta: 0.0,
+            });
             let truth = Vec2::new(0.1, 0.0);
             for k in 1..=100 {
                 s.predict(OdometryStep::default());
