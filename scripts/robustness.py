@@ -6,11 +6,13 @@ table (radio loss, random crashes, a GPS outage, local-only radio), through
 `swarmform sweep` (parallel, in memory). Prints the Markdown table and, under
 it, every distinct infeasible reason with its count.
 
-Usage: cargo build --release && python3 scripts/robustness.py [SEEDS]
+Usage: cargo build --release && python3 scripts/robustness.py [SEEDS] [ONLY]
+(ONLY: run just the conditions whose name contains it.)
 """
 import collections, csv, os, re, statistics, subprocess, sys, tempfile
 
 SEEDS = int(sys.argv[1]) if len(sys.argv) > 1 else 100
+ONLY = sys.argv[2] if len(sys.argv) > 2 else ""
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.path.join(ROOT, "target", "release", "swarmform")
 
@@ -19,7 +21,9 @@ def crash(n):
 
 CONDITIONS = [
     ("no faults", []),
-    ("no faults, paper's complementary filter", ["sensors.estimator=complementary"]),
+    ("no faults, paper's complementary filter, settling", ["sensors.estimator=complementary"]),
+    ("no faults, paper's complementary filter, paper-literal",
+     ["sensors.estimator=complementary", "planner.settle=paper-literal"]),
     ("radio loss 10 %", ["radio.loss=0.1"]),
     ("radio loss 30 %", ["radio.loss=0.3"]),
     ("radio loss 50 %", ["radio.loss=0.5"]),
@@ -62,6 +66,8 @@ def main():
     reasons = collections.OrderedDict()
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, sets) in enumerate(CONDITIONS):
+            if ONLY not in name:
+                continue
             out = os.path.join(tmp, str(i))
             cmd = [BIN, "sweep", os.path.join(ROOT, "scenarios", "paper.toml"), "--seeds", f"1..{SEEDS}",
                    "--out", out, "--set", "sensors.estimator=ekf", "--set", "output.trajectory_dt=10000"]
