@@ -3,7 +3,7 @@
 
 use std::path::Path;
 use std::time::Instant;
-use swarmform_net::remote::{FleetOptions, LinkStats, NetError, RemoteFleet, Timing};
+use swarmform_net::remote::{stop_run, FleetOptions, LinkStats, NetError, RemoteFleet, Timing};
 use swarmform_net::zenoh::Session;
 use swarmform_sim::run::{run_fleet_to_dir, RunError};
 use swarmform_sim::{Metrics, Plan, Scenario};
@@ -71,7 +71,14 @@ pub(crate) fn run_world(
         err,
     })?;
     let t0 = Instant::now();
-    let mut fleet = RemoteFleet::connect(session, run, &plan.specs(&scenario), opts, up)?;
+    let mut fleet = match RemoteFleet::connect(session, run, &plan.specs(&scenario), opts, up) {
+        Ok(f) => f,
+        Err(e) => {
+            // The robots that did come up are not left waiting.
+            stop_run(session, run, "the world could not start");
+            return Err(e.into());
+        }
+    };
     let startup_s = t0.elapsed().as_secs_f64();
     let robots = scenario.start.len();
     let result = run_fleet_to_dir(scenario, &plan, &mut fleet, out, sim);

@@ -412,14 +412,7 @@ impl RemoteFleet {
         if self.taken > 0 {
             self.stats.mean_lag_steps = self.lag_sum / self.taken as f64;
         }
-        let f = Frame::Stop {
-            reason: reason.to_string(),
-        };
-        let _ = self
-            .session
-            .put(keys::control(&self.run), f.encode(&self.run))
-            .congestion_control(CongestionControl::Block)
-            .wait();
+        stop_run(&self.session, &self.run, reason);
     }
 }
 
@@ -496,6 +489,18 @@ impl Fleet for RemoteFleet {
             let _ = r.publisher.put(stop.encode(&self.run)).wait();
         }
     }
+}
+
+/// Tells every robot process of run `run` that the run is over (also when
+/// the fleet never came up).
+pub fn stop_run(session: &Session, run: &str, reason: &str) {
+    let f = Frame::Stop {
+        reason: reason.to_string(),
+    };
+    let _ = session
+        .put(keys::control(run), f.encode(run))
+        .congestion_control(CongestionControl::Block)
+        .wait();
 }
 
 /// The id of a well-formed hello of run `run` whose key names the same id.

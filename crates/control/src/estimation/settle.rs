@@ -80,11 +80,6 @@ impl Settle {
         !self.moving && self.still >= self.k
     }
 
-    /// Whether the robot stood still over the last odometry step.
-    pub fn standing(&self) -> bool {
-        !self.moving
-    }
-
     /// The pose to act on: dead reckoning plus the mean correction, with
     /// the estimator's heading.
     pub fn pose(&self, estimate: Pose) -> Pose {
