@@ -159,3 +159,77 @@ fn sweep_is_identical_with_one_and_two_threads() {
     }
     assert_eq!(csv[0], csv[1], "runs.csv depends on the thread count");
 }
+
+/// Issue 16: a sweep run as 3 shards (as a cluster's array job would) and
+/// merged gives the unsharded sweep's files, byte for byte; a merge of an
+/// incomplete or mixed set of shards is refused.
+#[test]
+fn issue_16_sharded_in_three_and_merged_equals_unsharded() {
+    let sweep = |extra: &[&str], out: &std::path::Path| {
+        let o = bin()
+            .arg("sweep")
+            .arg(scenario("direct.toml"))
+            .args([
+                "--seeds",
+                "1..5",
+                "--set",
+                "sensors.estimator=complementary,ekf",
+                "--set",
+                "radio.loss=0,0.5",
+                "--out",
+            ])
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let whole = temp("shard-whole");
+    sweep(&[], &whole);
+    let parts: Vec<_> = (1..=3).map(|k| temp(&format!("shard-{k}"))).collect();
+    for (k, dir) in parts.iter().enumerate() {
+        sweep(&["--shard", &format!("{}/3", k + 1)], dir);
+    }
+    let merged = temp("shard-merged");
+    let o = bin()
+        .args(["sweep", "merge"])
+        .arg(&parts[2])
+        .arg(&parts[0])
+        .arg(&parts[1])
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["runs.csv", "summary.csv"] {
+        let a = std::fs::read(whole.join(f)).unwrap();
+        let b = std::fs::read(merged.join(f)).unwrap();
+        assert!(a == b, "{f}: merged shards differ from the unsharded sweep");
+    }
+    // The parts are disjoint and none is the whole.
+    let lines = |d: &std::path::Path| {
+        std::fs::read_to_string(d.join("runs.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            - 1
+    };
+    assert_eq!(parts.iter().map(|d| lines(d)).sum::<usize>(), 20);
+    assert!(parts.iter().all(|d| lines(d) < 20));
+    // Two of three shards: refused, exit 2, nothing claimed.
+    let bad = temp("shard-bad");
+    let o = bin()
+        .args(["sweep", "merge"])
+        .arg(&parts[0])
+        .arg(&parts[1])
+        .arg("--out")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs each of [1, 2, 3] once"));
+    assert!(!bad.join("summary.csv").exists());
+    for d in parts.iter().chain([&whole, &merged, &bad]) {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
