@@ -45,8 +45,11 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
             crate::BadInput("give --gif FILE, --png FILE and/or --html FILE".into()).into(),
         );
     }
-    if a.speed.is_nan() || a.speed <= 0.0 || a.fps == 0 {
+    if !a.speed.is_finite() || a.speed <= 0.0 || a.fps == 0 {
         return Err(crate::BadInput("--speed and --fps must be > 0".into()).into());
+    }
+    if a.at.is_some_and(|t| !t.is_finite()) {
+        return Err(crate::BadInput("--at: give a time in seconds".into()).into());
     }
     let run = RunData::load(&a.dir).map_err(|e| crate::BadInput(e.to_string()))?;
     if let Some(gif) = &a.gif {

@@ -43,6 +43,12 @@ pub struct SweepArgs {
     shard: Option<String>,
 }
 
+/// The most runs one sweep (or one shard's whole job list) may have.
+pub const MAX_JOBS: u64 = 1_000_000;
+
+/// The most worker threads a sweep starts.
+pub const MAX_THREADS: usize = 1024;
+
 fn parse_seeds(s: &str) -> Result<Vec<u64>, BadInput> {
     let bad = || BadInput(format!("--seeds {s:?}: expected A..B or a number"));
     match s.split_once("..") {
@@ -53,6 +59,12 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>, BadInput> {
             );
             if a > b {
                 return Err(bad());
+            }
+            if b - a >= MAX_JOBS {
+                return Err(BadInput(format!(
+                    "--seeds {s:?}: {} seeds; a sweep runs at most {MAX_JOBS}",
+                    u128::from(b - a) + 1
+                )));
             }
             Ok((a..=b).collect())
         }
@@ -321,6 +333,17 @@ fn run_sweep(
     let seeds = parse_seeds(&a.seeds)?;
     let points = grid(&a.set)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    if (points.len() as u64).saturating_mul(seeds.len() as u64) > MAX_JOBS {
+        return Err(BadInput(format!(
+            "{} grid points x {} seeds is more than {MAX_JOBS} runs",
+            points.len(),
+            seeds.len()
+        ))
+        .into());
+    }
+    if a.threads.is_some_and(|t| t == 0 || t > MAX_THREADS) {
+        return Err(BadInput(format!("--threads: give 1 to {MAX_THREADS}")).into());
+    }
     let file = file_path.display().to_string();
     // Validate every grid point before running anything.
     let scenarios: Vec<Scenario> = points

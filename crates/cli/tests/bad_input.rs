@@ -404,3 +404,82 @@ fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+/// Issue 15, class 2 (work without a bound) and class 3 (values that make
+/// nonsense), the examples of the issue that this round bounds: each ends
+/// fast with one line and exit 2.
+#[test]
+fn issue_15_unbounded_work_and_nonsense_values_are_refused() {
+    // A step so short or so long the run is nonsense, or a run that would
+    // never end.
+    expect_bad(
+        "dt-tiny",
+        Some(&GOOD.replace("dt = 0.02", "dt = 1e-9")),
+        &[],
+        &["`dt`", ":3", "in [0.0001, 1] s"],
+    );
+    expect_bad(
+        "dt-huge",
+        Some(&GOOD.replace("dt = 0.02", "dt = 1e308")),
+        &[],
+        &["`dt`", ":3"],
+    );
+    expect_bad(
+        "steps",
+        Some(&GOOD.replace("dt = 0.02", "dt = 0.0001\nmax_time = 1e6")),
+        &[],
+        &["`max_time`", "steps"],
+    );
+    // A GPS bias of NaN and infinity used to end in NaN trajectories and
+    // exit 0.
+    expect_bad(
+        "bias",
+        Some(GOOD),
+        &[
+            "--set",
+            "faults=[{kind=\"gps_bias\",robots=[0],at=1.0,bias=[nan,inf]}]",
+        ],
+        &["faults[0].bias", "finite"],
+    );
+    let bin = || Command::new(env!("CARGO_BIN_EXE_swarmform"));
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml");
+    for (args, says) in [
+        (
+            vec![
+                "sweep",
+                paper,
+                "--seeds",
+                "0..18446744073709551615",
+                "--out",
+                "/tmp/x",
+            ],
+            "at most 1000000",
+        ),
+        (
+            vec![
+                "sweep",
+                paper,
+                "--seeds",
+                "1..2",
+                "--threads",
+                "100000",
+                "--out",
+                "/tmp/x",
+            ],
+            "--threads",
+        ),
+        (
+            vec!["sweep", paper, "--shard", "4/3", "--out", "/tmp/x"],
+            "--shard",
+        ),
+        (
+            vec!["render", "/tmp", "--png", "/tmp/x.png", "--at", "nan"],
+            "--at",
+        ),
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

@@ -7,6 +7,16 @@ use super::*;
 /// default 10 Hz, where odometry drifts by well under a millimetre.
 pub const DEFAULT_SETTLE_FIXES: usize = 10;
 
+/// The shortest step accepted, s: 0.1 ms, 200 times finer than the default.
+pub const MIN_DT_S: f64 = 1e-4;
+/// The longest step accepted, s: at 0.22 m/s a robot moves 22 cm in it.
+pub const MAX_DT_S: f64 = 1.0;
+/// The most steps a run may take (`max_time / dt`): checked before the run
+/// starts, so that no scenario asks for a run that can never end.
+pub const MAX_STEPS: f64 = 1e9;
+/// The largest coordinate or offset accepted, m.
+pub const MAX_COORD_M: f64 = 1e6;
+
 pub(super) fn check(
     src: &Source<'_>,
     key: &str,
@@ -34,12 +44,28 @@ pub(super) fn unit(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioE
 }
 
 pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
-    let dt = positive(src, "dt", raw.dt.unwrap_or(0.02))?;
+    let dt = raw.dt.unwrap_or(0.02);
+    let dt = check(
+        src,
+        "dt",
+        dt,
+        (MIN_DT_S..=MAX_DT_S).contains(&dt),
+        &format!("in [{MIN_DT_S}, {MAX_DT_S}] s"),
+    )?;
     let max_time = positive(src, "max_time", raw.max_time.unwrap_or(900.0))?;
     if max_time < dt {
         return Err(src.err(
             "max_time",
             format!("{max_time} s is shorter than one step dt = {dt} s"),
+        ));
+    }
+    if max_time / dt > MAX_STEPS {
+        return Err(src.err(
+            "max_time",
+            format!(
+                "{max_time} s at dt = {dt} s is {:.3e} steps; at most {MAX_STEPS:e} are allowed",
+                max_time / dt
+            ),
         ));
     }
     let epsilon = positive(src, "epsilon", raw.epsilon.unwrap_or(paper::EPSILON))?;
@@ -319,6 +345,15 @@ pub(super) fn fault_of(
             let b = f
                 .bias
                 .ok_or_else(|| src.err(&key("bias"), "a gps_bias needs bias = [x, y], m"))?;
+            if !b.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORD_M) {
+                return Err(src.err(
+                    &key("bias"),
+                    format!(
+                        "[{}, {}]: each must be finite and within {MAX_COORD_M} m",
+                        b[0], b[1]
+                    ),
+                ));
+            }
             FaultKind::GpsBias(Vec2::new(b[0], b[1]))
         }
         "slip_burst" => FaultKind::SlipBurst(non_negative(
