@@ -430,6 +430,13 @@ fn issue_15_unbounded_work_and_nonsense_values_are_refused() {
         &[],
         &["`max_time`", "steps"],
     );
+    // A width that wrapped to a negative and gave "0 robots, completed".
+    expect_bad(
+        "wrap",
+        Some(&GOOD.replace("width = 2\nheight = 2", "width = 4294967295\nheight = 2")),
+        &[],
+        &["target", "at most 4000000 cells"],
+    );
     // A GPS bias of NaN and infinity used to end in NaN trajectories and
     // exit 0.
     expect_bad(
@@ -475,6 +482,18 @@ fn issue_15_unbounded_work_and_nonsense_values_are_refused() {
         (
             vec!["render", "/tmp", "--png", "/tmp/x.png", "--at", "nan"],
             "--at",
+        ),
+        (
+            vec![
+                "shapes",
+                "--show",
+                "rectangle",
+                "--width",
+                "60000",
+                "--height",
+                "60000",
+            ],
+            "at most 4000000 cells",
         ),
     ] {
         let o = bin().args(&args).output().unwrap();

@@ -7,6 +7,11 @@
 use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
+/// The most cells a shape may have: 4 million (a 2,000 x 2,000 block), far
+/// beyond any swarm the simulator steps in real time, and a few hundred MB
+/// of robots at most.
+pub const MAX_CELLS: usize = 4_000_000;
+
 /// What can go wrong when reading or building a shape.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ShapeError {
@@ -211,6 +216,9 @@ impl Shape {
 
     /// A built-in shape by name; `size` is `(width, height)` in cells where
     /// the built-in takes one.
+    /// `width x height` is checked against [`MAX_CELLS`] before any cell
+    /// is made, so a huge size is an error, not an allocation that aborts
+    /// (and no size wraps to a negative coordinate).
     pub fn builtin(
         name: &str,
         size: Option<(u32, u32)>,
@@ -227,6 +235,12 @@ impl Shape {
                 "built-in {:?} has a fixed size: remove width and height",
                 b.name
             ))),
+            (None, Some((w, h))) if u64::from(w) * u64::from(h) > MAX_CELLS as u64 => {
+                Err(ShapeError::BadSize(format!(
+                    "built-in {:?} of {w} x {h} cells: at most {MAX_CELLS} cells",
+                    b.name
+                )))
+            }
             (None, Some((w, h))) if w > 0 && h > 0 => {
                 let cells = (0..h as i32)
                     .flat_map(|r| (0..w as i32).map(move |c| (c, r)))
