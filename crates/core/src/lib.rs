@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod geom;
+pub mod lattice;
 pub mod message;
 pub mod paper;
 pub mod robot;
@@ -16,6 +17,7 @@ pub mod scene;
 pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};
+pub use lattice::{LatticeAssignment, Reached};
 pub use message::{
     Channel, Envelope, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
 };

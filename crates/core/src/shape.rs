@@ -126,6 +126,13 @@ pub const BUILTINS: &[Builtin] = &[
         grid: None,
     },
     Builtin {
+        name: "chevron",
+        about: "an arrowhead of any size: height rows of width cells, each row one cell \
+                further out to the middle row and back (4 x 9 is the arrowhead)",
+        sized: true,
+        grid: None,
+    },
+    Builtin {
         name: "arrowhead",
         about: "the paper's 36-cell chevron pointing +x",
         sized: false,
@@ -242,8 +249,14 @@ impl Shape {
                 )))
             }
             (None, Some((w, h))) if w > 0 && h > 0 => {
+                let chevron = b.name == "chevron";
                 let cells = (0..h as i32)
-                    .flat_map(|r| (0..w as i32).map(move |c| (c, r)))
+                    .flat_map(|r| {
+                        // A chevron's rows step out by one cell to its
+                        // middle row and back.
+                        let off = if chevron { r.min(h as i32 - 1 - r) } else { 0 };
+                        (0..w as i32).map(move |c| (c + off, r))
+                    })
                     .collect();
                 Ok(Shape::from_cells(cells, cell, origin))
             }
@@ -406,6 +419,16 @@ mod tests {
         assert_eq!(s.len(), 36);
         assert!(!s.has_hole());
         assert_eq!(s.to_ascii().trim(), ARROWHEAD);
+    }
+
+    #[test]
+    fn a_chevron_of_4_by_9_is_the_arrowhead() {
+        let c = Shape::builtin("chevron", Some((4, 9)), 0.25, Vec2::ZERO).unwrap();
+        let a = Shape::builtin("arrowhead", None, 0.25, Vec2::ZERO).unwrap();
+        assert_eq!(c.cells, a.cells);
+        let big = Shape::builtin("chevron", Some((16, 64)), 0.25, Vec2::ZERO).unwrap();
+        assert_eq!(big.len(), 1024);
+        assert!(!big.has_hole());
     }
 
     #[test]

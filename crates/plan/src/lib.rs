@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod assignment;
+pub mod lattice;
 pub mod rows;
 
 pub use assignment::{bottleneck_assignment, min_sum_assignment, Assignment};

@@ -1,0 +1,42 @@
+//! What the lattice planner hands each robot: the cells it passes through,
+//! in order, and for each cell which other robots must have moved on
+//! before it may enter (the plan's order, kept without a shared clock).
+
+use crate::geom::Vec2;
+use crate::message::RobotId;
+use serde::{Deserialize, Serialize};
+
+/// "Robot `robot` has reached cell `index` of its own path": the only
+/// fact the holding protocol ever waits for. Reaching cell `index` means
+/// it has left every cell before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reached {
+    /// The robot waited for.
+    pub robot: RobotId,
+    /// Index into that robot's own path.
+    pub index: u32,
+}
+
+/// One robot's part of a lattice plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeAssignment {
+    /// Where it goes, in order: `path[0]` is where it was deployed, every
+    /// later point the centre of a lattice cell, each a neighbour of the
+    /// one before it (the first step, onto the lattice, excepted), m.
+    pub path: Vec<Vec2>,
+    /// `after[k]`: what must be true before the robot enters `path[k]`
+    /// (empty for `k = 0`). Each entry names a robot that occupies the
+    /// cell before this one does and the index at which it has left it.
+    pub after: Vec<Vec<Reached>>,
+    /// Lattice spacing, m.
+    pub cell: f64,
+}
+
+impl LatticeAssignment {
+    /// Where the robot ends: its target, m.
+    pub fn target(&self) -> Vec2 {
+        self.path.last().copied().unwrap_or(Vec2::ZERO)
+    }
+}

@@ -1,0 +1,297 @@
+//! The makespan-optimal reference: maximum flow on the time-expanded
+//! lattice (Yu and LaValle, "Multi-agent path planning and network flow",
+//! 2013).
+//!
+//! For a horizon `T`, every free cell has a copy per time step `t = 0..=T`,
+//! split into an in-node and an out-node joined by an arc of capacity one
+//! (one robot per cell per step). A robot at a cell at `t` may stay or
+//! move to a neighbour at `t + 1`. The source feeds every start at `t = 0`
+//! and every target at `t = T` drains to the sink. The robots are
+//! unlabeled (any robot may fill any target), so a flow of `n` units is a
+//! plan of makespan `T` with no two robots in one cell at once; head-on
+//! swaps and rotations, which the flow allows, are cancelled afterwards
+//! ([`crate::lattice::schedule`]). The smallest `T` with a flow of `n`
+//! is the optimal makespan.
+//!
+//! Copies `(v, t)` that no start can reach by `t`, or from which no target
+//! is reachable by `T`, carry no flow and are left out.
+
+use super::grid::{Cell, Grid, FAR};
+use std::collections::VecDeque;
+
+/// Cells of the robots at every step: `steps[t][i]` is where robot `i`
+/// is at time `t`.
+pub type Steps = Vec<Vec<Cell>>;
+
+/// Why the flow planner gave no plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlowLimit {
+    /// Some start cannot reach any target, or there are more robots than
+    /// targets.
+    Unreachable,
+    /// The time-expanded graph would exceed the arc budget.
+    TooLarge,
+    /// No plan within the largest horizon tried.
+    Horizon,
+}
+
+/// A residual network with unit capacities, in compressed rows.
+struct Network {
+    start: Vec<u32>,
+    to: Vec<u32>,
+    rev: Vec<u32>,
+    cap: Vec<bool>,
+    forward: Vec<bool>,
+}
+
+impl Network {
+    fn new(nodes: usize, arcs: &[(u32, u32)]) -> Network {
+        let mut deg = vec![0u32; nodes + 1];
+        for &(u, v) in arcs {
+            deg[u as usize + 1] += 1;
+            deg[v as usize + 1] += 1;
+        }
+        for i in 0..nodes {
+            deg[i + 1] += deg[i];
+        }
+        let total = deg[nodes] as usize;
+        let mut pos = deg.clone();
+        let mut net = Network {
+            start: deg,
+            to: vec![0; total],
+            rev: vec![0; total],
+            cap: vec![false; total],
+            forward: vec![false; total],
+        };
+        for &(u, v) in arcs {
+            let a = pos[u as usize] as usize;
+            pos[u as usize] += 1;
+            let b = pos[v as usize] as usize;
+            pos[v as usize] += 1;
+            net.to[a] = v;
+            net.rev[a] = b as u32;
+            net.cap[a] = true;
+            net.forward[a] = true;
+            net.to[b] = u;
+            net.rev[b] = a as u32;
+        }
+        net
+    }
+
+    fn arcs(&self, u: u32) -> std::ops::Range<usize> {
+        self.start[u as usize] as usize..self.start[u as usize + 1] as usize
+    }
+
+    /// Dinic's algorithm from `s` to `t`, stopping at `want` units.
+    fn max_flow(&mut self, s: u32, t: u32, want: usize) -> usize {
+        let n = self.start.len() - 1;
+        let mut flow = 0;
+        let mut level = vec![-1i32; n];
+        let mut it = vec![0usize; n];
+        let mut q = VecDeque::new();
+        while flow < want {
+            level.fill(-1);
+            level[s as usize] = 0;
+            q.clear();
+            q.push_back(s);
+            while let Some(u) = q.pop_front() {
+                for a in self.arcs(u) {
+                    let v = self.to[a] as usize;
+                    if self.cap[a] && level[v] < 0 {
+                        level[v] = level[u as usize] + 1;
+                        q.push_back(v as u32);
+                    }
+                }
+            }
+            if level[t as usize] < 0 {
+                break;
+            }
+            for (u, i) in it.iter_mut().enumerate() {
+                *i = self.start[u] as usize;
+            }
+            // Depth-first augmentation along the levels, one unit a path.
+            let mut path: Vec<usize> = Vec::new();
+            let mut u = s;
+            while flow < want {
+                if u == t {
+                    for &a in &path {
+                        self.cap[a] = false;
+                        self.cap[self.rev[a] as usize] = true;
+                    }
+                    flow += 1;
+                    path.clear();
+                    u = s;
+                    continue;
+                }
+                let end = self.start[u as usize + 1] as usize;
+                let mut advanced = false;
+                while it[u as usize] < end {
+                    let a = it[u as usize];
+                    let v = self.to[a];
+                    if self.cap[a] && level[v as usize] == level[u as usize] + 1 {
+                        path.push(a);
+                        u = v;
+                        advanced = true;
+                        break;
+                    }
+                    it[u as usize] += 1;
+                }
+                if !advanced {
+                    // A dead end: never enter it again this phase.
+                    level[u as usize] = -1;
+                    match path.pop() {
+                        Some(a) => {
+                            u = self.to[self.rev[a] as usize];
+                            it[u as usize] += 1;
+                        }
+                        None => break,
+                    }
+                }
+            }
+        }
+        flow
+    }
+}
+
+/// A plan of makespan exactly `horizon` moving robots from `starts` onto
+/// distinct cells of `targets`, if one exists; `Err(TooLarge)` when the
+/// graph would have more than `arc_budget` arcs.
+pub fn plan_within(
+    grid: &Grid,
+    starts: &[Cell],
+    targets: &[Cell],
+    horizon: u32,
+    arc_budget: usize,
+) -> Result<Option<Steps>, FlowLimit> {
+    let ds = grid.distances(starts);
+    let dg = grid.distances(targets);
+    within(grid, starts, targets, &ds, &dg, horizon, arc_budget)
+}
+
+fn within(
+    grid: &Grid,
+    starts: &[Cell],
+    targets: &[Cell],
+    ds: &[u32],
+    dg: &[u32],
+    horizon: u32,
+    arc_budget: usize,
+) -> Result<Option<Steps>, FlowLimit> {
+    let cells = grid.len();
+    let t_max = horizon as usize;
+    // Which copies exist, numbered densely.
+    let allowed = |v: usize, t: usize| {
+        ds[v] != FAR && dg[v] != FAR && ds[v] as usize <= t && dg[v] as usize + t <= t_max
+    };
+    let mut copies = 0usize;
+    for t in 0..=t_max {
+        for v in 0..cells {
+            if allowed(v, t) {
+                copies += 1;
+            }
+        }
+    }
+    if copies.saturating_mul(7) > arc_budget {
+        return Err(FlowLimit::TooLarge);
+    }
+    let mut id = vec![u32::MAX; cells * (t_max + 1)];
+    let mut cell_of: Vec<Cell> = Vec::with_capacity(copies);
+    for t in 0..=t_max {
+        for v in 0..cells {
+            if allowed(v, t) {
+                id[t * cells + v] = cell_of.len() as u32;
+                cell_of.push(v as Cell);
+            }
+        }
+    }
+    let (src, sink) = (0u32, 1u32);
+    let node_in = |c: u32| 2 + 2 * c;
+    let mut arcs: Vec<(u32, u32)> = Vec::with_capacity(copies * 6 + starts.len() * 2);
+    for &s in starts {
+        let c = id[s as usize];
+        if c == u32::MAX {
+            return Ok(None);
+        }
+        arcs.push((src, node_in(c)));
+    }
+    let mut next: Vec<Cell> = Vec::with_capacity(5);
+    for t in 0..=t_max {
+        for v in 0..cells {
+            let c = id[t * cells + v];
+            if c == u32::MAX {
+                continue;
+            }
+            arcs.push((node_in(c), node_in(c) + 1));
+            if t == t_max {
+                continue;
+            }
+            // Moves toward the nearest target first, then waiting, then
+            // the rest: the search prefers progress over detours.
+            next.clear();
+            let v32 = v as Cell;
+            next.extend(grid.neighbours(v32).filter(|&u| dg[u as usize] < dg[v]));
+            next.push(v32);
+            next.extend(grid.neighbours(v32).filter(|&u| dg[u as usize] >= dg[v]));
+            for &u in &next {
+                let d = id[(t + 1) * cells + u as usize];
+                if d != u32::MAX {
+                    arcs.push((node_in(c) + 1, node_in(d)));
+                }
+            }
+        }
+    }
+    for &g in targets {
+        let c = id[t_max * cells + g as usize];
+        if c != u32::MAX {
+            arcs.push((node_in(c) + 1, sink));
+        }
+    }
+    let mut net = Network::new(2 + 2 * copies, &arcs);
+    drop(arcs);
+    let n = starts.len();
+    if net.max_flow(src, sink, n) < n {
+        return Ok(None);
+    }
+    // Read the moves off the flow, robot by robot, step by step: every
+    // occupied copy passes its unit on along exactly one forward arc.
+    let mut steps: Steps = vec![starts.to_vec()];
+    for t in 0..t_max {
+        let row: Vec<Cell> = steps[t]
+            .iter()
+            .map(|&v| {
+                let out = node_in(id[t * cells + v as usize]) + 1;
+                net.arcs(out)
+                    .find(|&a| net.forward[a] && !net.cap[a])
+                    .map_or(v, |a| cell_of[((net.to[a] - 2) / 2) as usize])
+            })
+            .collect();
+        steps.push(row);
+    }
+    Ok(Some(steps))
+}
+
+/// The smallest horizon from `lower` up to `upper` with a plan, and the
+/// plan.
+pub fn optimal(
+    grid: &Grid,
+    starts: &[Cell],
+    targets: &[Cell],
+    lower: u32,
+    upper: u32,
+    arc_budget: usize,
+) -> Result<(u32, Steps), FlowLimit> {
+    if starts.len() > targets.len() {
+        return Err(FlowLimit::Unreachable);
+    }
+    let ds = grid.distances(starts);
+    let dg = grid.distances(targets);
+    if starts.iter().any(|&s| dg[s as usize] == FAR) {
+        return Err(FlowLimit::Unreachable);
+    }
+    for horizon in lower..=upper {
+        if let Some(steps) = within(grid, starts, targets, &ds, &dg, horizon, arc_budget)? {
+            return Ok((horizon, steps));
+        }
+    }
+    Err(FlowLimit::Horizon)
+}

@@ -1,0 +1,197 @@
+//! A timed plan on the lattice and the order it implies.
+//!
+//! A plan is every robot's cell at every step. Because the robots are
+//! unlabeled, two robots trading cells head-on, or a ring of robots each
+//! moving into the next one's cell, can be replaced by all of them
+//! waiting: the same cells are filled afterwards, only by other robots.
+//! [`uncycle`] does that, so every step's moves are chains, each robot
+//! entering a cell the one ahead of it leaves.
+//!
+//! [`order`] then forgets the clock: for every cell, the robots that
+//! pass through it in the plan's order. A robot may enter a cell once the
+//! robot before it there has reached its next cell; that is the whole of
+//! the plan the robots keep (an action dependency graph, Hönig et al.,
+//! "Persistent and Robust Execution of MAPF Schedules in Warehouses",
+//! 2019), and it cannot deadlock, because every wait points to an earlier
+//! step, or within one step to the robot ahead in a chain.
+
+use super::flow::Steps;
+use super::grid::{Cell, Grid, FAR};
+use swarmform_core::Reached;
+
+/// Replaces every ring of moves (two robots swapping included) by waits,
+/// step by step, handing the robots' later moves on so that the same
+/// cells stay filled at every step.
+pub fn uncycle(steps: &mut Steps, cells: usize) {
+    let n = steps.first().map_or(0, Vec::len);
+    let mut at = vec![FAR; cells];
+    let mut on_ring = vec![false; n];
+    for t in 0..steps.len().saturating_sub(1) {
+        for (i, &v) in steps[t].iter().enumerate() {
+            at[v as usize] = i as u32;
+        }
+        on_ring.fill(false);
+        let mut any = false;
+        for i in 0..n {
+            if on_ring[i] || steps[t + 1][i] == steps[t][i] {
+                continue;
+            }
+            // Follow the chain: the robot whose cell robot i moves into.
+            let mut j = i;
+            let ring = loop {
+                let k = at[steps[t + 1][j] as usize];
+                if k == FAR || steps[t + 1][k as usize] == steps[t][k as usize] {
+                    break false;
+                }
+                j = k as usize;
+                if j == i {
+                    break true;
+                }
+                if on_ring[j] {
+                    break false;
+                }
+            };
+            if ring {
+                let mut j = i;
+                loop {
+                    on_ring[j] = true;
+                    j = at[steps[t + 1][j] as usize] as usize;
+                    if j == i {
+                        break;
+                    }
+                }
+                any = true;
+            }
+        }
+        if any {
+            // Every robot on a ring stays; from t + 1 on it takes over the
+            // moves of the robot that was to arrive in its cell.
+            let later: Vec<Vec<Cell>> = steps[t + 1..].to_vec();
+            let mut take = (0..n).collect::<Vec<usize>>();
+            for i in 0..n {
+                if on_ring[i] {
+                    let into = steps[t][i];
+                    // The ring member that was to move into `into`.
+                    if let Some(p) = (0..n).find(|&p| on_ring[p] && steps[t + 1][p] == into) {
+                        take[i] = p;
+                    }
+                }
+            }
+            for (s, row) in later.iter().enumerate() {
+                for i in 0..n {
+                    steps[t + 1 + s][i] = row[take[i]];
+                }
+            }
+        }
+        for &v in &steps[t] {
+            at[v as usize] = FAR;
+        }
+    }
+}
+
+/// Checks a plan: every move to a free neighbour or a wait, no two
+/// robots in a cell at once, no two trading cells, no ring of moves.
+pub fn check(steps: &Steps, grid: &Grid) -> Result<(), String> {
+    let n = steps.first().map_or(0, Vec::len);
+    let mut at = vec![FAR; grid.len()];
+    for (t, row) in steps.iter().enumerate() {
+        for (i, &v) in row.iter().enumerate() {
+            if grid.blocked(v) {
+                return Err(format!("robot {i} in a blocked cell at step {t}"));
+            }
+            if at[v as usize] != FAR {
+                return Err(format!("robots {} and {i} share a cell at step {t}", at[v as usize]));
+            }
+            at[v as usize] = i as u32;
+        }
+        if let Some(next) = steps.get(t + 1) {
+            for i in 0..n {
+                let (a, b) = (row[i], next[i]);
+                if a != b && !grid.neighbours(a).any(|u| u == b) {
+                    return Err(format!("robot {i} jumps at step {t}"));
+                }
+                // Entering an occupied cell: the robot there must be
+                // leaving, and not in a ring back to here.
+                let mut j = at[b as usize];
+                let mut hops = 0;
+                while a != b && j != FAR && j as usize != i {
+                    let (ja, jb) = (row[j as usize], next[j as usize]);
+                    if ja == jb {
+                        return Err(format!("robot {i} enters robot {j}'s cell at step {t}"));
+                    }
+                    hops += 1;
+                    if hops > n {
+                        break;
+                    }
+                    j = at[jb as usize];
+                }
+                if a != b && j as usize == i {
+                    return Err(format!("robot {i} moves in a ring at step {t}"));
+                }
+            }
+        }
+        for &v in row {
+            at[v as usize] = FAR;
+        }
+    }
+    Ok(())
+}
+
+/// A robot's cells with the waits left out, and the step it enters each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    /// Cells in order.
+    pub cells: Vec<Cell>,
+    /// Step at which it enters `cells[k]` (0 for the first).
+    pub enter: Vec<u32>,
+}
+
+/// Every robot's route.
+pub fn routes(steps: &Steps) -> Vec<Route> {
+    let n = steps.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| {
+            let mut r = Route {
+                cells: vec![steps[0][i]],
+                enter: vec![0],
+            };
+            for (t, row) in steps.iter().enumerate().skip(1) {
+                if row[i] != *r.cells.last().unwrap_or(&FAR) {
+                    r.cells.push(row[i]);
+                    r.enter.push(t as u32);
+                }
+            }
+            r
+        })
+        .collect()
+}
+
+/// For every robot and every cell of its route, the robot that passed
+/// through that cell just before it, and the index into that robot's
+/// route at which it had left (reached its next cell). `offset` is added
+/// to every index (the executed path may start before the route does).
+pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached>>> {
+    // Visits of every cell: (entry step, robot, index in its route).
+    let mut visits: Vec<Vec<(u32, u32, u32)>> = vec![Vec::new(); cells];
+    for (i, r) in routes.iter().enumerate() {
+        for (k, (&v, &t)) in r.cells.iter().zip(&r.enter).enumerate() {
+            visits[v as usize].push((t, i as u32, k as u32));
+        }
+    }
+    let mut after: Vec<Vec<Vec<Reached>>> = routes
+        .iter()
+        .map(|r| vec![Vec::new(); r.cells.len()])
+        .collect();
+    for list in &mut visits {
+        list.sort_unstable();
+        for w in list.windows(2) {
+            let (_, j, kj) = w[0];
+            let (_, i, ki) = w[1];
+            after[i as usize][ki as usize].push(Reached {
+                robot: j,
+                index: kj + 1 + offset,
+            });
+        }
+    }
+    after
+}

@@ -1,0 +1,276 @@
+use super::flow::{optimal, plan_within};
+use super::grid::{Cell, Grid};
+use super::schedule::{check, order, routes, uncycle};
+use super::*;
+use rand::{Rng, SeedableRng};
+use std::collections::{BTreeSet, HashSet, VecDeque};
+
+fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> {
+    LatticeInput {
+        starts,
+        targets,
+        cell: 0.25,
+        origin: Vec2::ZERO,
+        margin: 2,
+        obstacles: &[],
+        arc_budget: ARC_BUDGET,
+    }
+}
+
+/// The optimal makespan by breadth-first search over sets of occupied
+/// cells (robots unlabeled; one step moves any robots to free
+/// neighbours or keeps them, no two into one cell, no swaps).
+fn brute_makespan(grid: &Grid, starts: &[Cell], targets: &[Cell]) -> Option<u32> {
+    let goal: BTreeSet<Cell> = targets.iter().copied().collect();
+    let first: Vec<Cell> = {
+        let mut s = starts.to_vec();
+        s.sort();
+        s
+    };
+    let mut seen = HashSet::new();
+    seen.insert(first.clone());
+    let mut q = VecDeque::from([(first, 0u32)]);
+    while let Some((occ, d)) = q.pop_front() {
+        if occ.iter().all(|c| goal.contains(c)) {
+            return Some(d);
+        }
+        // Every combination of a move or a wait per robot.
+        let opts: Vec<Vec<Cell>> = occ
+            .iter()
+            .map(|&v| std::iter::once(v).chain(grid.neighbours(v)).collect())
+            .collect();
+        let mut pick = vec![0usize; occ.len()];
+        loop {
+            let next: Vec<Cell> = pick.iter().zip(&opts).map(|(&k, o)| o[k]).collect();
+            let distinct = next.iter().collect::<HashSet<_>>().len() == next.len();
+            let swap = (0..occ.len()).any(|a| {
+                (0..occ.len()).any(|b| a != b && next[a] == occ[b] && next[b] == occ[a])
+            });
+            if distinct && !swap {
+                let mut s = next.clone();
+                s.sort();
+                if seen.insert(s.clone()) {
+                    q.push_back((s, d + 1));
+                }
+            }
+            let mut k = 0;
+            loop {
+                if k == pick.len() {
+                    break;
+                }
+                pick[k] += 1;
+                if pick[k] < opts[k].len() {
+                    break;
+                }
+                pick[k] = 0;
+                k += 1;
+            }
+            if k == pick.len() {
+                break;
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn the_flow_planner_is_optimal_on_every_small_instance_tried() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
+    for trial in 0..60 {
+        let cells: Vec<(i32, i32)> = (0..4).flat_map(|c| (0..3).map(move |r| (c, r))).collect();
+        let obstacles: Vec<(i32, i32)> = cells
+            .iter()
+            .copied()
+            .filter(|_| rng.gen_bool(0.15))
+            .collect();
+        let grid = Grid::around(&cells, 0, &obstacles);
+        let free: Vec<Cell> = (0..grid.len() as Cell).filter(|&v| !grid.blocked(v)).collect();
+        let n = rng.gen_range(1..=3.min(free.len() / 2).max(1));
+        if free.len() < 2 * n {
+            continue;
+        }
+        let mut pool = free.clone();
+        let mut take = |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let starts: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
+        let targets: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
+        let brute = brute_makespan(&grid, &starts, &targets);
+        let flow = optimal(&grid, &starts, &targets, 0, 30, ARC_BUDGET).ok();
+        assert_eq!(flow.as_ref().map(|f| f.0), brute, "trial {trial}");
+        if let Some((t, mut steps)) = flow {
+            assert_eq!(steps.len() as u32, t + 1);
+            uncycle(&mut steps, grid.len());
+            check(&steps, &grid).unwrap();
+            let end: BTreeSet<Cell> = steps[t as usize].iter().copied().collect();
+            assert_eq!(end, targets.iter().copied().collect(), "trial {trial}");
+        }
+    }
+}
+
+#[test]
+fn no_plan_exists_below_the_optimum() {
+    // Two robots in a corridor must pass a siding to trade ends.
+    let cells = [(0, 0), (1, 0), (2, 0), (3, 0), (1, 1)];
+    let all: Vec<(i32, i32)> = (0..4).flat_map(|c| (0..2).map(move |r| (c, r))).collect();
+    let blocked: Vec<(i32, i32)> = all.iter().copied().filter(|c| !cells.contains(c)).collect();
+    let grid = Grid::around(&all, 0, &blocked);
+    let at = |c| grid.index(c).unwrap();
+    let (starts, targets) = ([at((0, 0)), at((1, 0))], [at((3, 0)), at((2, 0))]);
+    let (t, _) = optimal(&grid, &starts, &targets, 0, 20, ARC_BUDGET).unwrap();
+    assert_eq!(Some(t), brute_makespan(&grid, &starts, &targets));
+    assert_eq!(plan_within(&grid, &starts, &targets, t - 1, ARC_BUDGET), Ok(None));
+}
+
+#[test]
+fn rings_become_waits_and_the_cells_stay_filled() {
+    // Four robots on a 2 x 2 square, each moving to the next corner.
+    let grid = Grid::around(&[(0, 0), (1, 1)], 0, &[]);
+    let at = |c| grid.index(c).unwrap();
+    let ring = [at((0, 0)), at((1, 0)), at((1, 1)), at((0, 1))];
+    let mut steps = vec![ring.to_vec(), vec![ring[1], ring[2], ring[3], ring[0]]];
+    assert!(check(&steps, &grid).is_err());
+    uncycle(&mut steps, grid.len());
+    check(&steps, &grid).unwrap();
+    assert_eq!(steps[1], ring.to_vec());
+}
+
+/// Executes a plan's order with robots moving in random order and at
+/// random times, one cell at a time; panics if two robots ever hold a
+/// cell at once, returns whether every robot reached its last cell.
+fn execute(plan: &LatticePlan, seed: u64) -> bool {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let n = plan.robots.len();
+    let key = |p: Vec2| ((p.x * 1e6).round() as i64, (p.y * 1e6).round() as i64);
+    let mut at = vec![0u32; n];
+    let mut held: std::collections::HashMap<(i64, i64), usize> = Default::default();
+    loop {
+        let movable: Vec<usize> = (0..n)
+            .filter(|&i| {
+                let a = &plan.robots[i];
+                let k = at[i] as usize + 1;
+                k < a.path.len() && a.after[k].iter().all(|w| at[w.robot as usize] >= w.index)
+            })
+            .collect();
+        if movable.is_empty() {
+            return (0..n).all(|i| at[i] as usize + 1 == plan.robots[i].path.len());
+        }
+        let i = movable[rng.gen_range(0..movable.len())];
+        let a = &plan.robots[i];
+        let k = at[i] as usize + 1;
+        if k >= 2 {
+            let cell = key(a.path[k]);
+            if let Some(&j) = held.get(&cell) {
+                panic!("robot {i} enters the cell robot {j} holds");
+            }
+            held.remove(&key(a.path[k - 1]));
+            held.insert(cell, i);
+        } else {
+            // The shift: no other robot may stand within a cell of it.
+            for j in 0..n {
+                let pj = plan.robots[j].path[at[j] as usize];
+                assert!(
+                    j == i || pj.dist(a.path[1]) > a.cell * 0.999,
+                    "robot {i} shifts next to robot {j}"
+                );
+            }
+            held.insert(key(a.path[1]), i);
+        }
+        at[i] += 1;
+    }
+}
+
+fn paper() -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
+    let start = swarmform_core::Shape::builtin("rectangle", Some((6, 6)), 0.25, Vec2::ZERO)
+        .unwrap()
+        .centred_at(Vec2::new(0.0, -2.0));
+    let target = swarmform_core::Shape::builtin("arrowhead", None, 0.25, Vec2::ZERO)
+        .unwrap()
+        .centred_at(Vec2::ZERO);
+    (start.positions_reading_order(), target.cells.clone(), target.origin)
+}
+
+#[test]
+fn the_paper_is_planned_at_its_lattice_lower_bound() {
+    let (starts, targets, origin) = paper();
+    let plan = plan_lattice(&LatticeInput {
+        origin,
+        margin: 4,
+        ..input(&starts, &targets)
+    })
+    .unwrap();
+    assert_eq!(plan.makespan, plan.lower_bound);
+    assert!(plan.shift.norm() < 0.25 * 0.71, "{:?}", plan.shift);
+    for seed in 0..50 {
+        assert!(execute(&plan, seed), "seed {seed} deadlocked");
+    }
+}
+
+#[test]
+fn random_instances_execute_in_any_order_without_sharing_a_cell() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for trial in 0..30 {
+        let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
+        let mut pool = cells.clone();
+        let n = rng.gen_range(2..12);
+        let mut take = |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let starts: Vec<Vec2> = (0..n)
+            .map(|_| {
+                let (c, r) = take(&mut rng);
+                Vec2::new(c as f64 * 0.25 + 0.1, r as f64 * 0.25 - 0.05)
+            })
+            .collect();
+        let targets: Vec<(i32, i32)> = (0..n).map(|_| take(&mut rng)).collect();
+        let plan = plan_lattice(&input(&starts, &targets)).unwrap();
+        for seed in 0..5 {
+            assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
+        }
+        let _ = order(&routes(&vec![vec![0]]), 1, 0);
+    }
+}
+
+#[test]
+fn a_scattered_start_is_refused_with_the_robot_named() {
+    let starts = [Vec2::new(0.0, 0.0), Vec2::new(0.31, 0.0)];
+    let targets = [(4, 4), (5, 4)];
+    assert_eq!(
+        plan_lattice(&input(&starts, &targets)),
+        Err(LatticeError::OffLattice { robot: 1 })
+    );
+}
+
+/// A square of `side x side` robots below a `w x h` chevron (the
+/// generator of `scripts/swarm.py`, in Rust for the planner's own tests).
+pub(crate) fn square_below_chevron(side: u32, w: u32, h: u32) -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
+    let cell = 0.25;
+    let target = swarmform_core::Shape::builtin("chevron", Some((w, h)), cell, Vec2::ZERO)
+        .unwrap()
+        .centred_at(Vec2::ZERO);
+    let gap = (h as f64 / 2.0 + side as f64 / 2.0 + 1.0) * cell;
+    let start = swarmform_core::Shape::builtin("rectangle", Some((side, side)), cell, Vec2::ZERO)
+        .unwrap()
+        .centred_at(Vec2::new(0.0, -gap));
+    (start.positions_reading_order(), target.cells.clone(), target.origin)
+}
+
+#[test]
+#[ignore = "a measurement: cargo test --release -p swarmform-plan -- --ignored --nocapture"]
+fn measure_plans_at_scale() {
+    for (side, w, h) in [(12, 8, 18), (20, 16, 25), (32, 16, 64)] {
+        let (starts, targets, origin) = square_below_chevron(side, w, h);
+        let t0 = std::time::Instant::now();
+        let plan = plan_lattice(&LatticeInput {
+            origin,
+            margin: 4,
+            ..input(&starts, &targets)
+        })
+        .unwrap();
+        println!(
+            "{} robots: makespan {} lower bound {} sum {} grid {:?} in {:.2} s",
+            starts.len(),
+            plan.makespan,
+            plan.lower_bound,
+            plan.sum_of_costs,
+            plan.grid,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+}
