@@ -4,6 +4,7 @@ mod bench;
 mod dist_world;
 mod distributed;
 mod orca_bench;
+mod plan_cmd;
 mod render;
 mod sweep;
 
@@ -62,6 +63,8 @@ enum Cmd {
     Bench(bench::BenchCmd),
     /// Draw a finished run: an animated GIF and/or a PNG snapshot.
     Render(render::RenderArgs),
+    /// Plan a scenario without running it: makespan, lower bounds, time.
+    Plan(plan_cmd::PlanArgs),
     /// Run a scenario over many seeds and a grid of overrides, in parallel.
     Sweep(sweep::SweepArgs),
     /// Run a scenario distributed: a Zenoh router, the world and one process
@@ -123,6 +126,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         } => shapes(show, width, height),
         Cmd::Bench(args) => bench::bench(args),
         Cmd::Render(args) => render::render(args),
+        Cmd::Plan(args) => plan_cmd::plan(args),
         Cmd::Sweep(args) => sweep::sweep(args),
         Cmd::OrcaVelocities => orca_bench::velocities_from_stdin(),
         Cmd::Launch(args) => distributed::launch(args),

@@ -7,10 +7,12 @@
 //! from it as the simulator does in-process, so it needs neither the
 //! scenario nor the planner.
 
-use crate::behavior::{AvoidConfig, Avoiding, Direct, Relaying, RobotConfig, RowRobot};
+use crate::behavior::{
+    AvoidConfig, Avoiding, Direct, LatticeRobot, Relaying, RobotConfig, RowRobot,
+};
 use crate::Controller;
 use serde::{Deserialize, Serialize};
-use swarmform_core::{RowAssignment, Vec2};
+use swarmform_core::{LatticeAssignment, RowAssignment, Vec2};
 
 /// What a robot does, with its part of the plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,6 +25,8 @@ pub enum Behavior {
     },
     /// The paper's row protocol with this robot's assignment.
     Rows(RowAssignment),
+    /// The lattice planner's path and waits for this robot.
+    Lattice(LatticeAssignment),
 }
 
 /// Everything a robot's controller is built from.
@@ -46,6 +50,7 @@ impl RobotSpec {
         let mut c: Box<dyn Controller> = match &self.behavior {
             Behavior::Direct { goal } => Box::new(Direct::new(self.config, *goal)),
             Behavior::Rows(a) => Box::new(RowRobot::new(self.config, a.clone())),
+            Behavior::Lattice(a) => Box::new(LatticeRobot::new(self.config, a.clone())),
         };
         if let Some(ttl) = self.relay_ttl {
             c = Box::new(Relaying::new(c, self.config.id, ttl));

@@ -106,6 +106,19 @@ pub enum Message {
     /// everything the robot's event messages said, so a lost message is
     /// healed by the next heartbeat, and it feeds the failure detector.
     Heartbeat(Box<Heartbeat>),
+    /// The lattice planner's one message (ours): `robot` has reached cell
+    /// `index` of its path, so it has left every cell before it. Sent when
+    /// it happens and repeated while the robot lives; newer facts about a
+    /// robot supersede older ones, so loss and duplication are harmless.
+    Reached {
+        /// The robot.
+        robot: RobotId,
+        /// Index into its path.
+        index: u32,
+        /// A periodic repeat (counted as a heartbeat, not logged as an
+        /// event) rather than the news itself.
+        repeat: bool,
+    },
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first
     /// time hands it on while `ttl` lasts.
@@ -184,6 +197,7 @@ impl Message {
             Message::Staged { .. } => "STAGED",
             Message::Occupied { .. } => "OCCUPIED",
             Message::Heartbeat(_) => "HEARTBEAT",
+            Message::Reached { .. } => "REACHED",
             Message::Relay { msg, .. } => msg.kind(),
         }
     }

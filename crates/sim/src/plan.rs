@@ -14,8 +14,14 @@ use swarmform_control::spec::{Behavior, RobotSpec};
 use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
 use swarmform_core::Vec2;
+use swarmform_plan::lattice::{plan_lattice, LatticeInput, LatticePlan, ARC_BUDGET};
 use swarmform_plan::rows::{plan_rows, RowsInput, RowsPlan};
 use swarmform_plan::{bottleneck_assignment, min_sum_assignment};
+
+/// The least gap the lattice planner keeps between the spaces two robots
+/// may sweep at once while moving onto the lattice, m: a centimetre, what
+/// the Burger's footprint leaves when its neighbours stand a cell away.
+pub const LATTICE_CLEARANCE_M: f64 = 0.01;
 
 /// Why a scenario cannot be planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,6 +40,8 @@ pub enum Planned {
     Direct(Vec<Vec2>),
     /// `rows`: the paper's rows, sides, targets and routes.
     Rows(RowsPlan),
+    /// `lattice`: every robot's cells and waits.
+    Lattice(LatticePlan),
 }
 
 /// The plan of one scenario.
@@ -70,6 +78,24 @@ impl Plan {
                     message: format!("rows cannot plan this scenario: {e}"),
                 })?,
             ),
+            PlannerKind::Lattice => Planned::Lattice(
+                plan_lattice(&LatticeInput {
+                    starts: &starts,
+                    headings: &s.start.iter().map(|p| p.theta).collect::<Vec<_>>(),
+                    footprint: s.robot.footprint,
+                    clearance: LATTICE_CLEARANCE_M,
+                    targets: &s.target.cells,
+                    cell: s.target.cell,
+                    origin: s.target.origin,
+                    margin: s.planner.margin,
+                    obstacles: &[],
+                    arc_budget: ARC_BUDGET,
+                })
+                .map_err(|e| PlanError {
+                    key: "planner.kind".into(),
+                    message: format!("lattice cannot plan this scenario: {e}"),
+                })?,
+            ),
         };
         let lower_bound_s = bottleneck_assignment(&starts, &targets).max / s.robot.v_max;
         Ok(Plan {
@@ -82,7 +108,15 @@ impl Plan {
     pub fn rows(&self) -> Option<&RowsPlan> {
         match &self.planned {
             Planned::Rows(p) => Some(p),
-            Planned::Direct(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The lattice plan, when the planner is `lattice`.
+    pub fn lattice(&self) -> Option<&LatticePlan> {
+        match &self.planned {
+            Planned::Lattice(p) => Some(p),
+            _ => None,
         }
     }
 
@@ -94,6 +128,7 @@ impl Plan {
                 goal: goals[id as usize],
             },
             Planned::Rows(p) => Behavior::Rows(p.robots[id as usize].clone()),
+            Planned::Lattice(p) => Behavior::Lattice(p.robots[id as usize].clone()),
         };
         RobotSpec {
             config: robot_config(s, id),
@@ -129,6 +164,11 @@ impl Plan {
                     row: None,
                     side: None,
                     target: Some(goals[i]),
+                },
+                Planned::Lattice(p) => SceneRobot {
+                    row: None,
+                    side: None,
+                    target: Some(p.robots[i].target()),
                 },
             })
             .collect();

@@ -5,11 +5,13 @@
 
 mod avoiding;
 mod direct;
+pub mod lattice;
 pub mod relay;
 pub mod rows;
 
 pub use avoiding::{AvoidConfig, AvoidKind, Avoiding};
 pub use direct::Direct;
+pub use lattice::LatticeRobot;
 pub use relay::Relaying;
 pub use rows::RowRobot;
 

@@ -16,13 +16,18 @@
 
 pub mod flow;
 pub mod grid;
+pub mod onto;
+pub mod region;
 pub mod schedule;
 #[cfg(test)]
 mod tests;
 
 use crate::assignment::hopcroft_karp;
 use grid::{Cell, Grid, FAR};
-use swarmform_core::{LatticeAssignment, Reached, Vec2};
+use onto::Onto;
+use region::Body;
+use std::collections::HashMap;
+use swarmform_core::{Footprint, LatticeAssignment, Vec2};
 
 /// Default arc budget of the time-expanded graph (about 1.5 GB at most).
 pub const ARC_BUDGET: usize = 120_000_000;
@@ -32,6 +37,13 @@ pub const ARC_BUDGET: usize = 120_000_000;
 pub struct LatticeInput<'a> {
     /// Deployed positions, by robot id, m.
     pub starts: &'a [Vec2],
+    /// Deployed headings, by robot id, rad.
+    pub headings: &'a [f64],
+    /// The robots' footprint.
+    pub footprint: Footprint,
+    /// Least gap kept between the regions two robots may cover at once
+    /// while moving onto the lattice, m.
+    pub clearance: f64,
     /// Target cells, lattice coordinates.
     pub targets: &'a [(i32, i32)],
     /// Lattice spacing, m.
@@ -71,6 +83,17 @@ pub enum LatticeError {
     Unreachable {
         /// The robot.
         robot: usize,
+    },
+    /// Cells too small for two robots side by side, turning.
+    #[error(
+        "cells of {cell} m are too small for this footprint: two robots on neighbouring \
+         cells, both turning, need {need:.3} m"
+    )]
+    CellTooSmall {
+        /// The cell, m.
+        cell: f64,
+        /// Twice the circumscribed radius plus the clearance, m.
+        need: f64,
     },
     /// The optimal planner's graph is over budget.
     #[error(
@@ -118,6 +141,14 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             targets: input.targets.len(),
         });
     }
+    let body = Body::of(input.footprint);
+    let need = 2.0 * body.r + input.clearance;
+    if input.cell < need {
+        return Err(LatticeError::CellTooSmall {
+            cell: input.cell,
+            need,
+        });
+    }
     let (start_cells, shift) = snap(input)?;
     let mut all = start_cells.clone();
     all.extend_from_slice(input.targets);
@@ -148,29 +179,64 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     schedule::uncycle(&mut steps, grid.len());
     schedule::check(&steps, &grid).map_err(LatticeError::Internal)?;
     let routes = schedule::routes(&steps);
-    let mut after = schedule::order(&routes, grid.len(), 1);
-    wait_for_shifts(input, &grid, &routes, &mut after);
+    let mut after = schedule::order(&routes, grid.len(), onto::ON_LATTICE);
     let centre = |v: Cell| {
         let (c, r) = grid.coords(v);
         input.origin + Vec2::new(c as f64 * input.cell, r as f64 * input.cell)
     };
-    let sum_of_costs = routes.iter().map(|r| r.cells.len() as u64 - 1).sum();
-    let robots = routes
-        .iter()
-        .zip(after)
-        .enumerate()
-        .map(|(i, (r, a))| {
-            let mut path = vec![input.starts[i]];
-            path.extend(r.cells.iter().map(|&v| centre(v)));
-            let mut waits = vec![Vec::new()];
-            waits.extend(a);
-            LatticeAssignment {
-                path,
-                after: waits,
-                cell: input.cell,
+    let body = Body::of(input.footprint);
+    let onto = Onto::new(input.starts, input.headings, shift, body, input.clearance);
+    // Robots by the lattice cell nearest their deployed position, to find
+    // those whose moves onto the lattice are near a leg.
+    let mut deployed: HashMap<(i32, i32), Vec<usize>> = HashMap::new();
+    let cell_of = |p: Vec2| {
+        let q = (p - input.origin) * (1.0 / input.cell);
+        (q.x.round() as i32, q.y.round() as i32)
+    };
+    for (k, &p) in input.starts.iter().enumerate() {
+        deployed.entry(cell_of(p)).or_default().push(k);
+    }
+    let near = |a: Vec2, b: Vec2| {
+        let (ca, cb) = (cell_of(a), cell_of(b));
+        let mut out = Vec::new();
+        for c in ca.0.min(cb.0) - 2..=ca.0.max(cb.0) + 2 {
+            for r in ca.1.min(cb.1) - 2..=ca.1.max(cb.1) + 2 {
+                if let Some(ks) = deployed.get(&(c, r)) {
+                    out.extend_from_slice(ks);
+                }
             }
-        })
-        .collect();
+        }
+        out.sort_unstable();
+        out
+    };
+    let mut robots = Vec::with_capacity(n);
+    for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
+        let p = input.starts[i];
+        let [x, s] = onto.points[i];
+        let mut path = vec![p, x, s];
+        path.extend(r.cells.iter().skip(1).map(|&v| centre(v)));
+        let mut waits = vec![Vec::new(), onto.leg_waits(i, onto::AFTER_X, &near(p, x))];
+        waits.push(onto.leg_waits(i, onto::ON_LATTICE, &near(x, s)));
+        waits[2].append(&mut lattice_after[0]);
+        for k in 1..r.cells.len() {
+            let (from, to) = (path[k + 1], path[k + 2]);
+            let mut w = std::mem::take(&mut lattice_after[k]);
+            w.extend(onto.lattice_waits(i, from, to, &near(from, to)));
+            waits.push(w);
+        }
+        for w in &mut waits {
+            w.retain(|c| c.robot as usize != i);
+            w.sort_unstable();
+            w.dedup();
+        }
+        robots.push(LatticeAssignment {
+            path,
+            after: waits,
+            cell: input.cell,
+        });
+    }
+    acyclic(&robots).map_err(LatticeError::Internal)?;
+    let sum_of_costs = routes.iter().map(|r| r.cells.len() as u64 - 1).sum();
     Ok(LatticePlan {
         robots,
         shift,
@@ -238,40 +304,50 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
     Ok((cells, shift))
 }
 
-/// Adds to every entry of a cell a wait for each robot whose deployed
-/// position lies closer than one cell to it, until that robot has made
-/// its shift onto the lattice (index 1 of its path).
-fn wait_for_shifts(
-    input: &LatticeInput<'_>,
-    grid: &Grid,
-    routes: &[schedule::Route],
-    after: &mut [Vec<Vec<Reached>>],
-) {
-    let mut near: Vec<Vec<u32>> = vec![Vec::new(); grid.len()];
-    for (k, &p) in input.starts.iter().enumerate() {
-        let q = (p - input.origin) * (1.0 / input.cell);
-        let (c, r) = (q.x.floor() as i32, q.y.floor() as i32);
-        for dc in -1..=2 {
-            for dr in -1..=2 {
-                let cell = (c + dc, r + dr);
-                let centre = Vec2::new(cell.0 as f64, cell.1 as f64) * input.cell + input.origin;
-                if centre.dist(p) < input.cell * (1.0 - 1e-9) {
-                    if let Some(v) = grid.index(cell) {
-                        near[v as usize].push(k as u32);
-                    }
-                }
+/// Checks that the waits can all be met: no robot waits, directly or
+/// through others, for itself to move on.
+fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
+    // Node (i, k): robot i entering path index k; it follows (i, k - 1)
+    // and every (j, index) it waits for.
+    let base: Vec<usize> = robots
+        .iter()
+        .scan(0, |acc, r| {
+            let b = *acc;
+            *acc += r.path.len();
+            Some(b)
+        })
+        .collect();
+    let total = base.last().map_or(0, |&b| b + robots.last().map_or(0, |r| r.path.len()));
+    let mut indegree = vec![0u32; total];
+    let mut next: Vec<Vec<usize>> = vec![Vec::new(); total];
+    for (i, r) in robots.iter().enumerate() {
+        for k in 1..r.path.len() {
+            let node = base[i] + k;
+            next[node - 1].push(node);
+            indegree[node] += 1;
+            for w in &r.after[k] {
+                let j = w.robot as usize;
+                let idx = (w.index as usize).min(robots[j].path.len() - 1);
+                next[base[j] + idx].push(node);
+                indegree[node] += 1;
             }
         }
     }
-    for (i, r) in routes.iter().enumerate() {
-        for (k, &v) in r.cells.iter().enumerate() {
-            for &m in &near[v as usize] {
-                let waits = &mut after[i][k];
-                if m as usize != i && !waits.iter().any(|w| w.robot == m && w.index >= 1) {
-                    waits.push(Reached { robot: m, index: 1 });
-                }
+    let mut ready: Vec<usize> = (0..total).filter(|&v| indegree[v] == 0).collect();
+    let mut seen = 0;
+    while let Some(v) = ready.pop() {
+        seen += 1;
+        for &u in &next[v] {
+            indegree[u] -= 1;
+            if indegree[u] == 0 {
+                ready.push(u);
             }
         }
+    }
+    if seen == total {
+        Ok(())
+    } else {
+        Err(format!("{} moves wait in a cycle", total - seen))
     }
 }
 

@@ -2,12 +2,25 @@ use super::flow::{optimal, plan_within};
 use super::grid::{Cell, Grid};
 use super::schedule::{check, order, routes, uncycle};
 use super::*;
+use swarmform_core::Footprint;
 use rand::{Rng, SeedableRng};
 use std::collections::{BTreeSet, HashSet, VecDeque};
+
+const UP: [f64; 2048] = [std::f64::consts::FRAC_PI_2; 2048];
+
+fn burger() -> Footprint {
+    Footprint {
+        length: 0.138,
+        width: 0.178,
+    }
+}
 
 fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> {
     LatticeInput {
         starts,
+        headings: &UP[..starts.len()],
+        footprint: burger(),
+        clearance: 0.01,
         targets,
         cell: 0.25,
         origin: Vec2::ZERO,
@@ -133,48 +146,80 @@ fn rings_become_waits_and_the_cells_stay_filled() {
     assert_eq!(steps[1], ring.to_vec());
 }
 
-/// Executes a plan's order with robots moving in random order and at
-/// random times, one cell at a time; panics if two robots ever hold a
-/// cell at once, returns whether every robot reached its last cell.
+/// Executes a plan's order with robots starting and finishing their
+/// moves in random order, each move in two halves (it starts, later it
+/// ends); panics if the space two robots may cover at once ever overlaps,
+/// or two robots hold one cell. Returns whether every robot reached its
+/// last cell.
 fn execute(plan: &LatticePlan, seed: u64) -> bool {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let body = region::Body::of(burger());
     let n = plan.robots.len();
-    let key = |p: Vec2| ((p.x * 1e6).round() as i64, (p.y * 1e6).round() as i64);
     let mut at = vec![0u32; n];
+    let mut moving = vec![false; n];
+    let mut facing = vec![Vec2::new(0.0, 1.0); n];
+    let key = |p: Vec2| ((p.x * 1e6).round() as i64, (p.y * 1e6).round() as i64);
     let mut held: std::collections::HashMap<(i64, i64), usize> = Default::default();
+    let space = |i: usize, at: &[u32], moving: &[bool], facing: &[Vec2]| {
+        let a = &plan.robots[i];
+        let k = at[i] as usize;
+        if moving[i] {
+            body.leg(a.path[k], a.path[k + 1])
+        } else {
+            body.standing(a.path[k], facing[i])
+        }
+    };
     loop {
-        let movable: Vec<usize> = (0..n)
+        let can: Vec<usize> = (0..n)
             .filter(|&i| {
                 let a = &plan.robots[i];
                 let k = at[i] as usize + 1;
-                k < a.path.len() && a.after[k].iter().all(|w| at[w.robot as usize] >= w.index)
+                moving[i]
+                    || (k < a.path.len()
+                        && a.after[k].iter().all(|w| at[w.robot as usize] >= w.index))
             })
             .collect();
-        if movable.is_empty() {
+        if can.is_empty() {
             return (0..n).all(|i| at[i] as usize + 1 == plan.robots[i].path.len());
         }
-        let i = movable[rng.gen_range(0..movable.len())];
+        let i = can[rng.gen_range(0..can.len())];
         let a = &plan.robots[i];
         let k = at[i] as usize + 1;
-        if k >= 2 {
-            let cell = key(a.path[k]);
-            if let Some(&j) = held.get(&cell) {
-                panic!("robot {i} enters the cell robot {j} holds");
+        if moving[i] {
+            moving[i] = false;
+            let d = a.path[k] - a.path[k - 1];
+            if d.norm() > 1e-9 {
+                facing[i] = d.normalized();
             }
-            held.remove(&key(a.path[k - 1]));
-            held.insert(cell, i);
+            if k > 2 {
+                held.remove(&key(a.path[k - 1]));
+            }
+            at[i] += 1;
         } else {
-            // The shift: no other robot may stand within a cell of it.
-            for j in 0..n {
-                let pj = plan.robots[j].path[at[j] as usize];
-                assert!(
-                    j == i || pj.dist(a.path[1]) > a.cell * 0.999,
-                    "robot {i} shifts next to robot {j}"
-                );
+            if k >= 2 {
+                if let Some(&j) = held.get(&key(a.path[k])) {
+                    assert_eq!(j, i, "robot {i} enters the cell robot {j} holds");
+                }
+                held.insert(key(a.path[k]), i);
             }
-            held.insert(key(a.path[1]), i);
+            if a.path[k].dist(a.path[k - 1]) < 1e-9 {
+                at[i] += 1;
+                continue;
+            }
+            moving[i] = true;
         }
-        at[i] += 1;
+        let mine = space(i, &at, &moving, &facing);
+        for j in (0..n).filter(|&j| j != i) {
+            let theirs = space(j, &at, &moving, &facing);
+            assert!(
+                region::apart(&mine, &theirs, 0.0),
+                "robots {i} (at {}, moving {}) and {j} (at {}, moving {}) may touch",
+                at[i],
+                moving[i],
+                at[j],
+                moving[j]
+            );
+        }
     }
 }
 
@@ -199,6 +244,8 @@ fn the_paper_is_planned_at_its_lattice_lower_bound() {
     .unwrap();
     assert_eq!(plan.makespan, plan.lower_bound);
     assert!(plan.shift.norm() < 0.25 * 0.71, "{:?}", plan.shift);
+    // The shift's x legs wait for nobody: they all run at once.
+    assert!(plan.robots.iter().all(|r| r.after[1].is_empty()));
     for seed in 0..50 {
         assert!(execute(&plan, seed), "seed {seed} deadlocked");
     }

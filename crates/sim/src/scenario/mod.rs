@@ -58,6 +58,9 @@ pub enum PlannerKind {
     Direct,
     /// The paper's row-based protocol.
     Rows,
+    /// Unlabeled path finding on the target's lattice, executed by
+    /// holding cells (ours).
+    Lattice,
 }
 
 impl PlannerKind {
@@ -66,6 +69,7 @@ impl PlannerKind {
         match self {
             PlannerKind::Direct => "direct",
             PlannerKind::Rows => "rows",
+            PlannerKind::Lattice => "lattice",
         }
     }
 }
@@ -79,6 +83,9 @@ pub struct PlannerConfig {
     pub drive: DriveKind,
     /// Robots per row (the paper's k).
     pub row_size: usize,
+    /// Lattice planner: free cells around the bounding box of start and
+    /// target.
+    pub margin: u32,
     /// What a robot acts on (ours, `docs/protocol.md`).
     pub settle: Settling,
     /// With settling: over how many GPS fixes the estimator's corrections
@@ -91,8 +98,9 @@ pub struct PlannerConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Settling {
     /// Settle with the paper's complementary filter under the row
-    /// protocol, whose estimate jumps at every fix; act on every fix
-    /// otherwise (the EKF weighs fixes by its own covariance).
+    /// protocol or the lattice planner, whose estimate jumps at every fix;
+    /// act on every fix otherwise (the EKF weighs fixes by its own
+    /// covariance; `direct` makes no decision to stop near anyone).
     Auto,
     /// Always settle.
     Average,
@@ -108,7 +116,7 @@ impl PlannerConfig {
             Settling::PaperLiteral => 0,
             Settling::Average => self.settle_fixes,
             Settling::Auto => {
-                if self.kind == PlannerKind::Rows && estimator == EstimatorKind::Complementary {
+                if self.kind != PlannerKind::Direct && estimator == EstimatorKind::Complementary {
                     self.settle_fixes
                 } else {
                     0
@@ -388,6 +396,7 @@ struct RawPlanner {
     kp: Option<f64>,
     kd: Option<f64>,
     row_size: Option<usize>,
+    margin: Option<u32>,
     settle: Option<String>,
     settle_fixes: Option<usize>,
 }

@@ -7,6 +7,12 @@ use super::*;
 /// default 10 Hz, where odometry drifts by well under a millimetre.
 pub const DEFAULT_SETTLE_FIXES: usize = 10;
 
+/// Free cells the lattice planner adds around the bounding box of start
+/// and target, by default.
+pub const DEFAULT_MARGIN: u32 = 4;
+/// The widest margin accepted, cells.
+pub const MAX_MARGIN: u32 = 1000;
+
 /// The shortest step accepted, s: 0.1 ms, 200 times finer than the default.
 pub const MIN_DT_S: f64 = 1e-4;
 /// The longest step accepted, s: at 0.22 m/s a robot moves 22 cm in it.
@@ -167,6 +173,13 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
     if row_size == 0 {
         return Err(src.err("planner.row_size", "0 is out of range: must be >= 1"));
     }
+    let margin = p.margin.unwrap_or(DEFAULT_MARGIN);
+    if margin > MAX_MARGIN {
+        return Err(src.err(
+            "planner.margin",
+            format!("{margin} is out of range: must be 0 to {MAX_MARGIN} cells"),
+        ));
+    }
     let settle = match p.settle.as_deref().unwrap_or("auto") {
         "auto" => Settling::Auto,
         "average" => Settling::Average,
@@ -189,6 +202,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         kind: p.kind.unwrap_or(PlannerKind::Rows),
         drive,
         row_size,
+        margin,
         settle,
         settle_fixes,
     };

@@ -76,7 +76,7 @@ fn classify(msg: &Message, me: u32) -> Kind {
     match msg {
         Message::Relay { origin, .. } if *origin != me => Kind::Forwarded,
         Message::Relay { msg: inner, .. } => classify(inner, me),
-        Message::Heartbeat(_) => Kind::Heartbeat,
+        Message::Heartbeat(_) | Message::Reached { repeat: true, .. } => Kind::Heartbeat,
         m => Kind::Logged(m.clone()),
     }
 }

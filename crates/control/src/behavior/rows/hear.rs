@@ -68,7 +68,7 @@ impl RowRobot {
                     }
                 }
                 // Relays are unwrapped by `Relaying` before they get here.
-                Message::Relay { .. } => {}
+                Message::Relay { .. } | Message::Reached { .. } => {}
             }
         }
     }

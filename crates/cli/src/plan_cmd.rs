@@ -1,0 +1,132 @@
+//! `swarmform plan`: the offline plan alone, without a run.
+
+use crate::BadInput;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use swarmform_sim::plan::Plan;
+use swarmform_sim::Scenario;
+
+/// Arguments of `swarmform plan`.
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// Scenario TOML file.
+    file: PathBuf,
+    /// Override any scenario key, e.g. --set planner.kind=lattice.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Also print this robot's path and, per cell, whom it waits for.
+    #[arg(long)]
+    robot: Option<u32>,
+}
+
+/// What `swarmform plan` reports.
+#[derive(Serialize)]
+struct Summary {
+    scenario: String,
+    planner: String,
+    robots: usize,
+    /// The straight-line bound every planner is measured against, s.
+    lower_bound_s: f64,
+    /// Wall time of planning, s.
+    compute_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lattice: Option<LatticeSummary>,
+}
+
+#[derive(Serialize)]
+struct LatticeSummary {
+    /// Columns and rows of the lattice searched.
+    grid: [u32; 2],
+    /// The rigid shift onto the lattice, m.
+    shift_m: [f64; 2],
+    /// Longest route, moves (the shift not counted).
+    makespan_moves: u32,
+    /// The same at full speed, one cell per cell / v_max, plus the shift, s:
+    /// what the plan would take without turns, stops or waits.
+    makespan_at_v_max_s: f64,
+    /// The bottleneck of lattice distances, moves.
+    lattice_lower_bound_moves: u32,
+    /// The makespan-optimal plan's makespan, moves (the planner is the
+    /// max-flow reference itself).
+    optimal_moves: u32,
+    /// makespan over the lattice lower bound.
+    ratio_to_lower_bound: f64,
+    /// Moves of all robots together.
+    sum_of_costs: u64,
+}
+
+pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::load(&args.file, &args.set).map_err(|e| BadInput(e.to_string()))?;
+    let spinner = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new_spinner();
+        b.set_style(
+            ProgressStyle::with_template("{spinner} planning {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        );
+        b.enable_steady_tick(Duration::from_millis(100));
+        b
+    });
+    let t0 = Instant::now();
+    let plan = Plan::of(&scenario);
+    let compute_s = t0.elapsed().as_secs_f64();
+    if let Some(b) = spinner {
+        b.finish_and_clear();
+    }
+    let plan = plan.map_err(|e| BadInput(format!("{}: {e}", args.file.display())))?;
+    let lattice = plan.lattice().map(|p| LatticeSummary {
+        grid: [p.grid.0, p.grid.1],
+        shift_m: [p.shift.x, p.shift.y],
+        makespan_moves: p.makespan,
+        makespan_at_v_max_s: (p.makespan as f64 * scenario.target.cell + p.shift.norm())
+            / scenario.robot.v_max,
+        lattice_lower_bound_moves: p.lower_bound,
+        optimal_moves: p.makespan,
+        ratio_to_lower_bound: p.makespan as f64 / p.lower_bound.max(1) as f64,
+        sum_of_costs: p.sum_of_costs,
+    });
+    let summary = Summary {
+        scenario: scenario.name.clone(),
+        planner: scenario.planner.kind.name().to_string(),
+        robots: scenario.start.len(),
+        lower_bound_s: plan.lower_bound_s,
+        compute_s,
+        lattice,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}: {} robots, planner {}, planned in {:.3} s; lower bound {:.2} s",
+            summary.scenario, summary.robots, summary.planner, compute_s, summary.lower_bound_s
+        );
+        if let Some(l) = &summary.lattice {
+            println!(
+                "lattice {} x {}, shift ({:.3}, {:.3}) m; makespan {} moves ({:.1} s at v_max), \
+                 lattice lower bound {} moves (ratio {:.2}), optimal {} moves, sum of costs {}",
+                l.grid[0],
+                l.grid[1],
+                l.shift_m[0],
+                l.shift_m[1],
+                l.makespan_moves,
+                l.makespan_at_v_max_s,
+                l.lattice_lower_bound_moves,
+                l.ratio_to_lower_bound,
+                l.optimal_moves,
+                l.sum_of_costs
+            );
+        }
+    }
+    if let Some(id) = args.robot {
+        let spec = (id < scenario.start.len() as u32)
+            .then(|| plan.spec(&scenario, id))
+            .ok_or_else(|| BadInput(format!("--robot {id}: the scenario has {} robots", scenario.start.len())))?;
+        println!("{}", serde_json::to_string_pretty(&spec.behavior)?);
+    }
+    Ok(())
+}

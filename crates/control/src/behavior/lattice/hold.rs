@@ -1,0 +1,149 @@
+//! The holding protocol of the lattice planner, as a pure state machine:
+//! what one robot knows, and which cells it holds. The controller
+//! ([`super::LatticeRobot`]) and the exhaustive model check
+//! (`control/tests/holding_model.rs`) drive this same code.
+//!
+//! A robot holds the cell it has reached and every further cell of its
+//! path it may enter, up to the first it may not. It may enter cell `k`
+//! once every robot named in `after[k]` is known to have reached the
+//! index given there, that is, to have left the cell (rule H1). What it
+//! knows grows only: news of a robot's progress replaces older news only
+//! if it is further along (H2), so a lost, late or repeated message can
+//! delay a robot but never let it in early. It announces each cell it
+//! reaches, and repeats its newest index while it lives (H3).
+
+use std::collections::BTreeMap;
+use swarmform_core::{Reached, RobotId};
+
+/// One robot's side of the holding protocol.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Holding {
+    id: RobotId,
+    after: Vec<Vec<Reached>>,
+    reached: u32,
+    /// The furthest index known of every robot this one ever waits for.
+    known: BTreeMap<RobotId, u32>,
+}
+
+impl Holding {
+    /// A robot at index 0 of a path whose entry conditions are `after`.
+    pub fn new(id: RobotId, after: Vec<Vec<Reached>>) -> Holding {
+        let known = after
+            .iter()
+            .flatten()
+            .filter(|w| w.robot != id)
+            .map(|w| (w.robot, 0))
+            .collect();
+        Holding {
+            id,
+            after,
+            reached: 0,
+            known,
+        }
+    }
+
+    /// The index of the last cell reached.
+    pub fn reached(&self) -> u32 {
+        self.reached
+    }
+
+    /// Number of cells on the path (at least one).
+    pub fn len(&self) -> usize {
+        self.after.len().max(1)
+    }
+
+    /// Whether the path has only its first cell.
+    pub fn is_empty(&self) -> bool {
+        self.len() <= 1
+    }
+
+    /// Whether the robot stands on its last cell.
+    pub fn done(&self) -> bool {
+        self.reached as usize + 1 >= self.len()
+    }
+
+    /// H2: folds in news that `robot` has reached `index`. Returns whether
+    /// it changed anything this robot waits on.
+    pub fn hear(&mut self, robot: RobotId, index: u32) -> bool {
+        match self.known.get_mut(&robot) {
+            Some(k) if index > *k => {
+                *k = index;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// H1: whether every condition for entering cell `k` is known to hold.
+    pub fn may_enter(&self, k: usize) -> bool {
+        let Some(conds) = self.after.get(k) else {
+            return false;
+        };
+        conds.iter().all(|w| {
+            let at = if w.robot == self.id {
+                self.reached
+            } else {
+                self.known.get(&w.robot).copied().unwrap_or(0)
+            };
+            at >= w.index
+        })
+    }
+
+    /// The last index of the cells it holds: the cell reached and every
+    /// further one it may enter, without a gap.
+    pub fn holds_to(&self) -> u32 {
+        let mut k = self.reached as usize;
+        while k + 1 < self.len() && self.may_enter(k + 1) {
+            k += 1;
+        }
+        k as u32
+    }
+
+    /// The robot has reached its next cell, which it must hold. Returns the
+    /// index to announce (H3), or `None` if it held no next cell (then
+    /// nothing changes).
+    pub fn arrive(&mut self) -> Option<u32> {
+        let next = self.reached as usize + 1;
+        if next < self.len() && self.may_enter(next) {
+            self.reached = next as u32;
+            Some(self.reached)
+        } else {
+            None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(robot: RobotId, index: u32) -> Reached {
+        Reached { robot, index }
+    }
+
+    #[test]
+    fn a_robot_enters_only_after_the_one_before_it_has_left() {
+        let mut h = Holding::new(1, vec![vec![], vec![r(0, 2)], vec![]]);
+        assert_eq!(h.holds_to(), 0);
+        assert_eq!(h.arrive(), None);
+        assert!(!h.hear(0, 1) || h.holds_to() == 0);
+        assert_eq!(h.holds_to(), 0);
+        assert!(h.hear(0, 2));
+        assert_eq!(h.holds_to(), 2);
+        assert_eq!(h.arrive(), Some(1));
+        assert_eq!(h.arrive(), Some(2));
+        assert!(h.done());
+        assert_eq!(h.arrive(), None);
+    }
+
+    #[test]
+    fn old_or_repeated_news_changes_nothing() {
+        let mut h = Holding::new(1, vec![vec![], vec![r(0, 3)]]);
+        assert!(h.hear(0, 3));
+        assert!(!h.hear(0, 3));
+        assert!(!h.hear(0, 1));
+        assert!(h.may_enter(1));
+        // News of robots it never waits for is not kept.
+        assert!(!h.hear(7, 9));
+    }
+}
