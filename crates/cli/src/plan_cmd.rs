@@ -7,6 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use swarmform_sim::plan::Plan;
+use swarmform_sim::scenario::Moves;
 use swarmform_sim::Scenario;
 
 /// Arguments of `swarmform plan`.
@@ -52,11 +53,20 @@ struct LatticeSummary {
     makespan_at_v_max_s: f64,
     /// The bottleneck of lattice distances, moves.
     lattice_lower_bound_moves: u32,
-    /// The makespan-optimal plan's makespan, moves (the planner is the
-    /// max-flow reference itself).
-    optimal_moves: u32,
+    /// Which moves a step allows ("alternating" or "following").
+    moves: String,
+    /// The makespan-optimal plan's makespan with following allowed
+    /// (max-flow, Yu and LaValle), moves: the reference no plan beats.
+    optimal_moves: Option<u32>,
+    /// Why the reference has no number, if it has none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    optimal_error: Option<String>,
     /// makespan over the lattice lower bound.
     ratio_to_lower_bound: f64,
+    /// makespan over the optimal makespan.
+    ratio_to_optimal: Option<f64>,
+    /// Wall time of the reference, s.
+    reference_compute_s: f64,
     /// Moves of all robots together.
     sum_of_costs: u64,
 }
@@ -79,6 +89,11 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         b.finish_and_clear();
     }
     let plan = plan.map_err(|e| BadInput(format!("{}: {e}", args.file.display())))?;
+    let t1 = Instant::now();
+    let reference = plan
+        .lattice()
+        .map(|_| swarmform_sim::plan::lattice_plan(&scenario, Moves::Following));
+    let reference_compute_s = t1.elapsed().as_secs_f64();
     let lattice = plan.lattice().map(|p| LatticeSummary {
         grid: [p.grid.0, p.grid.1],
         shift_m: [p.shift.x, p.shift.y],
@@ -86,8 +101,21 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         makespan_at_v_max_s: (p.makespan as f64 * scenario.target.cell + p.shift.norm())
             / scenario.robot.v_max,
         lattice_lower_bound_moves: p.lower_bound,
-        optimal_moves: p.makespan,
+        moves: format!("{:?}", scenario.planner.moves).to_lowercase(),
+        optimal_moves: reference
+            .as_ref()
+            .and_then(|r| r.as_ref().ok())
+            .map(|r| r.makespan),
+        optimal_error: reference
+            .as_ref()
+            .and_then(|r| r.as_ref().err())
+            .map(|e| e.to_string()),
         ratio_to_lower_bound: p.makespan as f64 / p.lower_bound.max(1) as f64,
+        ratio_to_optimal: reference
+            .as_ref()
+            .and_then(|r| r.as_ref().ok())
+            .map(|r| p.makespan as f64 / r.makespan.max(1) as f64),
+        reference_compute_s,
         sum_of_costs: p.sum_of_costs,
     });
     let summary = Summary {
@@ -107,18 +135,23 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         );
         if let Some(l) = &summary.lattice {
             println!(
-                "lattice {} x {}, shift ({:.3}, {:.3}) m; makespan {} moves ({:.1} s at v_max), \
-                 lattice lower bound {} moves (ratio {:.2}), optimal {} moves, sum of costs {}",
+                "lattice {} x {}, shift ({:.3}, {:.3}) m; {} steps: makespan {} moves \
+                 ({:.1} s at v_max), sum of costs {}; lattice lower bound {} moves (ratio {:.2}); \
+                 makespan-optimal with following {} (ratio {}), in {:.3} s",
                 l.grid[0],
                 l.grid[1],
                 l.shift_m[0],
                 l.shift_m[1],
+                l.moves,
                 l.makespan_moves,
                 l.makespan_at_v_max_s,
+                l.sum_of_costs,
                 l.lattice_lower_bound_moves,
                 l.ratio_to_lower_bound,
-                l.optimal_moves,
-                l.sum_of_costs
+                l.optimal_moves
+                    .map_or_else(|| l.optimal_error.clone().unwrap_or_default(), |m| format!("{m} moves")),
+                l.ratio_to_optimal.map_or("-".into(), |r| format!("{r:.2}")),
+                l.reference_compute_s
             );
         }
     }

@@ -30,6 +30,10 @@ pub struct LatticeAssignment {
     /// (empty for `k = 0`). Each entry names a robot that occupies the
     /// cell before this one does and the index at which it has left it.
     pub after: Vec<Vec<Reached>>,
+    /// `turn_after[k]`: what must be true before the robot turns on the
+    /// spot at `path[k]` to face along the leg to `path[k + 1]` (empty
+    /// wherever its neighbours stand a cell or more away).
+    pub turn_after: Vec<Vec<Reached>>,
     /// Lattice spacing, m.
     pub cell: f64,
 }

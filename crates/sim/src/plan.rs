@@ -7,7 +7,7 @@
 //! distributed world (which sends every robot process its [`RobotSpec`])
 //! and the scene all read the same [`Plan`].
 
-use crate::scenario::{PlannerKind, Scenario};
+use crate::scenario::{Moves, PlannerKind, Scenario};
 use swarmform_control::behavior::RobotConfig;
 use swarmform_control::estimation::EkfNoise;
 use swarmform_control::spec::{Behavior, RobotSpec};
@@ -78,24 +78,7 @@ impl Plan {
                     message: format!("rows cannot plan this scenario: {e}"),
                 })?,
             ),
-            PlannerKind::Lattice => Planned::Lattice(
-                plan_lattice(&LatticeInput {
-                    starts: &starts,
-                    headings: &s.start.iter().map(|p| p.theta).collect::<Vec<_>>(),
-                    footprint: s.robot.footprint,
-                    clearance: LATTICE_CLEARANCE_M,
-                    targets: &s.target.cells,
-                    cell: s.target.cell,
-                    origin: s.target.origin,
-                    margin: s.planner.margin,
-                    obstacles: &[],
-                    arc_budget: ARC_BUDGET,
-                })
-                .map_err(|e| PlanError {
-                    key: "planner.kind".into(),
-                    message: format!("lattice cannot plan this scenario: {e}"),
-                })?,
-            ),
+            PlannerKind::Lattice => Planned::Lattice(lattice_plan(s, s.planner.moves)?),
         };
         let lower_bound_s = bottleneck_assignment(&starts, &targets).max / s.robot.v_max;
         Ok(Plan {
@@ -183,6 +166,30 @@ impl Plan {
             start_lines: self.rows().map(|p| p.start_lines),
         }
     }
+}
+
+/// The lattice plan of `s` with steps that allow `moves` (the scenario's
+/// own, or `Following` for the makespan-optimal reference).
+pub fn lattice_plan(s: &Scenario, moves: Moves) -> Result<LatticePlan, PlanError> {
+    let (starts, _) = positions(s);
+    let headings: Vec<f64> = s.start.iter().map(|p| p.theta).collect();
+    plan_lattice(&LatticeInput {
+        starts: &starts,
+        headings: &headings,
+        footprint: s.robot.footprint,
+        clearance: LATTICE_CLEARANCE_M,
+        targets: &s.target.cells,
+        cell: s.target.cell,
+        origin: s.target.origin,
+        margin: s.planner.margin,
+        obstacles: &[],
+        arc_budget: ARC_BUDGET,
+        moves,
+    })
+    .map_err(|e| PlanError {
+        key: "planner.kind".into(),
+        message: format!("lattice cannot plan this scenario: {e}"),
+    })
 }
 
 /// The configuration every robot's controller starts from.

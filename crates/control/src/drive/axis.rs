@@ -137,6 +137,35 @@ impl AxisAligned {
         (Twist::default(), true)
     }
 
+    /// One control step of a single leg along `leg`'s axis toward `goal`,
+    /// steering onto the axis line through `goal` on the way (for moves
+    /// between lattice cells, whose cross error is a small fraction of a
+    /// cell). Arrives when the error along the axis is within `within`
+    /// (m), whatever the error across it; never turns to the other axis.
+    pub fn command_along(
+        &mut self,
+        pose: Pose,
+        goal: Vec2,
+        leg: Leg,
+        within: f64,
+    ) -> (Twist, bool) {
+        let err = goal - pose.p;
+        let (axis, along) = match leg {
+            Leg::Y => (Vec2::new(0.0, 1.0), err.y),
+            Leg::X => (Vec2::new(1.0, 0.0), err.x),
+        };
+        if along.abs() <= within {
+            self.reset();
+            return (Twist::default(), true);
+        }
+        if self.leg != leg {
+            self.leg = leg;
+            self.forward = None;
+        }
+        self.line = Some(axis.perp().dot(goal));
+        (self.drive_leg(pose, err), false)
+    }
+
     /// The axis the robot faces most nearly along.
     fn nearest_leg(&self, pose: Pose) -> Leg {
         let (s, c) = pose.theta.sin_cos();
@@ -151,6 +180,11 @@ impl AxisAligned {
     /// closer one). Returns the command and whether the robot is aligned
     /// within 0.05 rad (then the command is zero).
     pub fn align(&self, pose: Pose, leg: Leg) -> (Twist, bool) {
+        self.align_within(pose, leg, 0.05)
+    }
+
+    /// [`AxisAligned::align`] with the tolerance `within`, rad.
+    pub fn align_within(&self, pose: Pose, leg: Leg, within: f64) -> (Twist, bool) {
         let axis = match leg {
             Leg::Y => std::f64::consts::FRAC_PI_2,
             Leg::X => 0.0,
@@ -162,7 +196,7 @@ impl AxisAligned {
         } else {
             e_back
         };
-        if err.abs() < 0.05 {
+        if err.abs() < within {
             return (Twist::default(), true);
         }
         let e = err.abs();

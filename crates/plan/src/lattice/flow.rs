@@ -19,6 +19,20 @@
 use super::grid::{Cell, Grid, FAR};
 use std::collections::VecDeque;
 
+/// Which moves a step allows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Moves {
+    /// Yu and LaValle's model: a robot may enter a cell in the step its
+    /// occupant leaves it (trains of robots move as one).
+    Following,
+    /// A robot may move only in steps of its cell's colour on the
+    /// checkerboard (ours): then no robot ever enters a cell in the step
+    /// its occupant leaves, a train moves with a cell between robots, and
+    /// a robot that keeps moving moves every step. This is how robots that
+    /// hold both cells while between them can execute a plan.
+    Alternating,
+}
+
 /// Cells of the robots at every step: `steps[t][i]` is where robot `i`
 /// is at time `t`.
 pub type Steps = Vec<Vec<Cell>>;
@@ -76,6 +90,27 @@ impl Network {
             net.rev[b] = a as u32;
         }
         net
+    }
+
+    /// Sends one unit along the nodes `path` (consecutive nodes joined by
+    /// a forward arc with room); returns `false`, changing nothing, if
+    /// some arc has none.
+    fn push_along(&mut self, path: &[u32]) -> bool {
+        let mut used = Vec::with_capacity(path.len());
+        for w in path.windows(2) {
+            match self
+                .arcs(w[0])
+                .find(|&a| self.forward[a] && self.cap[a] && self.to[a] == w[1])
+            {
+                Some(a) => used.push(a),
+                None => return false,
+            }
+        }
+        for a in used {
+            self.cap[a] = false;
+            self.cap[self.rev[a] as usize] = true;
+        }
+        true
     }
 
     fn arcs(&self, u: u32) -> std::ops::Range<usize> {
@@ -155,28 +190,38 @@ impl Network {
 
 /// A plan of makespan exactly `horizon` moving robots from `starts` onto
 /// distinct cells of `targets`, if one exists; `Err(TooLarge)` when the
-/// graph would have more than `arc_budget` arcs.
+/// graph would have more than `arc_budget` arcs. The robot on `starts[i]`
+/// leaves it no earlier than step `release[i]` (none missing: 0).
 pub fn plan_within(
     grid: &Grid,
     starts: &[Cell],
+    release: &[u32],
     targets: &[Cell],
     horizon: u32,
+    moves: Moves,
     arc_budget: usize,
 ) -> Result<Option<Steps>, FlowLimit> {
     let ds = grid.distances(starts);
     let dg = grid.distances(targets);
-    within(grid, starts, targets, &ds, &dg, horizon, arc_budget)
+    match within(grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &[])? {
+        Outcome::Complete(steps) => Ok(Some(steps)),
+        Outcome::Partial(_) => Ok(None),
+    }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn within(
     grid: &Grid,
     starts: &[Cell],
+    release: &[u32],
     targets: &[Cell],
     ds: &[u32],
     dg: &[u32],
     horizon: u32,
+    moves: Moves,
     arc_budget: usize,
-) -> Result<Option<Steps>, FlowLimit> {
+    warm: &[Vec<Cell>],
+) -> Result<Outcome, FlowLimit> {
     let cells = grid.len();
     let t_max = horizon as usize;
     // Which copies exist, numbered densely.
@@ -210,9 +255,15 @@ fn within(
     for &s in starts {
         let c = id[s as usize];
         if c == u32::MAX {
-            return Ok(None);
+            return Ok(Outcome::Partial(Vec::new()));
         }
         arcs.push((src, node_in(c)));
+    }
+    let way = general_direction(grid, starts, targets);
+    // The robot on a start cell stays there until its release step.
+    let mut stay_until = vec![0u32; cells];
+    for (&s, &r) in starts.iter().zip(release) {
+        stay_until[s as usize] = r;
     }
     let mut next: Vec<Cell> = Vec::with_capacity(5);
     for t in 0..=t_max {
@@ -226,12 +277,25 @@ fn within(
                 continue;
             }
             // Moves toward the nearest target first, then waiting, then
-            // the rest: the search prefers progress over detours.
+            // the rest: the search prefers progress over detours; among
+            // moves, those along the way from the starts to the targets
+            // first, so that robots go straight and turn late.
             next.clear();
             let v32 = v as Cell;
-            next.extend(grid.neighbours(v32).filter(|&u| dg[u as usize] < dg[v]));
+            let may_move = t as u32 >= stay_until[v]
+                && match moves {
+                    Moves::Following => true,
+                    Moves::Alternating => (v32 % grid.w + v32 / grid.w + t as u32) % 2 == 0,
+                };
+            let mut around: Vec<Cell> = grid.neighbours(v32).collect();
+            around.sort_by_key(|&u| preference(grid, v32, u, way));
+            if may_move {
+                next.extend(around.iter().copied().filter(|&u| dg[u as usize] < dg[v]));
+            }
             next.push(v32);
-            next.extend(grid.neighbours(v32).filter(|&u| dg[u as usize] >= dg[v]));
+            if may_move {
+                next.extend(around.iter().copied().filter(|&u| dg[u as usize] >= dg[v]));
+            }
             for &u in &next {
                 let d = id[(t + 1) * cells + u as usize];
                 if d != u32::MAX {
@@ -249,35 +313,103 @@ fn within(
     let mut net = Network::new(2 + 2 * copies, &arcs);
     drop(arcs);
     let n = starts.len();
-    if net.max_flow(src, sink, n) < n {
-        return Ok(None);
+    // Warm start: the units of a shorter horizon's flow, each waiting on
+    // its target for the steps added.
+    let mut have = 0;
+    for path in warm {
+        let mut nodes = vec![src];
+        for t in 0..=t_max {
+            let v = path.get(t).or(path.last()).copied().unwrap_or(0);
+            let c = id[t * cells + v as usize];
+            if c == u32::MAX {
+                nodes.clear();
+                break;
+            }
+            nodes.extend([node_in(c), node_in(c) + 1]);
+        }
+        if !nodes.is_empty() {
+            nodes.push(sink);
+            if net.push_along(&nodes) {
+                have += 1;
+            }
+        }
     }
-    // Read the moves off the flow, robot by robot, step by step: every
-    // occupied copy passes its unit on along exactly one forward arc.
-    let mut steps: Steps = vec![starts.to_vec()];
-    for t in 0..t_max {
-        let row: Vec<Cell> = steps[t]
-            .iter()
-            .map(|&v| {
-                let out = node_in(id[t * cells + v as usize]) + 1;
-                net.arcs(out)
-                    .find(|&a| net.forward[a] && !net.cap[a])
-                    .map_or(v, |a| cell_of[((net.to[a] - 2) / 2) as usize])
+    let flow = have + net.max_flow(src, sink, n - have.min(n));
+    // Read the units' paths off the flow: every used copy passes its unit
+    // on along exactly one forward arc.
+    let paths: Vec<Vec<Cell>> = starts
+        .iter()
+        .filter_map(|&s| {
+            let first = id[s as usize];
+            let used = net.arcs(src).any(|a| net.to[a] == node_in(first) && !net.cap[a]);
+            used.then(|| {
+                let mut path = vec![s];
+                for t in 0..t_max {
+                    let v = *path.last().unwrap_or(&s);
+                    let out = node_in(id[t * cells + v as usize]) + 1;
+                    let next = net
+                        .arcs(out)
+                        .find(|&a| net.forward[a] && !net.cap[a] && net.to[a] != sink)
+                        .map_or(v, |a| cell_of[((net.to[a] - 2) / 2) as usize]);
+                    path.push(next);
+                }
+                path
             })
-            .collect();
-        steps.push(row);
+        })
+        .collect();
+    if flow < n {
+        return Ok(Outcome::Partial(paths));
     }
-    Ok(Some(steps))
+    // Every start carries a unit: `paths[i]` is robot i's.
+    let steps: Steps = (0..=t_max)
+        .map(|t| paths.iter().map(|p| p[t]).collect())
+        .collect();
+    Ok(Outcome::Complete(steps))
+}
+
+/// What one horizon gave.
+enum Outcome {
+    /// A plan for every robot.
+    Complete(Steps),
+    /// The paths of as many units as could get through, each as its cells
+    /// from step 0 to the horizon.
+    Partial(Vec<Vec<Cell>>),
+}
+
+/// The mean displacement from the starts to the targets, in cells.
+fn general_direction(grid: &Grid, starts: &[Cell], targets: &[Cell]) -> (f64, f64) {
+    let mean = |cells: &[Cell]| {
+        let n = cells.len().max(1) as f64;
+        let (sx, sy) = cells.iter().fold((0i64, 0i64), |(x, y), &c| {
+            let (cx, cy) = grid.coords(c);
+            (x + cx as i64, y + cy as i64)
+        });
+        (sx as f64 / n, sy as f64 / n)
+    };
+    let (a, b) = (mean(starts), mean(targets));
+    (b.0 - a.0, b.1 - a.1)
+}
+
+/// Rank of the move from `v` to its neighbour `u`: 0 for the one most
+/// along `way`, 3 for the one most against it.
+fn preference(grid: &Grid, v: Cell, u: Cell, way: (f64, f64)) -> (i64, u32) {
+    let (vx, vy) = grid.coords(v);
+    let (ux, uy) = grid.coords(u);
+    let along = (ux - vx) as f64 * way.0 + (uy - vy) as f64 * way.1;
+    (-(along * 1e6).round() as i64, u)
 }
 
 /// The smallest horizon from `lower` up to `upper` with a plan, and the
 /// plan.
+#[allow(clippy::too_many_arguments)]
 pub fn optimal(
     grid: &Grid,
     starts: &[Cell],
+    release: &[u32],
     targets: &[Cell],
     lower: u32,
     upper: u32,
+    moves: Moves,
     arc_budget: usize,
 ) -> Result<(u32, Steps), FlowLimit> {
     if starts.len() > targets.len() {
@@ -288,9 +420,11 @@ pub fn optimal(
     if starts.iter().any(|&s| dg[s as usize] == FAR) {
         return Err(FlowLimit::Unreachable);
     }
+    let mut warm = Vec::new();
     for horizon in lower..=upper {
-        if let Some(steps) = within(grid, starts, targets, &ds, &dg, horizon, arc_budget)? {
-            return Ok((horizon, steps));
+        match within(grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm)? {
+            Outcome::Complete(steps) => return Ok((horizon, steps)),
+            Outcome::Partial(paths) => warm = paths,
         }
     }
     Err(FlowLimit::Horizon)

@@ -27,7 +27,7 @@ use grid::{Cell, Grid, FAR};
 use onto::Onto;
 use region::Body;
 use std::collections::HashMap;
-use swarmform_core::{Footprint, LatticeAssignment, Vec2};
+use swarmform_core::{Footprint, LatticeAssignment, Reached, Vec2};
 
 /// Default arc budget of the time-expanded graph (about 1.5 GB at most).
 pub const ARC_BUDGET: usize = 120_000_000;
@@ -56,6 +56,8 @@ pub struct LatticeInput<'a> {
     pub obstacles: &'a [(i32, i32)],
     /// Largest time-expanded graph the optimal planner may build, arcs.
     pub arc_budget: usize,
+    /// Which moves a step of the plan allows.
+    pub moves: flow::Moves,
 }
 
 /// Why a lattice plan could not be made.
@@ -160,13 +162,21 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         return Err(LatticeError::Unreachable { robot });
     }
     let lower_bound = bottleneck(&grid, &starts, &targets)?;
-    let upper = 2 * lower_bound + 16;
+    let body = Body::of(input.footprint);
+    let onto = Onto::new(input.starts, input.headings, shift, body, input.clearance);
+    let release = match input.moves {
+        flow::Moves::Following => Vec::new(),
+        flow::Moves::Alternating => onto.release(),
+    };
+    let upper = 2 * lower_bound + 16 + release.iter().copied().max().unwrap_or(0);
     let (makespan, mut steps) = flow::optimal(
         &grid,
         &starts,
+        &release,
         &targets,
         lower_bound,
         upper,
+        input.moves,
         input.arc_budget,
     )
     .map_err(|e| match e {
@@ -177,6 +187,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         flow::FlowLimit::Horizon => LatticeError::Horizon { moves: upper },
     })?;
     schedule::uncycle(&mut steps, grid.len());
+    schedule::straighten(&mut steps, &grid);
     schedule::check(&steps, &grid).map_err(LatticeError::Internal)?;
     let routes = schedule::routes(&steps);
     let mut after = schedule::order(&routes, grid.len(), onto::ON_LATTICE);
@@ -184,8 +195,6 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         let (c, r) = grid.coords(v);
         input.origin + Vec2::new(c as f64 * input.cell, r as f64 * input.cell)
     };
-    let body = Body::of(input.footprint);
-    let onto = Onto::new(input.starts, input.headings, shift, body, input.clearance);
     // Robots by the lattice cell nearest their deployed position, to find
     // those whose moves onto the lattice are near a leg.
     let mut deployed: HashMap<(i32, i32), Vec<usize>> = HashMap::new();
@@ -209,6 +218,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         out.sort_unstable();
         out
     };
+    let lattice_turns = Turns::of(&routes, &grid, shift, input.moves == flow::Moves::Following);
     let mut robots = Vec::with_capacity(n);
     for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
         let p = input.starts[i];
@@ -224,7 +234,19 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             w.extend(onto.lattice_waits(i, from, to, &near(from, to)));
             waits.push(w);
         }
-        for w in &mut waits {
+        // Turns on the spot: at the deployed point and after the x leg as
+        // the move onto the lattice orders them; on the lattice, only
+        // where a robot still off it stands near.
+        let mut turns = vec![
+            onto.turn_waits(i, 0, &near(p, p)),
+            onto.turn_waits(i, onto::AFTER_X, &near(x, x)),
+        ];
+        for (k, &at) in path.iter().enumerate().skip(2) {
+            let mut w = onto.lattice_turn_waits(i, at, &near(at, at));
+            w.extend(lattice_turns.waits(i, k - 2));
+            turns.push(w);
+        }
+        for w in waits.iter_mut().chain(turns.iter_mut()) {
             w.retain(|c| c.robot as usize != i);
             w.sort_unstable();
             w.dedup();
@@ -232,6 +254,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         robots.push(LatticeAssignment {
             path,
             after: waits,
+            turn_after: turns,
             cell: input.cell,
         });
     }
@@ -304,6 +327,83 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
     Ok((cells, shift))
 }
 
+/// Turns on the spot on the lattice, ordered between neighbours: two
+/// robots on neighbouring cells both turning at once leave each other
+/// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
+/// stop's error plus an estimate's. Wherever two robots on 4-neighbouring
+/// cells may turn while both stand there in the plan, the one that leaves
+/// later (then the higher id) turns only once the other has left.
+struct Turns {
+    /// Per robot, per route index, the robots to wait for and the route
+    /// index at which each has left.
+    waits: Vec<Vec<Vec<(u32, u32)>>>,
+}
+
+impl Turns {
+    /// `chains`: whether a robot may enter a cell in the step its occupant
+    /// leaves (then two departures in one step may depend on each other,
+    /// and only strictly earlier ones are waited for).
+    fn of(routes: &[schedule::Route], grid: &Grid, shift: Vec2, chains: bool) -> Turns {
+        let dir = |a: Cell, b: Cell| {
+            let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
+            (bx - ax, by - ay)
+        };
+        // Heading when the robot arrives on the lattice: along its last
+        // leg onto it (y, else x), or as deployed (unknown: assume a turn).
+        let arrive = if shift.y != 0.0 {
+            Some((0, 1))
+        } else if shift.x != 0.0 {
+            Some((1, 0))
+        } else {
+            None
+        };
+        let parallel = |a: (i32, i32), b: (i32, i32)| a.0 * b.1 == a.1 * b.0;
+        // Every turn: (cell, robot, route index, entered, left).
+        let mut at_cell: HashMap<Cell, Vec<(u32, u32, u32, u32)>> = HashMap::new();
+        for (i, r) in routes.iter().enumerate() {
+            for k in 0..r.cells.len().saturating_sub(1) {
+                let out = dir(r.cells[k], r.cells[k + 1]);
+                let came = if k == 0 { arrive } else { Some(dir(r.cells[k - 1], r.cells[k])) };
+                if came.is_some_and(|c| parallel(c, out)) {
+                    continue;
+                }
+                at_cell.entry(r.cells[k]).or_default().push((
+                    i as u32,
+                    k as u32,
+                    r.enter[k],
+                    r.enter[k + 1],
+                ));
+            }
+        }
+        let mut waits: Vec<Vec<Vec<(u32, u32)>>> =
+            routes.iter().map(|r| vec![Vec::new(); r.cells.len()]).collect();
+        let mut cells: Vec<&Cell> = at_cell.keys().collect();
+        cells.sort_unstable();
+        for &c in cells {
+            for &(i, k, e1, l1) in &at_cell[&c] {
+                for n in grid.neighbours(c) {
+                    for &(j, kj, e2, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
+                        let overlap = e1 <= l2 && e2 <= l1;
+                        let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
+                        if overlap && first {
+                            waits[i as usize][k as usize].push((j, kj + 1));
+                        }
+                    }
+                }
+            }
+        }
+        Turns { waits }
+    }
+
+    /// Robot `i`'s waits for turning at route index `k`, as path indices.
+    fn waits(&self, i: usize, k: usize) -> impl Iterator<Item = Reached> + '_ {
+        self.waits[i][k].iter().map(|&(robot, index)| Reached {
+            robot,
+            index: index + onto::ON_LATTICE,
+        })
+    }
+}
+
 /// Checks that the waits can all be met: no robot waits, directly or
 /// through others, for itself to move on.
 fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
@@ -325,7 +425,8 @@ fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
             let node = base[i] + k;
             next[node - 1].push(node);
             indegree[node] += 1;
-            for w in &r.after[k] {
+            // A turn at k - 1 comes before entering k.
+            for w in r.after[k].iter().chain(&r.turn_after[k - 1]) {
                 let j = w.robot as usize;
                 let idx = (w.index as usize).min(robots[j].path.len() - 1);
                 next[base[j] + idx].push(node);

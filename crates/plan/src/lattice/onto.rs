@@ -3,16 +3,17 @@
 //! A start formation on a grid of the target's spacing, offset from the
 //! target's lattice by `(dx, dy)` (each under half a cell), moves onto it
 //! in two legs per robot: first along x by `dx`, then along y by `dy`
-//! (either may be empty). Robots stand closer than a cell apart during
-//! this, so the per-cell order of the lattice does not apply; instead
-//! every leg and every standing pose is given the region it may cover
-//! ([`super::region`]) and the legs are put in one order: every x leg
-//! before every y leg, and among legs of one kind, the robot further
-//! ahead in the direction of travel first. A leg waits for each other
-//! robot to have left every state it conflicts with that comes earlier in
-//! that order; every lattice move waits in the same way for the states
-//! of the move onto the lattice. Waits only point backward in the order,
-//! so they cannot deadlock.
+//! (either may be empty), turning on the spot before a leg where its
+//! heading is off the leg's axis. Robots stand closer than a cell apart
+//! during this, so the per-cell order of the lattice does not apply;
+//! instead every turn, leg and standing pose is given the region it may
+//! cover ([`super::region`]) and the turns and legs are put in one order:
+//! turns toward x, x legs, turns toward y, y legs, then every lattice
+//! move; among those of one kind, the robot further ahead in the
+//! direction of travel first. A turn or leg waits for each other robot to
+//! have left every state it conflicts with that comes earlier in that
+//! order. Waits only point backward in the order, so they cannot
+//! deadlock.
 
 use super::region::{apart, Body, Region};
 use swarmform_core::{Reached, Vec2};
@@ -22,18 +23,33 @@ pub const AFTER_X: u32 = 1;
 /// Path index of the robot's first lattice cell.
 pub const ON_LATTICE: u32 = 2;
 
-/// One state of a robot before it is on the lattice: standing or driving,
-/// its place in the order, and the path index at which it is over.
+/// Order of all turns and legs: (kind, minus the distance ahead, robot).
+type Key = (u8, i64, u32);
+
+/// The kind of every lattice move and turn on the lattice: after all of
+/// the move onto it.
+const LATTICE: Key = (9, 0, 0);
+
+/// One state of a robot before it is on the lattice.
 #[derive(Debug, Clone)]
 struct State {
     region: Region,
-    /// (kind, minus the distance ahead, robot): the order of legs; a
-    /// standing state starts with the leg that led to it.
-    key: (u8, i64, u32),
+    /// Its place in the order: a standing state takes the key of the turn
+    /// or leg that led to it.
+    key: Key,
     /// Path index reached once the robot has left this state.
     exit: u32,
-    /// Driving a leg, not standing.
-    leg: bool,
+    /// What it is, for finding a robot's own turns and legs.
+    what: What,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum What {
+    Standing,
+    /// Turning on the spot at path index `at`.
+    Turn { at: u32 },
+    /// Driving the leg that ends at path index `to`.
+    Leg { to: u32 },
 }
 
 /// Every robot's states before the lattice, and its first two path
@@ -46,59 +62,80 @@ pub struct Onto {
     margin: f64,
 }
 
-/// Key of the legs of one kind: ahead first.
-fn key(kind: u8, p: Vec2, dir: Vec2, robot: u32) -> (u8, i64, u32) {
+fn key(kind: u8, p: Vec2, dir: Vec2, robot: u32) -> Key {
     (kind, -(p.dot(dir) * 1e6).round() as i64, robot)
+}
+
+fn parallel(a: Vec2, b: Vec2) -> bool {
+    a.dot(b).abs() > (0.05f64).cos()
 }
 
 impl Onto {
     /// The move onto the lattice of robots deployed at `starts` facing
     /// `headings`, shifted by `shift`.
     pub fn new(starts: &[Vec2], headings: &[f64], shift: Vec2, body: Body, margin: f64) -> Onto {
-        let (ux, uy) = (
-            Vec2::new(shift.x.signum(), 0.0),
-            Vec2::new(0.0, shift.y.signum()),
-        );
         let mut states = Vec::with_capacity(starts.len());
         let mut points = Vec::with_capacity(starts.len());
         for (i, (&p, &th)) in starts.iter().zip(headings).enumerate() {
             let id = i as u32;
             let x = p + Vec2::new(shift.x, 0.0);
             let s = x + Vec2::new(0.0, shift.y);
-            let moves_x = shift.x != 0.0;
-            let moves_y = shift.y != 0.0;
-            let mut st = Vec::new();
-            // Deployed, until the first leg that moves is done.
-            let first_exit = if moves_x { AFTER_X } else { ON_LATTICE };
-            st.push(State {
-                region: body.standing(p, Vec2::from_angle(th)),
+            let mut heading = Vec2::from_angle(th);
+            let mut st = vec![State {
+                region: body.standing(p, heading),
                 key: (0, i64::MIN, id),
-                exit: first_exit,
-                leg: false,
-            });
-            if moves_x {
-                st.push(State {
-                    region: body.leg(p, x),
-                    key: key(1, p, ux, id),
-                    exit: AFTER_X,
-                    leg: true,
-                });
-                if moves_y {
+                exit: 0,
+                what: What::Standing,
+            }];
+            let legs = [
+                (p, x, AFTER_X, 1u8, Vec2::new(shift.x.signum(), 0.0)),
+                (x, s, ON_LATTICE, 3u8, Vec2::new(0.0, shift.y.signum())),
+            ];
+            for (a, b, to, kind, dir) in legs {
+                if a.dist(b) < 1e-12 {
+                    continue;
+                }
+                if !parallel(heading, dir) {
+                    let k = key(kind, p, dir, id);
                     st.push(State {
-                        region: body.standing(x, ux),
-                        key: key(1, p, ux, id),
-                        exit: ON_LATTICE,
-                        leg: false,
+                        region: vec![super::region::Piece::Disk { c: a, r: body.r }],
+                        key: k,
+                        exit: 0,
+                        what: What::Turn { at: to - 1 },
+                    });
+                    st.push(State {
+                        region: body.standing(a, dir),
+                        key: k,
+                        exit: 0,
+                        what: What::Standing,
+                    });
+                    heading = dir;
+                }
+                let k = key(kind + 1, p, dir, id);
+                st.push(State {
+                    region: body.drive(a, b),
+                    key: k,
+                    exit: to,
+                    what: What::Leg { to },
+                });
+                if to < ON_LATTICE {
+                    st.push(State {
+                        region: body.standing(b, dir),
+                        key: k,
+                        exit: 0,
+                        what: What::Standing,
                     });
                 }
             }
-            if moves_y {
-                st.push(State {
-                    region: body.leg(x, s),
-                    key: key(2, p, uy, id),
-                    exit: ON_LATTICE,
-                    leg: true,
-                });
+            // A robot leaves a state where it stands or turns when it ends
+            // its next leg.
+            let mut next_exit = ON_LATTICE;
+            for s in st.iter_mut().rev() {
+                if let What::Leg { to } = s.what {
+                    next_exit = to;
+                } else {
+                    s.exit = next_exit;
+                }
             }
             states.push(st);
             points.push([x, s]);
@@ -111,22 +148,72 @@ impl Onto {
         }
     }
 
+    /// For every robot, how many y legs onto the lattice must end one
+    /// after another before its own can: the step of the plan before which
+    /// it cannot leave its first lattice cell. (One step of the plan is a
+    /// move of a cell; a y leg is at most half of one.)
+    pub fn release(&self) -> Vec<u32> {
+        // Robots by their place in the order of y legs, ahead first.
+        let mut order: Vec<(Key, usize)> = (0..self.states.len())
+            .filter_map(|i| {
+                self.states[i]
+                    .iter()
+                    .find(|s| s.what == What::Leg { to: ON_LATTICE })
+                    .map(|s| (s.key, i))
+            })
+            .collect();
+        order.sort_unstable();
+        let mut depth = vec![0u32; self.states.len()];
+        for &(_, i) in &order {
+            let leg = self.states[i].iter().find(|s| s.what == What::Leg { to: ON_LATTICE });
+            if let Some(leg) = leg {
+                for (k, states) in self.states.iter().enumerate() {
+                    if k != i
+                        && states.iter().any(|s| {
+                            s.key < leg.key
+                                && s.exit == ON_LATTICE
+                                && s.what == (What::Leg { to: ON_LATTICE })
+                                && !apart(&leg.region, &s.region, self.margin)
+                        })
+                    {
+                        depth[i] = depth[i].max(depth[k] + 1);
+                    }
+                }
+            }
+        }
+        depth
+    }
+
     /// The waits of robot `i`'s leg onto the lattice ending at path index
-    /// `index` (1: the x leg, 2: the y leg), among robots `near`.
-    pub fn leg_waits(&self, i: usize, index: u32, near: &[usize]) -> Vec<Reached> {
-        let mine = &self.states[i];
-        let Some(leg) = mine.iter().find(|s| s.leg && s.exit == index) else {
-            return Vec::new();
-        };
-        self.waits(&leg.region, leg.key, i, near)
+    /// `to` (1: the x leg, 2: the y leg), among robots `near`.
+    pub fn leg_waits(&self, i: usize, to: u32, near: &[usize]) -> Vec<Reached> {
+        match self.states[i].iter().find(|s| s.what == What::Leg { to }) {
+            Some(leg) => self.waits(&leg.region, leg.key, i, near),
+            None => Vec::new(),
+        }
+    }
+
+    /// The waits of robot `i`'s turn on the spot at path index `at`
+    /// (0 or 1), among robots `near`.
+    pub fn turn_waits(&self, i: usize, at: u32, near: &[usize]) -> Vec<Reached> {
+        match self.states[i].iter().find(|s| s.what == What::Turn { at }) {
+            Some(turn) => self.waits(&turn.region, turn.key, i, near),
+            None => Vec::new(),
+        }
     }
 
     /// The waits of a lattice move of robot `i` from `from` to `to`.
     pub fn lattice_waits(&self, i: usize, from: Vec2, to: Vec2, near: &[usize]) -> Vec<Reached> {
-        self.waits(&self.body.leg(from, to), (3, 0, 0), i, near)
+        self.waits(&self.body.drive(from, to), LATTICE, i, near)
     }
 
-    fn waits(&self, region: &Region, key: (u8, i64, u32), i: usize, near: &[usize]) -> Vec<Reached> {
+    /// The waits of a turn on the spot on the lattice at `at`.
+    pub fn lattice_turn_waits(&self, i: usize, at: Vec2, near: &[usize]) -> Vec<Reached> {
+        let disk = vec![super::region::Piece::Disk { c: at, r: self.body.r }];
+        self.waits(&disk, LATTICE, i, near)
+    }
+
+    fn waits(&self, region: &Region, key: Key, i: usize, near: &[usize]) -> Vec<Reached> {
         let mut out = Vec::new();
         for &k in near {
             if k == i {

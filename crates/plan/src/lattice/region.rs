@@ -64,6 +64,20 @@ impl Body {
         }]
     }
 
+    /// Driving straight from `from` to `to`, facing along the leg, and
+    /// standing there.
+    pub fn drive(&self, from: Vec2, to: Vec2) -> Region {
+        let d = to - from;
+        let len = d.norm();
+        let u = if len > 0.0 { d * (1.0 / len) } else { Vec2::new(1.0, 0.0) };
+        vec![Piece::Rect {
+            c: (from + to) * 0.5,
+            u,
+            hl: 0.5 * len + self.a,
+            hw: self.b,
+        }]
+    }
+
     /// Turning on the spot at `from`, then driving straight to `to`
     /// facing along the leg, and standing there.
     pub fn leg(&self, from: Vec2, to: Vec2) -> Region {

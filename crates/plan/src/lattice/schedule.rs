@@ -195,3 +195,83 @@ pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached
     }
     after
 }
+
+/// Turns a robot's corners the other way round wherever that saves it a
+/// turn on the spot and the other corner cell stays free meanwhile
+/// (nobody there from the step before it would enter to the step after
+/// it would leave), until no corner can be turned so. Every cell a robot
+/// enters stays empty the step before, as before, and the other corner has
+/// the same colour on the checkerboard, so an alternating plan stays
+/// alternating; the makespan and every robot's number of moves do not
+/// change. Returns how many turns were saved.
+pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
+    let n = steps.first().map_or(0, Vec::len);
+    let horizon = steps.len();
+    if horizon < 3 {
+        return 0;
+    }
+    let cells = grid.len();
+    let mut occ = vec![FAR; horizon * cells];
+    for (t, row) in steps.iter().enumerate() {
+        for (i, &v) in row.iter().enumerate() {
+            occ[t * cells + v as usize] = i as u32;
+        }
+    }
+    let step = |a: Cell, b: Cell| {
+        let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
+        (bx - ax, by - ay)
+    };
+    let mut saved = 0;
+    loop {
+        let mut changed = false;
+        for i in 0..n {
+            // The robot's moves: (step index, from, to).
+            let moves: Vec<(usize, Cell, Cell)> = (0..horizon - 1)
+                .filter(|&t| steps[t][i] != steps[t + 1][i])
+                .map(|t| (t, steps[t][i], steps[t + 1][i]))
+                .collect();
+            for m in 1..moves.len() {
+                let (t1, a, b) = moves[m - 1];
+                let (t2, _, c) = moves[m];
+                let (d1, d2) = (step(a, b), step(b, c));
+                if d1 == d2 || d1 == (-d2.0, -d2.1) {
+                    continue;
+                }
+                let (ax, ay) = grid.coords(a);
+                let Some(other) = grid.index((ax + d2.0, ay + d2.1)) else {
+                    continue;
+                };
+                if grid.blocked(other) {
+                    continue;
+                }
+                let before = (m >= 2).then(|| step(moves[m - 2].1, moves[m - 2].2));
+                let after = moves.get(m + 1).map(|&(_, x, y)| step(x, y));
+                let turns = |first: (i32, i32), second: (i32, i32)| {
+                    usize::from(before.is_some_and(|p| p != first))
+                        + usize::from(after.is_some_and(|q| q != second))
+                };
+                if turns(d2, d1) >= turns(d1, d2) {
+                    continue;
+                }
+                // The other corner must be empty from the step before the
+                // robot would enter it to the step after it would leave.
+                let free = (t1..=(t2 + 1).min(horizon - 1))
+                    .all(|t| occ[t * cells + other as usize] == FAR);
+                if !free {
+                    continue;
+                }
+                for t in t1 + 1..=t2 {
+                    occ[t * cells + b as usize] = FAR;
+                    occ[t * cells + other as usize] = i as u32;
+                    steps[t][i] = other;
+                }
+                saved += turns(d1, d2) - turns(d2, d1);
+                changed = true;
+                break;
+            }
+        }
+        if !changed {
+            return saved;
+        }
+    }
+}

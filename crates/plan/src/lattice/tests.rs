@@ -2,7 +2,7 @@ use super::flow::{optimal, plan_within};
 use super::grid::{Cell, Grid};
 use super::schedule::{check, order, routes, uncycle};
 use super::*;
-use swarmform_core::Footprint;
+use swarmform_core::{Footprint, Reached};
 use rand::{Rng, SeedableRng};
 use std::collections::{BTreeSet, HashSet, VecDeque};
 
@@ -27,6 +27,7 @@ fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> 
         margin: 2,
         obstacles: &[],
         arc_budget: ARC_BUDGET,
+        moves: flow::Moves::Following,
     }
 }
 
@@ -107,7 +108,7 @@ fn the_flow_planner_is_optimal_on_every_small_instance_tried() {
         let starts: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
         let targets: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
         let brute = brute_makespan(&grid, &starts, &targets);
-        let flow = optimal(&grid, &starts, &targets, 0, 30, ARC_BUDGET).ok();
+        let flow = optimal(&grid, &starts, &[], &targets, 0, 30, flow::Moves::Following, ARC_BUDGET).ok();
         assert_eq!(flow.as_ref().map(|f| f.0), brute, "trial {trial}");
         if let Some((t, mut steps)) = flow {
             assert_eq!(steps.len() as u32, t + 1);
@@ -128,9 +129,9 @@ fn no_plan_exists_below_the_optimum() {
     let grid = Grid::around(&all, 0, &blocked);
     let at = |c| grid.index(c).unwrap();
     let (starts, targets) = ([at((0, 0)), at((1, 0))], [at((3, 0)), at((2, 0))]);
-    let (t, _) = optimal(&grid, &starts, &targets, 0, 20, ARC_BUDGET).unwrap();
+    let (t, _) = optimal(&grid, &starts, &[], &targets, 0, 20, flow::Moves::Following, ARC_BUDGET).unwrap();
     assert_eq!(Some(t), brute_makespan(&grid, &starts, &targets));
-    assert_eq!(plan_within(&grid, &starts, &targets, t - 1, ARC_BUDGET), Ok(None));
+    assert_eq!(plan_within(&grid, &starts, &[], &targets, t - 1, flow::Moves::Following, ARC_BUDGET), Ok(None));
 }
 
 #[test]
@@ -147,36 +148,46 @@ fn rings_become_waits_and_the_cells_stay_filled() {
 }
 
 /// Executes a plan's order with robots starting and finishing their
-/// moves in random order, each move in two halves (it starts, later it
-/// ends); panics if the space two robots may cover at once ever overlaps,
-/// or two robots hold one cell. Returns whether every robot reached its
-/// last cell.
+/// turns and moves in random order, each in two halves (it starts, later
+/// it ends); panics if the space two robots may cover at once ever
+/// overlaps, or two robots hold one cell. Returns whether every robot
+/// reached its last cell.
 fn execute(plan: &LatticePlan, seed: u64) -> bool {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Doing {
+        Standing,
+        Turning,
+        Moving,
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let body = region::Body::of(burger());
     let n = plan.robots.len();
     let mut at = vec![0u32; n];
-    let mut moving = vec![false; n];
+    let mut doing = vec![Doing::Standing; n];
     let mut facing = vec![Vec2::new(0.0, 1.0); n];
     let key = |p: Vec2| ((p.x * 1e6).round() as i64, (p.y * 1e6).round() as i64);
     let mut held: std::collections::HashMap<(i64, i64), usize> = Default::default();
-    let space = |i: usize, at: &[u32], moving: &[bool], facing: &[Vec2]| {
+    let dir = |i: usize, k: usize| {
         let a = &plan.robots[i];
-        let k = at[i] as usize;
-        if moving[i] {
-            body.leg(a.path[k], a.path[k + 1])
-        } else {
-            body.standing(a.path[k], facing[i])
-        }
+        (k + 1 < a.path.len()).then(|| a.path[k + 1] - a.path[k])
     };
+    let met = |conds: &[Reached], at: &[u32]| conds.iter().all(|w| at[w.robot as usize] >= w.index);
     loop {
         let can: Vec<usize> = (0..n)
             .filter(|&i| {
                 let a = &plan.robots[i];
-                let k = at[i] as usize + 1;
-                moving[i]
-                    || (k < a.path.len()
-                        && a.after[k].iter().all(|w| at[w.robot as usize] >= w.index))
+                let k = at[i] as usize;
+                match doing[i] {
+                    Doing::Turning | Doing::Moving => true,
+                    Doing::Standing => match dir(i, k) {
+                        None => false,
+                        Some(d) if d.norm() < 1e-9 => met(&a.after[k + 1], &at),
+                        Some(d) if facing[i].dot(d.normalized()).abs() < 0.999 => {
+                            met(&a.turn_after[k], &at)
+                        }
+                        Some(_) => met(&a.after[k + 1], &at),
+                    },
+                }
             })
             .collect();
         if can.is_empty() {
@@ -184,40 +195,54 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
         }
         let i = can[rng.gen_range(0..can.len())];
         let a = &plan.robots[i];
-        let k = at[i] as usize + 1;
-        if moving[i] {
-            moving[i] = false;
-            let d = a.path[k] - a.path[k - 1];
-            if d.norm() > 1e-9 {
-                facing[i] = d.normalized();
+        let k = at[i] as usize;
+        match doing[i] {
+            Doing::Turning => {
+                facing[i] = dir(i, k).unwrap_or(facing[i]).normalized();
+                doing[i] = Doing::Standing;
             }
-            if k > 2 {
-                held.remove(&key(a.path[k - 1]));
-            }
-            at[i] += 1;
-        } else {
-            if k >= 2 {
-                if let Some(&j) = held.get(&key(a.path[k])) {
-                    assert_eq!(j, i, "robot {i} enters the cell robot {j} holds");
+            Doing::Moving => {
+                doing[i] = Doing::Standing;
+                if k >= 2 {
+                    held.remove(&key(a.path[k]));
                 }
-                held.insert(key(a.path[k]), i);
-            }
-            if a.path[k].dist(a.path[k - 1]) < 1e-9 {
                 at[i] += 1;
-                continue;
             }
-            moving[i] = true;
+            Doing::Standing => {
+                let d = dir(i, k).unwrap_or_default();
+                if d.norm() < 1e-9 {
+                    at[i] += 1;
+                    continue;
+                }
+                if facing[i].dot(d.normalized()).abs() < 0.999 {
+                    doing[i] = Doing::Turning;
+                } else {
+                    if k + 1 >= 2 {
+                        if let Some(&j) = held.get(&key(a.path[k + 1])) {
+                            assert_eq!(j, i, "robot {i} enters the cell robot {j} holds");
+                        }
+                        held.insert(key(a.path[k + 1]), i);
+                    }
+                    doing[i] = Doing::Moving;
+                }
+            }
         }
-        let mine = space(i, &at, &moving, &facing);
+        let space = |j: usize| {
+            let p = &plan.robots[j].path;
+            let k = at[j] as usize;
+            match doing[j] {
+                Doing::Standing => body.standing(p[k], facing[j]),
+                Doing::Turning => vec![region::Piece::Disk { c: p[k], r: body.r }],
+                Doing::Moving => body.drive(p[k], p[k + 1]),
+            }
+        };
+        let mine = space(i);
         for j in (0..n).filter(|&j| j != i) {
-            let theirs = space(j, &at, &moving, &facing);
             assert!(
-                region::apart(&mine, &theirs, 0.0),
-                "robots {i} (at {}, moving {}) and {j} (at {}, moving {}) may touch",
+                region::apart(&mine, &space(j), 0.0),
+                "robots {i} (at {}) and {j} (at {}) may touch",
                 at[i],
-                moving[i],
-                at[j],
-                moving[j]
+                at[j]
             );
         }
     }
@@ -245,7 +270,7 @@ fn the_paper_is_planned_at_its_lattice_lower_bound() {
     assert_eq!(plan.makespan, plan.lower_bound);
     assert!(plan.shift.norm() < 0.25 * 0.71, "{:?}", plan.shift);
     // The shift's x legs wait for nobody: they all run at once.
-    assert!(plan.robots.iter().all(|r| r.after[1].is_empty()));
+    assert!(plan.robots.iter().all(|r| r.after[1].is_empty() && r.turn_after[0].is_empty()));
     for seed in 0..50 {
         assert!(execute(&plan, seed), "seed {seed} deadlocked");
     }
@@ -301,17 +326,21 @@ pub(crate) fn square_below_chevron(side: u32, w: u32, h: u32) -> (Vec<Vec2>, Vec
 #[test]
 #[ignore = "a measurement: cargo test --release -p swarmform-plan -- --ignored --nocapture"]
 fn measure_plans_at_scale() {
-    for (side, w, h) in [(12, 8, 18), (20, 16, 25), (32, 16, 64)] {
+    for (side, w, h, moves) in [(12, 8, 18), (20, 16, 25), (32, 16, 64)]
+        .into_iter()
+        .flat_map(|(a, b, c)| [flow::Moves::Following, flow::Moves::Alternating].map(|m| (a, b, c, m)))
+    {
         let (starts, targets, origin) = square_below_chevron(side, w, h);
         let t0 = std::time::Instant::now();
         let plan = plan_lattice(&LatticeInput {
             origin,
             margin: 4,
+            moves,
             ..input(&starts, &targets)
         })
         .unwrap();
         println!(
-            "{} robots: makespan {} lower bound {} sum {} grid {:?} in {:.2} s",
+            "{moves:?} {} robots: makespan {} lower bound {} sum {} grid {:?} in {:.2} s",
             starts.len(),
             plan.makespan,
             plan.lower_bound,

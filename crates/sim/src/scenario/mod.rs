@@ -13,6 +13,7 @@ use swarmform_control::behavior::DriveKind;
 use swarmform_control::drive::PdGains;
 use swarmform_control::estimation::EstimatorKind;
 use swarmform_core::{paper, Pose, RobotParams, Shape, Vec2};
+pub use swarmform_plan::lattice::flow::Moves;
 
 mod source;
 #[cfg(test)]
@@ -86,6 +87,8 @@ pub struct PlannerConfig {
     /// Lattice planner: free cells around the bounding box of start and
     /// target.
     pub margin: u32,
+    /// Lattice planner: which moves a step of the plan allows.
+    pub moves: Moves,
     /// What a robot acts on (ours, `docs/protocol.md`).
     pub settle: Settling,
     /// With settling: over how many GPS fixes the estimator's corrections
@@ -397,6 +400,7 @@ struct RawPlanner {
     kd: Option<f64>,
     row_size: Option<usize>,
     margin: Option<u32>,
+    moves: Option<String>,
     settle: Option<String>,
     settle_fixes: Option<usize>,
 }

@@ -180,6 +180,16 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             format!("{margin} is out of range: must be 0 to {MAX_MARGIN} cells"),
         ));
     }
+    let moves = match p.moves.as_deref().unwrap_or("alternating") {
+        "alternating" => Moves::Alternating,
+        "following" => Moves::Following,
+        other => {
+            return Err(src.err(
+                "planner.moves",
+                format!("unknown moves {other:?}; known: alternating, following"),
+            ))
+        }
+    };
     let settle = match p.settle.as_deref().unwrap_or("auto") {
         "auto" => Settling::Auto,
         "average" => Settling::Average,
@@ -203,6 +213,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         drive,
         row_size,
         margin,
+        moves,
         settle,
         settle_fixes,
     };

@@ -20,16 +20,19 @@ use swarmform_core::{Reached, RobotId};
 pub struct Holding {
     id: RobotId,
     after: Vec<Vec<Reached>>,
+    turn_after: Vec<Vec<Reached>>,
     reached: u32,
     /// The furthest index known of every robot this one ever waits for.
     known: BTreeMap<RobotId, u32>,
 }
 
 impl Holding {
-    /// A robot at index 0 of a path whose entry conditions are `after`.
-    pub fn new(id: RobotId, after: Vec<Vec<Reached>>) -> Holding {
+    /// A robot at index 0 of a path whose entry conditions are `after`
+    /// and whose conditions for turning on the spot are `turn_after`.
+    pub fn new(id: RobotId, after: Vec<Vec<Reached>>, turn_after: Vec<Vec<Reached>>) -> Holding {
         let known = after
             .iter()
+            .chain(&turn_after)
             .flatten()
             .filter(|w| w.robot != id)
             .map(|w| (w.robot, 0))
@@ -37,6 +40,7 @@ impl Holding {
         Holding {
             id,
             after,
+            turn_after,
             reached: 0,
             known,
         }
@@ -76,9 +80,16 @@ impl Holding {
 
     /// H1: whether every condition for entering cell `k` is known to hold.
     pub fn may_enter(&self, k: usize) -> bool {
-        let Some(conds) = self.after.get(k) else {
-            return false;
-        };
+        self.after.get(k).is_some_and(|c| self.met(c))
+    }
+
+    /// H1 for turning: whether the robot may turn on the spot where it
+    /// stands, at `path[k]` (no condition recorded: it may).
+    pub fn may_turn(&self, k: usize) -> bool {
+        self.turn_after.get(k).is_none_or(|c| self.met(c))
+    }
+
+    fn met(&self, conds: &[Reached]) -> bool {
         conds.iter().all(|w| {
             let at = if w.robot == self.id {
                 self.reached
@@ -123,7 +134,7 @@ mod tests {
 
     #[test]
     fn a_robot_enters_only_after_the_one_before_it_has_left() {
-        let mut h = Holding::new(1, vec![vec![], vec![r(0, 2)], vec![]]);
+        let mut h = Holding::new(1, vec![vec![], vec![r(0, 2)], vec![]], vec![]);
         assert_eq!(h.holds_to(), 0);
         assert_eq!(h.arrive(), None);
         assert!(!h.hear(0, 1) || h.holds_to() == 0);
@@ -138,8 +149,10 @@ mod tests {
 
     #[test]
     fn old_or_repeated_news_changes_nothing() {
-        let mut h = Holding::new(1, vec![vec![], vec![r(0, 3)]]);
+        let mut h = Holding::new(1, vec![vec![], vec![r(0, 3)]], vec![vec![r(0, 1)]]);
+        assert!(!h.may_turn(0));
         assert!(h.hear(0, 3));
+        assert!(h.may_turn(0));
         assert!(!h.hear(0, 3));
         assert!(!h.hear(0, 1));
         assert!(h.may_enter(1));

@@ -12,10 +12,20 @@
 pub mod hold;
 
 use super::{Localizer, RobotConfig};
-use crate::drive::{AxisAligned, AxisOrder};
+use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use hold::Holding;
 use swarmform_core::{Channel, LatticeAssignment, Message, Pose, Vec2};
+
+/// Gain on the distance to the cell it stops on, 1/s (the axis
+/// controller's default is 1.5).
+pub const STOP_GAIN: f64 = 4.0;
+
+/// How close to a cell's centre along its run a robot stops, in units of
+/// epsilon: a quarter, tighter than the half it passes cells within,
+/// because it may turn on the spot where it stops, and two neighbours
+/// turning at once leave each other only 2.5 cm on 0.25 m cells.
+pub const PARK_TOLERANCE_FACTOR: f64 = 0.25;
 
 /// How often a robot repeats its newest REACHED, s.
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -40,9 +50,15 @@ impl LatticeRobot {
     /// A robot with its share of the plan.
     pub fn new(cfg: RobotConfig, plan: LatticeAssignment) -> LatticeRobot {
         LatticeRobot {
-            hold: Holding::new(cfg.id, plan.after.clone()),
+            hold: Holding::new(cfg.id, plan.after.clone(), plan.turn_after.clone()),
             loc: Localizer::new(&cfg),
-            axis: AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX),
+            axis: {
+                let mut a = AxisAligned::new(&cfg.params, cfg.epsilon, AxisOrder::YThenX);
+                // Stop on a cell's centre briskly: the last centimetres at
+                // the paper's gain cost most of a second per stop.
+                a.k_v = STOP_GAIN;
+                a
+            },
             estimate: cfg.initial,
             run: None,
             parked: false,
@@ -74,7 +90,7 @@ impl LatticeRobot {
             return from;
         }
         let Some(dir) = direction(path[from], path[from + 1]) else {
-            return from + 1;
+            return from;
         };
         let mut k = from + 1;
         while k + 1 < path.len()
@@ -86,30 +102,71 @@ impl LatticeRobot {
         k
     }
 
+    /// One step of driving: on along the run it holds, or onto the cell
+    /// reached and, standing there, turned toward its next leg when
+    /// allowed, then off along it when it holds the next cell.
     fn drive(&mut self) -> Twist {
         let from = self.hold.reached() as usize;
-        let to = self.run_end();
         let path = &self.plan.path;
-        if to == from {
-            // Hold the cell: finish stopping on its centre, then stand.
-            if self.run.take().is_some() {
-                self.axis.reset();
-                self.parked = false;
+        let next = path
+            .get(from + 1)
+            .and_then(|&b| direction(path[from], b));
+        if let (Some(dir), Some(run)) = (next, self.run) {
+            if dir == run && self.hold.may_enter(from + 1) {
+                let to = self.run_end();
+                let within = 0.5 * self.cfg.epsilon;
+                return self.axis.command_along(self.estimate, path[to], leg_of(dir), within).0;
             }
-            if self.parked {
-                return Twist::default();
-            }
-            let (cmd, arrived) = self.axis.command(self.estimate, path[from]);
+        }
+        // Stop on the cell reached, along the run's axis.
+        if !self.parked {
+            let (cmd, arrived) = match self.run {
+                Some(run) => self.axis.command_along(
+                    self.estimate,
+                    path[from],
+                    leg_of(run),
+                    PARK_TOLERANCE_FACTOR * self.cfg.epsilon,
+                ),
+                None => self.axis.command(self.estimate, path[from]),
+            };
             self.parked = arrived;
-            return cmd;
-        }
-        let dir = direction(path[from], path[from + 1]).unwrap_or(Vec2::ZERO);
-        if self.run != Some(dir) {
+            if !arrived {
+                return cmd;
+            }
+            self.run = None;
             self.axis.reset();
-            self.run = Some(dir);
         }
+        let Some(dir) = next else {
+            return Twist::default();
+        };
+        // Within the heading error the leg itself steers out while
+        // driving: turning further on the spot only costs time.
+        let within = self.axis.turn_in_place;
+        let (turn, aligned) = self.axis.align_within(self.estimate, leg_of(dir), within);
+        if !aligned {
+            return if self.hold.may_turn(from) {
+                turn
+            } else {
+                Twist::default()
+            };
+        }
+        if !self.hold.may_enter(from + 1) {
+            return Twist::default();
+        }
+        self.axis.reset();
+        self.run = Some(dir);
         self.parked = false;
-        self.axis.command(self.estimate, path[to]).0
+        let to = self.run_end();
+        let within = 0.5 * self.cfg.epsilon;
+        self.axis.command_along(self.estimate, path[to], leg_of(dir), within).0
+    }
+}
+
+fn leg_of(dir: Vec2) -> Leg {
+    if dir.x != 0.0 {
+        Leg::X
+    } else {
+        Leg::Y
     }
 }
 
