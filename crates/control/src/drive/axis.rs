@@ -59,6 +59,10 @@ pub struct AxisAligned {
     /// that stops mid-turn stands diagonally, corners out toward its
     /// neighbours on the lattice.
     pub square_up: bool,
+    /// Steer back onto the line as if aiming this far ahead, m (ours, for
+    /// lattice moves between close neighbours); `None` aims at the goal's
+    /// distance along the leg (at least 0.1 m), as the paper's robots do.
+    pub lookahead: Option<f64>,
 }
 
 impl AxisAligned {
@@ -78,6 +82,7 @@ impl AxisAligned {
             k_w: 4.0,
             turn_in_place: 0.15,
             square_up: false,
+            lookahead: None,
         }
     }
 
@@ -229,7 +234,8 @@ impl AxisAligned {
             }
         });
         let straight = axis * along.signum();
-        let aim = straight * along.abs().max(0.1) + axis.perp() * (line - axis.perp().dot(pose.p));
+        let ahead = self.lookahead.unwrap_or(along.abs().max(0.1));
+        let aim = straight * ahead + axis.perp() * (line - axis.perp().dot(pose.p));
         let steer = wrap_angle(aim.angle() - straight.angle()).clamp(-MAX_STEER, MAX_STEER);
         let motion_angle = straight.angle() + steer;
         // Forward or backward, chosen once per leg so that a heading half way

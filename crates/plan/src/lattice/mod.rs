@@ -222,7 +222,10 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     let mut robots = Vec::with_capacity(n);
     for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
         let p = input.starts[i];
-        let [x, s] = onto.points[i];
+        // The shift's points, with the lattice's own coordinates where
+        // they are on its lines (so that every leg is exactly on an axis).
+        let s = centre(r.cells[0]);
+        let x = Vec2::new(s.x, p.y);
         let mut path = vec![p, x, s];
         path.extend(r.cells.iter().skip(1).map(|&v| centre(v)));
         let mut waits = vec![Vec::new(), onto.leg_waits(i, onto::AFTER_X, &near(p, x))];
@@ -330,9 +333,9 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
 /// Turns on the spot on the lattice, ordered between neighbours: two
 /// robots on neighbouring cells both turning at once leave each other
 /// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
-/// stop's error plus an estimate's. Wherever two robots on 4-neighbouring
-/// cells may turn while both stand there in the plan, the one that leaves
-/// later (then the higher id) turns only once the other has left.
+/// stop's error plus an estimate's. Of two turns on 4-neighbouring cells,
+/// the one whose robot leaves later in the plan (then the higher id)
+/// waits until the other robot has left its cell.
 struct Turns {
     /// Per robot, per route index, the robots to wait for and the route
     /// index at which each has left.
@@ -380,12 +383,11 @@ impl Turns {
         let mut cells: Vec<&Cell> = at_cell.keys().collect();
         cells.sort_unstable();
         for &c in cells {
-            for &(i, k, e1, l1) in &at_cell[&c] {
+            for &(i, k, _, l1) in &at_cell[&c] {
                 for n in grid.neighbours(c) {
-                    for &(j, kj, e2, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
-                        let overlap = e1 <= l2 && e2 <= l1;
+                    for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
                         let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
-                        if overlap && first {
+                        if first {
                             waits[i as usize][k as usize].push((j, kj + 1));
                         }
                     }

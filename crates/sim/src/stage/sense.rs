@@ -28,10 +28,10 @@ pub fn sense(s: &Scenario, state: &mut State, scratch: &mut Scratch) {
 
 /// The range sensor: every robot within the neighbour distance, nearest
 /// first (ties by id), as true relative position and velocity. Run when
-/// avoidance is on, and for the row protocol's proximity guard (out to
-/// `GUARD_RANGE_M`).
+/// avoidance is on, for the row protocol's proximity guard and the
+/// lattice robots' spacing (out to `GUARD_RANGE_M`).
 pub fn range(s: &Scenario, state: &State, scratch: &mut Scratch) {
-    let guarded = s.planner.kind == crate::scenario::PlannerKind::Rows;
+    let guarded = s.planner.kind != crate::scenario::PlannerKind::Direct;
     let reach = match (s.avoidance.avoid, guarded) {
         (Some(_), _) => s.avoidance.neighbor_dist,
         (None, true) => swarmform_control::drive::guard::GUARD_RANGE_M,

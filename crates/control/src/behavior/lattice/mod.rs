@@ -13,7 +13,7 @@ pub mod hold;
 
 use super::{Localizer, RobotConfig};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
-use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
+use crate::{Controller, Inputs, Neighbour, Outputs, Phase, Status, Twist};
 use hold::Holding;
 use swarmform_core::{Channel, LatticeAssignment, Message, Pose, Vec2};
 
@@ -26,6 +26,16 @@ pub const STOP_GAIN: f64 = 4.0;
 /// because it may turn on the spot where it stops, and two neighbours
 /// turning at once leave each other only 2.5 cm on 0.25 m cells.
 pub const PARK_TOLERANCE_FACTOR: f64 = 0.25;
+
+/// How far ahead a robot aims when steering back onto its cells' line,
+/// m: its neighbours in the next line of cells are 7 cm from its flank.
+pub const STEER_LOOKAHEAD_M: f64 = 0.1;
+
+/// A robot beside it may be this much closer than a cell before the robot
+/// moves its line away, m.
+pub const SPACING_SLACK_M: f64 = 0.005;
+/// The most a robot moves its line away from a robot beside it, m.
+pub const SPACING_MAX_M: f64 = 0.04;
 
 /// How often a robot repeats its newest REACHED, s.
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -57,6 +67,7 @@ impl LatticeRobot {
                 // Stop on a cell's centre briskly: the last centimetres at
                 // the paper's gain cost most of a second per stop.
                 a.k_v = STOP_GAIN;
+                a.lookahead = Some(STEER_LOOKAHEAD_M);
                 a
             },
             estimate: cfg.initial,
@@ -105,7 +116,7 @@ impl LatticeRobot {
     /// One step of driving: on along the run it holds, or onto the cell
     /// reached and, standing there, turned toward its next leg when
     /// allowed, then off along it when it holds the next cell.
-    fn drive(&mut self) -> Twist {
+    fn drive(&mut self, neighbours: &[Neighbour]) -> Twist {
         let from = self.hold.reached() as usize;
         let path = &self.plan.path;
         let next = path
@@ -115,7 +126,8 @@ impl LatticeRobot {
             if dir == run && self.hold.may_enter(from + 1) {
                 let to = self.run_end();
                 let within = 0.5 * self.cfg.epsilon;
-                return self.axis.command_along(self.estimate, path[to], leg_of(dir), within).0;
+                let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
+                return self.axis.command_along(self.estimate, goal, leg_of(dir), within).0;
             }
         }
         // Stop on the cell reached, along the run's axis.
@@ -158,12 +170,33 @@ impl LatticeRobot {
         self.parked = false;
         let to = self.run_end();
         let within = 0.5 * self.cfg.epsilon;
-        self.axis.command_along(self.estimate, path[to], leg_of(dir), within).0
+        let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
+        self.axis.command_along(self.estimate, goal, leg_of(dir), within).0
+    }
+
+    /// How far to shift the line it drives on, across the run, m: away
+    /// from any robot the range sensor sees beside it closer than a cell
+    /// (the plan keeps every two robots a cell apart, so the shortfall is
+    /// the two estimates' error), by the shortfall, at most
+    /// [`SPACING_MAX_M`].
+    fn spacing(&self, dir: Vec2, neighbours: &[Neighbour]) -> f64 {
+        let cell = self.plan.cell;
+        let side = dir.perp();
+        let shift: f64 = neighbours
+            .iter()
+            .filter(|n| n.rel_pos.dot(dir).abs() < 0.5 * cell)
+            .map(|n| {
+                let across = n.rel_pos.dot(side);
+                let short = (cell - SPACING_SLACK_M - across.abs()).max(0.0);
+                -across.signum() * short
+            })
+            .sum();
+        shift.clamp(-SPACING_MAX_M, SPACING_MAX_M)
     }
 }
 
 fn leg_of(dir: Vec2) -> Leg {
-    if dir.x != 0.0 {
+    if dir.x.abs() > dir.y.abs() {
         Leg::X
     } else {
         Leg::Y
@@ -174,11 +207,13 @@ fn leg_of(dir: Vec2) -> Leg {
 /// apart along an axis.
 fn direction(a: Vec2, b: Vec2) -> Option<Vec2> {
     let d = b - a;
-    let len = d.norm();
-    if len < 1e-9 || (d.x.abs() > 1e-9 && d.y.abs() > 1e-9) {
-        return None;
+    let (x, y) = (d.x.abs(), d.y.abs());
+    // Within a micrometre of an axis: that axis, exactly.
+    match (x > 1e-6, y > 1e-6) {
+        (true, false) => Some(Vec2::new(d.x.signum(), 0.0)),
+        (false, true) => Some(Vec2::new(0.0, d.y.signum())),
+        _ => None,
     }
-    Some(d * (1.0 / len))
 }
 
 impl Controller for LatticeRobot {
@@ -197,7 +232,7 @@ impl Controller for LatticeRobot {
             }
             news |= self.hold.arrive().is_some();
         }
-        let cmd = self.drive();
+        let cmd = self.drive(inputs.neighbours);
         let mut outbox = Vec::new();
         if news || inputs.now >= self.next_repeat {
             outbox.push((
