@@ -1,0 +1,275 @@
+//! Exhaustive model check of the lattice planner's holding protocol,
+//! driving the real transition code ([`Holding`]) on plans the real
+//! planner makes for small grids.
+//!
+//! Every interleaving of: a robot starting its move into the next cell
+//! (only if it may enter it, and may turn where its path turns), a robot
+//! arriving (it announces the index), a robot repeating its newest index,
+//! and every message in flight being delivered, lost or delivered twice
+//! (a copy kept in flight); with and without one robot crashing (it stops
+//! moving and sending, for good, at any point).
+//!
+//! Checked in every reachable state: no cell is held by two robots (a
+//! robot holds the cell it reached and every further cell it may enter).
+//! Checked without a crash: from every reachable state, delivering what
+//! is sent reaches the state where every robot stands on its last cell
+//! (no robot waits forever, every target fills).
+
+use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
+use swarmform_control::behavior::lattice::hold::Holding;
+use swarmform_core::{Footprint, LatticeAssignment, Vec2};
+use swarmform_plan::lattice::flow::Moves;
+use swarmform_plan::lattice::{plan_lattice, LatticeInput, ARC_BUDGET};
+
+const CELL: f64 = 0.25;
+
+#[derive(Clone, PartialEq, Eq, Hash)]
+struct Model {
+    hold: Vec<Holding>,
+    moving: Vec<bool>,
+    crashed: Option<usize>,
+    /// Messages in flight: (from, to, index); any of them may arrive in
+    /// any order.
+    flight: BTreeSet<(usize, usize, u32)>,
+}
+
+struct Instance {
+    plans: Vec<LatticeAssignment>,
+    /// How many messages per sender and receiver may be in flight at once
+    /// (more than one: they may overtake each other).
+    in_flight: usize,
+}
+
+impl Instance {
+    fn new(
+        starts: &[(i32, i32)],
+        targets: &[(i32, i32)],
+        moves: Moves,
+        in_flight: usize,
+    ) -> Instance {
+        let pos: Vec<Vec2> = starts
+            .iter()
+            .map(|&(c, r)| Vec2::new(c as f64 * CELL, r as f64 * CELL))
+            .collect();
+        let headings = vec![std::f64::consts::FRAC_PI_2; pos.len()];
+        let plan = plan_lattice(&LatticeInput {
+            starts: &pos,
+            headings: &headings,
+            footprint: Footprint {
+                length: 0.138,
+                width: 0.178,
+            },
+            clearance: 0.01,
+            targets,
+            cell: CELL,
+            origin: Vec2::ZERO,
+            margin: 0,
+            obstacles: &[],
+            arc_budget: ARC_BUDGET,
+            moves,
+        })
+        .expect("plans");
+        Instance {
+            plans: plan.robots,
+            in_flight,
+        }
+    }
+
+    fn key(p: Vec2) -> (i64, i64) {
+        ((p.x / CELL).round() as i64, (p.y / CELL).round() as i64)
+    }
+
+    fn start(&self) -> Model {
+        Model {
+            hold: self
+                .plans
+                .iter()
+                .enumerate()
+                .map(|(i, a)| Holding::new(i as u32, a.after.clone(), a.turn_after.clone()))
+                .collect(),
+            moving: vec![false; self.plans.len()],
+            crashed: None,
+            flight: BTreeSet::new(),
+        }
+    }
+
+    /// Whether robot i's path turns at index k.
+    fn turns_at(&self, i: usize, k: usize) -> bool {
+        let p = &self.plans[i].path;
+        if k == 0 || k + 1 >= p.len() {
+            return false;
+        }
+        let (a, b) = (p[k] - p[k - 1], p[k + 1] - p[k]);
+        a.norm() > 1e-9 && (a.x * b.y - a.y * b.x).abs() > 1e-9
+    }
+
+    fn send(&self, m: &mut Model, from: usize, index: u32) {
+        for to in 0..self.plans.len() {
+            if to != from {
+                m.flight.insert((from, to, index));
+                // Past the bound, the oldest of the pair is lost.
+                let pair: Vec<_> = m
+                    .flight
+                    .iter()
+                    .copied()
+                    .filter(|&(f, t, _)| f == from && t == to)
+                    .collect();
+                for &old in pair.iter().take(pair.len().saturating_sub(self.in_flight)) {
+                    m.flight.remove(&old);
+                }
+            }
+        }
+    }
+
+    /// Every successor of `m`; `faults`: loss, duplication and a crash.
+    fn next(&self, m: &Model, faults: bool) -> Vec<Model> {
+        let mut out = Vec::new();
+        let n = self.plans.len();
+        for i in 0..n {
+            if m.crashed == Some(i) {
+                continue;
+            }
+            let k = m.hold[i].reached() as usize;
+            if m.moving[i] {
+                let mut s = m.clone();
+                s.moving[i] = false;
+                let idx = s.hold[i].arrive().expect("a moving robot holds its next cell");
+                self.send(&mut s, i, idx);
+                out.push(s);
+            } else if k + 1 < self.plans[i].path.len()
+                && m.hold[i].may_enter(k + 1)
+                && (!self.turns_at(i, k) || m.hold[i].may_turn(k))
+            {
+                let mut s = m.clone();
+                s.moving[i] = true;
+                out.push(s);
+            }
+            // The periodic repeat of its newest index.
+            let mut s = m.clone();
+            self.send(&mut s, i, m.hold[i].reached());
+            if s != *m {
+                out.push(s);
+            }
+            if faults && m.crashed.is_none() {
+                let mut s = m.clone();
+                s.crashed = Some(i);
+                s.flight.retain(|&(f, _, _)| f != i);
+                out.push(s);
+            }
+        }
+        for &msg @ (from, to, index) in &m.flight {
+            let mut delivered = m.clone();
+            delivered.flight.remove(&msg);
+            if delivered.crashed != Some(to) {
+                delivered.hold[to].hear(from as u32, index);
+            }
+            if faults {
+                let mut lost = m.clone();
+                lost.flight.remove(&msg);
+                out.push(lost);
+                let mut twice = delivered.clone();
+                twice.flight.insert(msg);
+                out.push(twice);
+            }
+            out.push(delivered);
+        }
+        out
+    }
+
+    /// No cell held by two robots.
+    fn safe(&self, m: &Model) -> Result<(), String> {
+        let mut owner: HashMap<(i64, i64), usize> = HashMap::new();
+        for (i, h) in m.hold.iter().enumerate() {
+            let path = &self.plans[i].path;
+            for k in h.reached() as usize..=h.holds_to() as usize {
+                if let Some(j) = owner.insert(Self::key(path[k]), i) {
+                    if j != i {
+                        return Err(format!("robots {j} and {i} both hold {:?}", path[k]));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn done(&self, m: &Model) -> bool {
+        m.hold.iter().all(Holding::done) && !m.moving.iter().any(|&x| x)
+    }
+}
+
+/// Explores every state; returns the number of states.
+fn check(inst: &Instance, faults: bool) -> usize {
+    let first = inst.start();
+    let mut seen: HashSet<Model> = HashSet::new();
+    let mut order = Vec::new();
+    let mut queue = VecDeque::from([first.clone()]);
+    seen.insert(first);
+    while let Some(m) = queue.pop_front() {
+        inst.safe(&m).unwrap();
+        for s in inst.next(&m, faults) {
+            if seen.insert(s.clone()) {
+                queue.push_back(s);
+            }
+        }
+        order.push(m);
+    }
+    if !faults {
+        // Liveness: every state reaches the end (backward search from the
+        // final states over the reversed edges).
+        let index: HashMap<&Model, usize> = order.iter().enumerate().map(|(i, m)| (m, i)).collect();
+        let mut back: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
+        for (i, m) in order.iter().enumerate() {
+            for s in inst.next(m, false) {
+                back[index[&s]].push(i);
+            }
+        }
+        let mut live = vec![false; order.len()];
+        let mut stack: Vec<usize> = (0..order.len()).filter(|&i| inst.done(&order[i])).collect();
+        assert!(!stack.is_empty(), "no state has every robot on its last cell");
+        for &i in &stack {
+            live[i] = true;
+        }
+        while let Some(i) = stack.pop() {
+            for &p in &back[i] {
+                if !live[p] {
+                    live[p] = true;
+                    stack.push(p);
+                }
+            }
+        }
+        let stuck = live.iter().filter(|&&l| !l).count();
+        assert_eq!(stuck, 0, "{stuck} states cannot reach the end");
+    }
+    order.len()
+}
+
+/// Two robots side by side and two in a column moving across a 3 x 2
+/// grid (messages may overtake each other), and three robots on it.
+fn instances(moves: Moves) -> Vec<Instance> {
+    vec![
+        Instance::new(&[(0, 0), (1, 0)], &[(2, 1), (2, 0)], moves, 2),
+        Instance::new(&[(0, 0), (0, 1)], &[(2, 1), (2, 0)], moves, 2),
+        Instance::new(&[(0, 0), (1, 0), (0, 1)], &[(2, 0), (2, 1), (1, 1)], moves, 1),
+    ]
+}
+
+#[test]
+fn no_cell_is_ever_held_twice_and_every_robot_arrives() {
+    for moves in [Moves::Alternating, Moves::Following] {
+        for (k, inst) in instances(moves).iter().enumerate() {
+            let states = check(inst, false);
+            println!("{moves:?} instance {k}: {states} states without faults");
+            assert!(states > 10);
+        }
+    }
+}
+
+#[test]
+fn loss_duplication_and_a_crash_never_let_two_robots_hold_a_cell() {
+    for moves in [Moves::Alternating, Moves::Following] {
+        for (k, inst) in instances(moves).iter().enumerate() {
+            let states = check(inst, true);
+            println!("{moves:?} instance {k}: {states} states with faults");
+        }
+    }
+}
