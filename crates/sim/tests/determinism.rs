@@ -55,6 +55,11 @@ fn rows_with_noise_and_loss_is_bit_identical() {
 }
 
 #[test]
+fn lattice_with_noise_and_loss_is_bit_identical() {
+    run_twice("lattice", &["radio.loss=0.2", "seed=3"]);
+}
+
+#[test]
 fn different_seeds_differ() {
     use swarmform_sim::run::run_in_memory;
     let (a, _) = run_in_memory(common::load("direct", &["seed=1"])).unwrap();

@@ -1,0 +1,89 @@
+//! The lattice planner on every shipped scenario, under radio loss and
+//! with a local-only radio: completed, no contact, every target filled,
+//! and no robot ever entering a cell before the robot before it there has
+//! reached its next one (checked on the message log).
+
+mod common;
+
+use serde_json::Value;
+use std::collections::HashMap;
+use swarmform_sim::run::run_to_dir;
+
+/// Runs `name` with `set` over `seeds` and checks every run.
+fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
+    let dir = common::temp_dir(&format!("lattice-{name}-{}", set.len()));
+    for seed in seeds {
+        let seed_s = format!("seed={seed}");
+        let mut all = vec!["planner.kind=lattice", "output.trajectory_dt=10000", &seed_s];
+        all.extend_from_slice(set);
+        let s = common::load(name, &all);
+        let n = s.start.len();
+        let eps = s.epsilon;
+        let plan = swarmform_sim::Plan::of(&s).unwrap();
+        let lattice = plan.lattice().cloned().unwrap();
+        let m = run_to_dir(s, name, &dir, &mut |_| {}).unwrap();
+        let what = format!("{name} {set:?} seed {seed}");
+        assert!(m.completed, "{what}: not completed: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}: {} collisions", m.collisions);
+        assert_eq!(m.targets_filled, n, "{what}");
+        assert!(m.final_error_m.max < eps, "{what}: {:?}", m.final_error_m);
+
+        // The plan's order kept: when a robot announces it reached index
+        // k, every wait of index k was already announced.
+        let mut reached: HashMap<(u64, u64), f64> = HashMap::new();
+        let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+        for line in events.lines() {
+            let e: Value = serde_json::from_str(line).unwrap();
+            if e["kind"] != "sent" || e["msg"]["type"] != "REACHED" {
+                continue;
+            }
+            let (r, k) = (
+                e["msg"]["robot"].as_u64().unwrap(),
+                e["msg"]["index"].as_u64().unwrap(),
+            );
+            let t = e["t"].as_f64().unwrap();
+            reached.entry((r, k)).or_insert(t);
+            for w in &lattice.robots[r as usize].after[k as usize] {
+                // Reaching a later index implies the earlier ones.
+                let before = reached
+                    .iter()
+                    .filter(|(&(rr, kk), _)| rr == w.robot as u64 && kk >= w.index as u64)
+                    .map(|(_, &tt)| tt)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    before <= t,
+                    "{what}: robot {r} reached index {k} at {t} s before robot {} reached {}",
+                    w.robot,
+                    w.index
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn every_scenario_forms_its_shape_without_contact() {
+    for name in [
+        "paper",
+        "paper-33",
+        "paper-l",
+        "paper-t",
+        "paper-ring",
+        "paper-inplace",
+        "paper-left",
+        "paper-right",
+    ] {
+        check(name, &["sensors.estimator=ekf"], 1..=10);
+    }
+}
+
+#[test]
+fn half_the_messages_lost_delay_but_never_break_the_order() {
+    check("lattice", &["radio.loss=0.5"], 1..=10);
+}
+
+#[test]
+fn a_local_only_radio_with_relays_is_enough() {
+    check("lattice", &["radio.global=false", "radio.local_range=0.6"], 1..=10);
+}
