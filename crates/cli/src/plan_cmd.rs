@@ -148,8 +148,10 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
                 l.sum_of_costs,
                 l.lattice_lower_bound_moves,
                 l.ratio_to_lower_bound,
-                l.optimal_moves
-                    .map_or_else(|| l.optimal_error.clone().unwrap_or_default(), |m| format!("{m} moves")),
+                l.optimal_moves.map_or_else(
+                    || l.optimal_error.clone().unwrap_or_default(),
+                    |m| format!("{m} moves")
+                ),
                 l.ratio_to_optimal.map_or("-".into(), |r| format!("{r:.2}")),
                 l.reference_compute_s
             );
@@ -158,7 +160,12 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
     if let Some(id) = args.robot {
         let spec = (id < scenario.start.len() as u32)
             .then(|| plan.spec(&scenario, id))
-            .ok_or_else(|| BadInput(format!("--robot {id}: the scenario has {} robots", scenario.start.len())))?;
+            .ok_or_else(|| {
+                BadInput(format!(
+                    "--robot {id}: the scenario has {} robots",
+                    scenario.start.len()
+                ))
+            })?;
         println!("{}", serde_json::to_string_pretty(&spec.behavior)?);
     }
     Ok(())

@@ -133,7 +133,9 @@ impl Instance {
             if m.moving[i] {
                 let mut s = m.clone();
                 s.moving[i] = false;
-                let idx = s.hold[i].arrive().expect("a moving robot holds its next cell");
+                let idx = s.hold[i]
+                    .arrive()
+                    .expect("a moving robot holds its next cell");
                 self.send(&mut s, i, idx);
                 out.push(s);
             } else if k + 1 < self.plans[i].path.len()
@@ -181,10 +183,10 @@ impl Instance {
         let mut owner: HashMap<(i64, i64), usize> = HashMap::new();
         for (i, h) in m.hold.iter().enumerate() {
             let path = &self.plans[i].path;
-            for k in h.reached() as usize..=h.holds_to() as usize {
-                if let Some(j) = owner.insert(Self::key(path[k]), i) {
+            for &cell in &path[h.reached() as usize..=h.holds_to() as usize] {
+                if let Some(j) = owner.insert(Self::key(cell), i) {
                     if j != i {
-                        return Err(format!("robots {j} and {i} both hold {:?}", path[k]));
+                        return Err(format!("robots {j} and {i} both hold {cell:?}"));
                     }
                 }
             }
@@ -225,7 +227,10 @@ fn check(inst: &Instance, faults: bool) -> usize {
         }
         let mut live = vec![false; order.len()];
         let mut stack: Vec<usize> = (0..order.len()).filter(|&i| inst.done(&order[i])).collect();
-        assert!(!stack.is_empty(), "no state has every robot on its last cell");
+        assert!(
+            !stack.is_empty(),
+            "no state has every robot on its last cell"
+        );
         for &i in &stack {
             live[i] = true;
         }
@@ -249,7 +254,12 @@ fn instances(moves: Moves) -> Vec<Instance> {
     vec![
         Instance::new(&[(0, 0), (1, 0)], &[(2, 1), (2, 0)], moves, 2),
         Instance::new(&[(0, 0), (0, 1)], &[(2, 1), (2, 0)], moves, 2),
-        Instance::new(&[(0, 0), (1, 0), (0, 1)], &[(2, 0), (2, 1), (1, 1)], moves, 1),
+        Instance::new(
+            &[(0, 0), (1, 0), (0, 1)],
+            &[(2, 0), (2, 1), (1, 1)],
+            moves,
+            1,
+        ),
     ]
 }
 

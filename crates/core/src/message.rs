@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -118,6 +118,9 @@ pub enum Message {
         /// A periodic repeat (counted as a heartbeat, not logged as an
         /// event) rather than the news itself.
         repeat: bool,
+        /// It has given up: it will not move again (it waits on a robot
+        /// that failed, or on one that gave up).
+        stuck: bool,
     },
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first

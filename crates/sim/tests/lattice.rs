@@ -14,7 +14,11 @@ fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
     let dir = common::temp_dir(&format!("lattice-{name}-{}", set.len()));
     for seed in seeds {
         let seed_s = format!("seed={seed}");
-        let mut all = vec!["planner.kind=lattice", "output.trajectory_dt=10000", &seed_s];
+        let mut all = vec![
+            "planner.kind=lattice",
+            "output.trajectory_dt=10000",
+            &seed_s,
+        ];
         all.extend_from_slice(set);
         let s = common::load(name, &all);
         let n = s.start.len();
@@ -85,5 +89,9 @@ fn half_the_messages_lost_delay_but_never_break_the_order() {
 
 #[test]
 fn a_local_only_radio_with_relays_is_enough() {
-    check("lattice", &["radio.global=false", "radio.local_range=0.6"], 1..=10);
+    check(
+        "lattice",
+        &["radio.global=false", "radio.local_range=0.6"],
+        1..=10,
+    );
 }

@@ -203,7 +203,18 @@ pub fn plan_within(
 ) -> Result<Option<Steps>, FlowLimit> {
     let ds = grid.distances(starts);
     let dg = grid.distances(targets);
-    match within(grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &[])? {
+    match within(
+        grid,
+        starts,
+        release,
+        targets,
+        &ds,
+        &dg,
+        horizon,
+        moves,
+        arc_budget,
+        &[],
+    )? {
         Outcome::Complete(steps) => Ok(Some(steps)),
         Outcome::Partial(_) => Ok(None),
     }
@@ -285,7 +296,7 @@ fn within(
             let may_move = t as u32 >= stay_until[v]
                 && match moves {
                     Moves::Following => true,
-                    Moves::Alternating => (v32 % grid.w + v32 / grid.w + t as u32) % 2 == 0,
+                    Moves::Alternating => (v32 % grid.w + v32 / grid.w + t as u32).is_multiple_of(2),
                 };
             let mut around: Vec<Cell> = grid.neighbours(v32).collect();
             around.sort_by_key(|&u| preference(grid, v32, u, way));
@@ -341,7 +352,9 @@ fn within(
         .iter()
         .filter_map(|&s| {
             let first = id[s as usize];
-            let used = net.arcs(src).any(|a| net.to[a] == node_in(first) && !net.cap[a]);
+            let used = net
+                .arcs(src)
+                .any(|a| net.to[a] == node_in(first) && !net.cap[a]);
             used.then(|| {
                 let mut path = vec![s];
                 for t in 0..t_max {
@@ -422,7 +435,9 @@ pub fn optimal(
     }
     let mut warm = Vec::new();
     for horizon in lower..=upper {
-        match within(grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm)? {
+        match within(
+            grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm,
+        )? {
             Outcome::Complete(steps) => return Ok((horizon, steps)),
             Outcome::Partial(paths) => warm = paths,
         }

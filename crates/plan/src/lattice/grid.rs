@@ -74,10 +74,7 @@ impl Grid {
 
     /// Lattice coordinates of cell `i`.
     pub fn coords(&self, i: Cell) -> (i32, i32) {
-        (
-            self.c0 + (i % self.w) as i32,
-            self.r0 + (i / self.w) as i32,
-        )
+        (self.c0 + (i % self.w) as i32, self.r0 + (i / self.w) as i32)
     }
 
     /// Whether cell `i` is blocked.

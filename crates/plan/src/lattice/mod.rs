@@ -366,7 +366,11 @@ impl Turns {
         for (i, r) in routes.iter().enumerate() {
             for k in 0..r.cells.len().saturating_sub(1) {
                 let out = dir(r.cells[k], r.cells[k + 1]);
-                let came = if k == 0 { arrive } else { Some(dir(r.cells[k - 1], r.cells[k])) };
+                let came = if k == 0 {
+                    arrive
+                } else {
+                    Some(dir(r.cells[k - 1], r.cells[k]))
+                };
                 if came.is_some_and(|c| parallel(c, out)) {
                     continue;
                 }
@@ -378,8 +382,10 @@ impl Turns {
                 ));
             }
         }
-        let mut waits: Vec<Vec<Vec<(u32, u32)>>> =
-            routes.iter().map(|r| vec![Vec::new(); r.cells.len()]).collect();
+        let mut waits: Vec<Vec<Vec<(u32, u32)>>> = routes
+            .iter()
+            .map(|r| vec![Vec::new(); r.cells.len()])
+            .collect();
         let mut cells: Vec<&Cell> = at_cell.keys().collect();
         cells.sort_unstable();
         for &c in cells {
@@ -419,7 +425,9 @@ fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
             Some(b)
         })
         .collect();
-    let total = base.last().map_or(0, |&b| b + robots.last().map_or(0, |r| r.path.len()));
+    let total = base
+        .last()
+        .map_or(0, |&b| b + robots.last().map_or(0, |r| r.path.len()));
     let mut indegree = vec![0u32; total];
     let mut next: Vec<Vec<usize>> = vec![Vec::new(); total];
     for (i, r) in robots.iter().enumerate() {
@@ -480,7 +488,12 @@ fn bottleneck(grid: &Grid, starts: &[Cell], targets: &[Cell]) -> Result<u32, Lat
     if let Some(robot) = (0..n).find(|&i| (0..m).all(|j| d(i, j) == FAR)) {
         return Err(LatticeError::Unreachable { robot });
     }
-    let reachable = cost.iter().copied().filter(|&x| x != FAR).max().unwrap_or(0);
+    let reachable = cost
+        .iter()
+        .copied()
+        .filter(|&x| x != FAR)
+        .max()
+        .unwrap_or(0);
     let (mut lo, mut hi) = (0u32, reachable);
     if !perfect(n, m, |i, j| d(i, j) <= hi) {
         return Err(LatticeError::Unreachable { robot: 0 });

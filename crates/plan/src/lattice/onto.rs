@@ -47,9 +47,13 @@ struct State {
 enum What {
     Standing,
     /// Turning on the spot at path index `at`.
-    Turn { at: u32 },
+    Turn {
+        at: u32,
+    },
     /// Driving the leg that ends at path index `to`.
-    Leg { to: u32 },
+    Leg {
+        to: u32,
+    },
 }
 
 /// Every robot's states before the lattice, and its first two path
@@ -165,7 +169,9 @@ impl Onto {
         order.sort_unstable();
         let mut depth = vec![0u32; self.states.len()];
         for &(_, i) in &order {
-            let leg = self.states[i].iter().find(|s| s.what == What::Leg { to: ON_LATTICE });
+            let leg = self.states[i]
+                .iter()
+                .find(|s| s.what == What::Leg { to: ON_LATTICE });
             if let Some(leg) = leg {
                 for (k, states) in self.states.iter().enumerate() {
                     if k != i
@@ -209,7 +215,10 @@ impl Onto {
 
     /// The waits of a turn on the spot on the lattice at `at`.
     pub fn lattice_turn_waits(&self, i: usize, at: Vec2, near: &[usize]) -> Vec<Reached> {
-        let disk = vec![super::region::Piece::Disk { c: at, r: self.body.r }];
+        let disk = vec![super::region::Piece::Disk {
+            c: at,
+            r: self.body.r,
+        }];
         self.waits(&disk, LATTICE, i, near)
     }
 

@@ -69,7 +69,11 @@ impl Body {
     pub fn drive(&self, from: Vec2, to: Vec2) -> Region {
         let d = to - from;
         let len = d.norm();
-        let u = if len > 0.0 { d * (1.0 / len) } else { Vec2::new(1.0, 0.0) };
+        let u = if len > 0.0 {
+            d * (1.0 / len)
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
         vec![Piece::Rect {
             c: (from + to) * 0.5,
             u,
@@ -83,7 +87,11 @@ impl Body {
     pub fn leg(&self, from: Vec2, to: Vec2) -> Region {
         let d = to - from;
         let len = d.norm();
-        let u = if len > 0.0 { d * (1.0 / len) } else { Vec2::new(1.0, 0.0) };
+        let u = if len > 0.0 {
+            d * (1.0 / len)
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
         vec![
             Piece::Disk { c: from, r: self.r },
             Piece::Rect {
@@ -125,12 +133,25 @@ fn rect_distance(rect: &Piece, p: Vec2) -> f64 {
 /// Separating axes of both rectangles: apart if the gap along one of them
 /// is at least `m` (a lower bound on the true distance).
 fn rects_apart(a: &Piece, b: &Piece, m: f64) -> bool {
-    let (Piece::Rect { c: ca, u: ua, hl: la, hw: wa }, Piece::Rect { c: cb, u: ub, hl: lb, hw: wb }) =
-        (*a, *b)
+    let (
+        Piece::Rect {
+            c: ca,
+            u: ua,
+            hl: la,
+            hw: wa,
+        },
+        Piece::Rect {
+            c: cb,
+            u: ub,
+            hl: lb,
+            hw: wb,
+        },
+    ) = (*a, *b)
     else {
         return false;
     };
-    let radius = |u: Vec2, l: f64, w: f64, axis: Vec2| l * u.dot(axis).abs() + w * u.perp().dot(axis).abs();
+    let radius =
+        |u: Vec2, l: f64, w: f64, axis: Vec2| l * u.dot(axis).abs() + w * u.perp().dot(axis).abs();
     [ua, ua.perp(), ub, ub.perp()].into_iter().any(|axis| {
         let gap = (cb - ca).dot(axis).abs() - radius(ua, la, wa, axis) - radius(ub, lb, wb, axis);
         gap >= m
@@ -155,7 +176,11 @@ mod tests {
         assert!(apart(&b.leg(p, p), &b.leg(q, q), 0.02));
         assert!(!apart(&b.leg(p, p), &b.leg(q, q), 0.03));
         let near = Vec2::new(0.2, 0.0);
-        assert!(!apart(&b.leg(p, p), &b.standing(near, Vec2::new(0.0, 1.0)), 0.0));
+        assert!(!apart(
+            &b.leg(p, p),
+            &b.standing(near, Vec2::new(0.0, 1.0)),
+            0.0
+        ));
     }
 
     #[test]

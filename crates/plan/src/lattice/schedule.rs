@@ -100,7 +100,10 @@ pub fn check(steps: &Steps, grid: &Grid) -> Result<(), String> {
                 return Err(format!("robot {i} in a blocked cell at step {t}"));
             }
             if at[v as usize] != FAR {
-                return Err(format!("robots {} and {i} share a cell at step {t}", at[v as usize]));
+                return Err(format!(
+                    "robots {} and {i} share a cell at step {t}",
+                    at[v as usize]
+                ));
             }
             at[v as usize] = i as u32;
         }
@@ -226,9 +229,11 @@ pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
         let mut changed = false;
         for i in 0..n {
             // The robot's moves: (step index, from, to).
-            let moves: Vec<(usize, Cell, Cell)> = (0..horizon - 1)
-                .filter(|&t| steps[t][i] != steps[t + 1][i])
-                .map(|t| (t, steps[t][i], steps[t + 1][i]))
+            let moves: Vec<(usize, Cell, Cell)> = steps
+                .windows(2)
+                .enumerate()
+                .filter(|(_, w)| w[0][i] != w[1][i])
+                .map(|(t, w)| (t, w[0][i], w[1][i]))
                 .collect();
             for m in 1..moves.len() {
                 let (t1, a, b) = moves[m - 1];

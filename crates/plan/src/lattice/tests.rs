@@ -2,9 +2,9 @@ use super::flow::{optimal, plan_within};
 use super::grid::{Cell, Grid};
 use super::schedule::{check, order, routes, uncycle};
 use super::*;
-use swarmform_core::{Footprint, Reached};
 use rand::{Rng, SeedableRng};
 use std::collections::{BTreeSet, HashSet, VecDeque};
+use swarmform_core::{Footprint, Reached};
 
 const UP: [f64; 2048] = [std::f64::consts::FRAC_PI_2; 2048];
 
@@ -57,9 +57,8 @@ fn brute_makespan(grid: &Grid, starts: &[Cell], targets: &[Cell]) -> Option<u32>
         loop {
             let next: Vec<Cell> = pick.iter().zip(&opts).map(|(&k, o)| o[k]).collect();
             let distinct = next.iter().collect::<HashSet<_>>().len() == next.len();
-            let swap = (0..occ.len()).any(|a| {
-                (0..occ.len()).any(|b| a != b && next[a] == occ[b] && next[b] == occ[a])
-            });
+            let swap = (0..occ.len())
+                .any(|a| (0..occ.len()).any(|b| a != b && next[a] == occ[b] && next[b] == occ[a]));
             if distinct && !swap {
                 let mut s = next.clone();
                 s.sort();
@@ -98,17 +97,30 @@ fn the_flow_planner_is_optimal_on_every_small_instance_tried() {
             .filter(|_| rng.gen_bool(0.15))
             .collect();
         let grid = Grid::around(&cells, 0, &obstacles);
-        let free: Vec<Cell> = (0..grid.len() as Cell).filter(|&v| !grid.blocked(v)).collect();
+        let free: Vec<Cell> = (0..grid.len() as Cell)
+            .filter(|&v| !grid.blocked(v))
+            .collect();
         let n = rng.gen_range(1..=3.min(free.len() / 2).max(1));
         if free.len() < 2 * n {
             continue;
         }
         let mut pool = free.clone();
-        let mut take = |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let mut take =
+            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
         let starts: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
         let targets: Vec<Cell> = (0..n).map(|_| take(&mut rng)).collect();
         let brute = brute_makespan(&grid, &starts, &targets);
-        let flow = optimal(&grid, &starts, &[], &targets, 0, 30, flow::Moves::Following, ARC_BUDGET).ok();
+        let flow = optimal(
+            &grid,
+            &starts,
+            &[],
+            &targets,
+            0,
+            30,
+            flow::Moves::Following,
+            ARC_BUDGET,
+        )
+        .ok();
         assert_eq!(flow.as_ref().map(|f| f.0), brute, "trial {trial}");
         if let Some((t, mut steps)) = flow {
             assert_eq!(steps.len() as u32, t + 1);
@@ -129,9 +141,30 @@ fn no_plan_exists_below_the_optimum() {
     let grid = Grid::around(&all, 0, &blocked);
     let at = |c| grid.index(c).unwrap();
     let (starts, targets) = ([at((0, 0)), at((1, 0))], [at((3, 0)), at((2, 0))]);
-    let (t, _) = optimal(&grid, &starts, &[], &targets, 0, 20, flow::Moves::Following, ARC_BUDGET).unwrap();
+    let (t, _) = optimal(
+        &grid,
+        &starts,
+        &[],
+        &targets,
+        0,
+        20,
+        flow::Moves::Following,
+        ARC_BUDGET,
+    )
+    .unwrap();
     assert_eq!(Some(t), brute_makespan(&grid, &starts, &targets));
-    assert_eq!(plan_within(&grid, &starts, &[], &targets, t - 1, flow::Moves::Following, ARC_BUDGET), Ok(None));
+    assert_eq!(
+        plan_within(
+            &grid,
+            &starts,
+            &[],
+            &targets,
+            t - 1,
+            flow::Moves::Following,
+            ARC_BUDGET
+        ),
+        Ok(None)
+    );
 }
 
 #[test]
@@ -255,7 +288,11 @@ fn paper() -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
     let target = swarmform_core::Shape::builtin("arrowhead", None, 0.25, Vec2::ZERO)
         .unwrap()
         .centred_at(Vec2::ZERO);
-    (start.positions_reading_order(), target.cells.clone(), target.origin)
+    (
+        start.positions_reading_order(),
+        target.cells.clone(),
+        target.origin,
+    )
 }
 
 #[test]
@@ -270,7 +307,10 @@ fn the_paper_is_planned_at_its_lattice_lower_bound() {
     assert_eq!(plan.makespan, plan.lower_bound);
     assert!(plan.shift.norm() < 0.25 * 0.71, "{:?}", plan.shift);
     // The shift's x legs wait for nobody: they all run at once.
-    assert!(plan.robots.iter().all(|r| r.after[1].is_empty() && r.turn_after[0].is_empty()));
+    assert!(plan
+        .robots
+        .iter()
+        .all(|r| r.after[1].is_empty() && r.turn_after[0].is_empty()));
     for seed in 0..50 {
         assert!(execute(&plan, seed), "seed {seed} deadlocked");
     }
@@ -283,7 +323,8 @@ fn random_instances_execute_in_any_order_without_sharing_a_cell() {
         let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
         let mut pool = cells.clone();
         let n = rng.gen_range(2..12);
-        let mut take = |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let mut take =
+            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
         let starts: Vec<Vec2> = (0..n)
             .map(|_| {
                 let (c, r) = take(&mut rng);
@@ -311,7 +352,11 @@ fn a_scattered_start_is_refused_with_the_robot_named() {
 
 /// A square of `side x side` robots below a `w x h` chevron (the
 /// generator of `scripts/swarm.py`, in Rust for the planner's own tests).
-pub(crate) fn square_below_chevron(side: u32, w: u32, h: u32) -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
+pub(crate) fn square_below_chevron(
+    side: u32,
+    w: u32,
+    h: u32,
+) -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
     let cell = 0.25;
     let target = swarmform_core::Shape::builtin("chevron", Some((w, h)), cell, Vec2::ZERO)
         .unwrap()
@@ -320,7 +365,11 @@ pub(crate) fn square_below_chevron(side: u32, w: u32, h: u32) -> (Vec<Vec2>, Vec
     let start = swarmform_core::Shape::builtin("rectangle", Some((side, side)), cell, Vec2::ZERO)
         .unwrap()
         .centred_at(Vec2::new(0.0, -gap));
-    (start.positions_reading_order(), target.cells.clone(), target.origin)
+    (
+        start.positions_reading_order(),
+        target.cells.clone(),
+        target.origin,
+    )
 }
 
 #[test]
@@ -328,7 +377,9 @@ pub(crate) fn square_below_chevron(side: u32, w: u32, h: u32) -> (Vec<Vec2>, Vec
 fn measure_plans_at_scale() {
     for (side, w, h, moves) in [(12, 8, 18), (20, 16, 25), (32, 16, 64)]
         .into_iter()
-        .flat_map(|(a, b, c)| [flow::Moves::Following, flow::Moves::Alternating].map(|m| (a, b, c, m)))
+        .flat_map(|(a, b, c)| {
+            [flow::Moves::Following, flow::Moves::Alternating].map(|m| (a, b, c, m))
+        })
     {
         let (starts, targets, origin) = square_below_chevron(side, w, h);
         let t0 = std::time::Instant::now();

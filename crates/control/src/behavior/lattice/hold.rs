@@ -89,6 +89,29 @@ impl Holding {
         self.turn_after.get(k).is_none_or(|c| self.met(c))
     }
 
+    /// The robots whose news the robot lacks to enter cell `k` and, if it
+    /// must turn first, to turn at `k - 1`.
+    pub fn missing(&self, k: usize, turn: bool) -> Vec<RobotId> {
+        let empty = Vec::new();
+        let enter = self.after.get(k).unwrap_or(&empty);
+        let turning = if turn {
+            k.checked_sub(1)
+                .and_then(|j| self.turn_after.get(j))
+                .unwrap_or(&empty)
+        } else {
+            &empty
+        };
+        let mut out: Vec<RobotId> = enter
+            .iter()
+            .chain(turning)
+            .filter(|w| !self.met(std::slice::from_ref(w)))
+            .map(|w| w.robot)
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
     fn met(&self, conds: &[Reached]) -> bool {
         conds.iter().all(|w| {
             let at = if w.robot == self.id {

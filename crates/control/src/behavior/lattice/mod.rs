@@ -15,7 +15,8 @@ use super::{Localizer, RobotConfig};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Neighbour, Outputs, Phase, Status, Twist};
 use hold::Holding;
-use swarmform_core::{Channel, LatticeAssignment, Message, Pose, Vec2};
+use std::collections::BTreeMap;
+use swarmform_core::{Channel, LatticeAssignment, Message, Pose, RobotId, Vec2};
 
 /// Gain on the distance to the cell it stops on, 1/s (the axis
 /// controller's default is 1.5).
@@ -37,6 +38,11 @@ pub const SPACING_SLACK_M: f64 = 0.005;
 /// The most a robot moves its line away from a robot beside it, m.
 pub const SPACING_MAX_M: f64 = 0.04;
 
+/// How long a robot waited for may stay silent before it is taken for
+/// failed, s: twenty repeats, all lost, at half the messages lost, about
+/// once in a million.
+pub const FAIL_TIMEOUT_S: f64 = 10.0;
+
 /// How often a robot repeats its newest REACHED, s.
 pub const REPEAT_PERIOD_S: f64 = 0.5;
 
@@ -54,6 +60,13 @@ pub struct LatticeRobot {
     /// Standing still on the cell reached, the route's next cell not held.
     parked: bool,
     next_repeat: f64,
+    /// When each robot it heard from was last heard, and whether it said
+    /// it had given up.
+    heard: BTreeMap<RobotId, (f64, bool)>,
+    /// Given up: it waits on a robot that failed or gave up.
+    stuck: bool,
+    /// Robots it took for failed.
+    failed: u32,
 }
 
 impl LatticeRobot {
@@ -74,6 +87,9 @@ impl LatticeRobot {
             run: None,
             parked: false,
             next_repeat: 0.0,
+            heard: BTreeMap::new(),
+            stuck: false,
+            failed: 0,
             cfg,
             plan,
         }
@@ -119,15 +135,16 @@ impl LatticeRobot {
     fn drive(&mut self, neighbours: &[Neighbour]) -> Twist {
         let from = self.hold.reached() as usize;
         let path = &self.plan.path;
-        let next = path
-            .get(from + 1)
-            .and_then(|&b| direction(path[from], b));
+        let next = path.get(from + 1).and_then(|&b| direction(path[from], b));
         if let (Some(dir), Some(run)) = (next, self.run) {
             if dir == run && self.hold.may_enter(from + 1) {
                 let to = self.run_end();
                 let within = 0.5 * self.cfg.epsilon;
                 let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
-                return self.axis.command_along(self.estimate, goal, leg_of(dir), within).0;
+                return self
+                    .axis
+                    .command_along(self.estimate, goal, leg_of(dir), within)
+                    .0;
             }
         }
         // Stop on the cell reached, along the run's axis.
@@ -171,7 +188,9 @@ impl LatticeRobot {
         let to = self.run_end();
         let within = 0.5 * self.cfg.epsilon;
         let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
-        self.axis.command_along(self.estimate, goal, leg_of(dir), within).0
+        self.axis
+            .command_along(self.estimate, goal, leg_of(dir), within)
+            .0
     }
 
     /// How far to shift the line it drives on, across the run, m: away
@@ -203,6 +222,58 @@ fn leg_of(dir: Vec2) -> Leg {
     }
 }
 
+impl LatticeRobot {
+    /// Standing, waiting to enter its next cell (or to turn toward it):
+    /// if a robot it waits for has given up, or has not been heard from
+    /// for [`FAIL_TIMEOUT_S`], it gives up too (it holds its cell for
+    /// good, and says so, so that whoever waits on it gives up in turn).
+    fn give_up_if_waiting_in_vain(&mut self, now: f64) {
+        if !self.parked || self.run.is_some() || self.hold.done() {
+            return;
+        }
+        let from = self.hold.reached() as usize;
+        let path = &self.plan.path;
+        let turn = path.get(from + 1).is_some_and(|&b| {
+            let d = direction(path[from], b);
+            d.is_some_and(|d| {
+                let (s, c) = self.estimate.theta.sin_cos();
+                (Vec2::new(c, s).dot(d)).abs() < (self.axis.turn_in_place).cos()
+            })
+        });
+        let missing = self.hold.missing(from + 1, turn);
+        let failed: Vec<RobotId> = missing
+            .into_iter()
+            .filter(|r| {
+                let (t, stuck) = self.heard.get(r).copied().unwrap_or((0.0, false));
+                stuck || now - t > FAIL_TIMEOUT_S
+            })
+            .collect();
+        if !failed.is_empty() {
+            self.stuck = true;
+            self.failed = failed.len() as u32;
+        }
+    }
+
+    /// Its newest index, at once when it has news, else every
+    /// [`REPEAT_PERIOD_S`].
+    fn announce(&mut self, now: f64, news: bool, cmd: Twist) -> Outputs {
+        let mut outbox = Vec::new();
+        if news || now >= self.next_repeat {
+            outbox.push((
+                Channel::Global,
+                Message::Reached {
+                    robot: self.cfg.id,
+                    index: self.hold.reached(),
+                    repeat: !news,
+                    stuck: self.stuck,
+                },
+            ));
+            self.next_repeat = now + REPEAT_PERIOD_S;
+        }
+        Outputs { cmd, outbox }
+    }
+}
+
 /// The unit axis direction from `a` to `b`, if they are a lattice step
 /// apart along an axis.
 fn direction(a: Vec2, b: Vec2) -> Option<Vec2> {
@@ -220,9 +291,19 @@ impl Controller for LatticeRobot {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
         self.estimate = self.loc.update(inputs);
         for env in inputs.inbox {
-            if let Message::Reached { robot, index, .. } = env.msg {
+            if let Message::Reached {
+                robot,
+                index,
+                stuck,
+                ..
+            } = env.msg
+            {
                 self.hold.hear(robot, index);
+                self.heard.insert(robot, (inputs.now, stuck));
             }
+        }
+        if self.stuck {
+            return self.announce(inputs.now, false, Twist::default());
         }
         let mut news = false;
         loop {
@@ -233,25 +314,16 @@ impl Controller for LatticeRobot {
             news |= self.hold.arrive().is_some();
         }
         let cmd = self.drive(inputs.neighbours);
-        let mut outbox = Vec::new();
-        if news || inputs.now >= self.next_repeat {
-            outbox.push((
-                Channel::Global,
-                Message::Reached {
-                    robot: self.cfg.id,
-                    index: self.hold.reached(),
-                    repeat: !news,
-                },
-            ));
-            self.next_repeat = inputs.now + REPEAT_PERIOD_S;
-        }
-        Outputs { cmd, outbox }
+        self.give_up_if_waiting_in_vain(inputs.now);
+        self.announce(inputs.now, news, cmd)
     }
 
     fn status(&self) -> Status {
         let done = self.hold.done() && self.parked;
         let phase = if done {
             Phase::Done
+        } else if self.stuck {
+            Phase::Blocked
         } else if self.run.is_some() || !self.parked {
             Phase::ToTarget
         } else {
@@ -264,8 +336,8 @@ impl Controller for LatticeRobot {
             target: Some(self.plan.target()),
             row: None,
             avoid: Default::default(),
-            terminated: done,
-            known_failed: 0,
+            terminated: done || self.stuck,
+            known_failed: self.failed,
             guard_holds: 0,
             detours: 0,
             agreed_loss: None,
