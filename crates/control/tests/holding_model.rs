@@ -28,9 +28,9 @@ struct Model {
     hold: Vec<Holding>,
     moving: Vec<bool>,
     crashed: Option<usize>,
-    /// Messages in flight: (from, to, index); any of them may arrive in
-    /// any order.
-    flight: BTreeSet<(usize, usize, u32)>,
+    /// Messages in flight: (from, to, index, turned); any of them may
+    /// arrive in any order.
+    flight: BTreeSet<(usize, usize, u32, bool)>,
 }
 
 struct Instance {
@@ -103,16 +103,17 @@ impl Instance {
         a.norm() > 1e-9 && (a.x * b.y - a.y * b.x).abs() > 1e-9
     }
 
-    fn send(&self, m: &mut Model, from: usize, index: u32) {
+    fn send(&self, m: &mut Model, from: usize) {
+        let (index, turned) = (m.hold[from].reached(), m.hold[from].turned());
         for to in 0..self.plans.len() {
             if to != from {
-                m.flight.insert((from, to, index));
+                m.flight.insert((from, to, index, turned));
                 // Past the bound, the oldest of the pair is lost.
                 let pair: Vec<_> = m
                     .flight
                     .iter()
                     .copied()
-                    .filter(|&(f, t, _)| f == from && t == to)
+                    .filter(|&(f, t, _, _)| f == from && t == to)
                     .collect();
                 for &old in pair.iter().take(pair.len().saturating_sub(self.in_flight)) {
                     m.flight.remove(&old);
@@ -133,37 +134,40 @@ impl Instance {
             if m.moving[i] {
                 let mut s = m.clone();
                 s.moving[i] = false;
-                let idx = s.hold[i]
+                s.hold[i]
                     .arrive()
                     .expect("a moving robot holds its next cell");
-                self.send(&mut s, i, idx);
+                self.send(&mut s, i);
                 out.push(s);
             } else if k + 1 < self.plans[i].path.len()
                 && m.hold[i].may_enter(k + 1)
                 && (!self.turns_at(i, k) || m.hold[i].may_turn(k))
             {
+                // It turned (or needed no turn) and sets off: it says so.
                 let mut s = m.clone();
                 s.moving[i] = true;
+                s.hold[i].turn_done();
+                self.send(&mut s, i);
                 out.push(s);
             }
             // The periodic repeat of its newest index.
             let mut s = m.clone();
-            self.send(&mut s, i, m.hold[i].reached());
+            self.send(&mut s, i);
             if s != *m {
                 out.push(s);
             }
             if faults && m.crashed.is_none() {
                 let mut s = m.clone();
                 s.crashed = Some(i);
-                s.flight.retain(|&(f, _, _)| f != i);
+                s.flight.retain(|&(f, _, _, _)| f != i);
                 out.push(s);
             }
         }
-        for &msg @ (from, to, index) in &m.flight {
+        for &msg @ (from, to, index, turned) in &m.flight {
             let mut delivered = m.clone();
             delivered.flight.remove(&msg);
             if delivered.crashed != Some(to) {
-                delivered.hold[to].hear(from as u32, index);
+                delivered.hold[to].hear(from as u32, index, turned);
             }
             if faults {
                 let mut lost = m.clone();

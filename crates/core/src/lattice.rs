@@ -6,8 +6,9 @@ use crate::geom::Vec2;
 use crate::message::RobotId;
 use serde::{Deserialize, Serialize};
 
-/// "Robot `robot` has reached cell `index` of its own path": the only
-/// fact the holding protocol ever waits for. Reaching cell `index` means
+/// "Robot `robot` has reached cell `index` of its own path" (and, with
+/// `turned`, "has turned there toward its next leg, or gone on"): the only
+/// facts the holding protocol ever waits for. Reaching cell `index` means
 /// it has left every cell before it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -16,6 +17,9 @@ pub struct Reached {
     pub robot: RobotId,
     /// Index into that robot's own path.
     pub index: u32,
+    /// Also turned on the spot there (it will not turn there again).
+    #[serde(default)]
+    pub turned: bool,
 }
 
 /// One robot's part of a lattice plan.

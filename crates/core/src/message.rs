@@ -121,6 +121,9 @@ pub enum Message {
         /// It has given up: it will not move again (it waits on a robot
         /// that failed, or on one that gave up).
         stuck: bool,
+        /// It will not turn on the spot again where it stands (it has
+        /// turned toward its next leg, or needs no turn there).
+        turned: bool,
     },
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first

@@ -296,7 +296,9 @@ fn within(
             let may_move = t as u32 >= stay_until[v]
                 && match moves {
                     Moves::Following => true,
-                    Moves::Alternating => (v32 % grid.w + v32 / grid.w + t as u32).is_multiple_of(2),
+                    Moves::Alternating => {
+                        (v32 % grid.w + v32 / grid.w + t as u32).is_multiple_of(2)
+                    }
                 };
             let mut around: Vec<Cell> = grid.neighbours(v32).collect();
             around.sort_by_key(|&u| preference(grid, v32, u, way));

@@ -187,8 +187,12 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         flow::FlowLimit::Horizon => LatticeError::Horizon { moves: upper },
     })?;
     schedule::uncycle(&mut steps, grid.len());
+    schedule::undetour(&mut steps, &grid);
     schedule::straighten(&mut steps, &grid);
     schedule::check(&steps, &grid).map_err(LatticeError::Internal)?;
+    if input.moves == flow::Moves::Alternating {
+        schedule::check_no_following(&steps, grid.len()).map_err(LatticeError::Internal)?;
+    }
     let routes = schedule::routes(&steps);
     let mut after = schedule::order(&routes, grid.len(), onto::ON_LATTICE);
     let centre = |v: Cell| {
@@ -335,7 +339,7 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
 /// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
 /// stop's error plus an estimate's. Of two turns on 4-neighbouring cells,
 /// the one whose robot leaves later in the plan (then the higher id)
-/// waits until the other robot has left its cell.
+/// waits until the other robot has turned (or left its cell).
 struct Turns {
     /// Per robot, per route index, the robots to wait for and the route
     /// index at which each has left.
@@ -394,7 +398,7 @@ impl Turns {
                     for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
                         let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
                         if first {
-                            waits[i as usize][k as usize].push((j, kj + 1));
+                            waits[i as usize][k as usize].push((j, kj));
                         }
                     }
                 }
@@ -408,6 +412,7 @@ impl Turns {
         self.waits[i][k].iter().map(|&(robot, index)| Reached {
             robot,
             index: index + onto::ON_LATTICE,
+            turned: true,
         })
     }
 }
@@ -438,7 +443,9 @@ fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
             // A turn at k - 1 comes before entering k.
             for w in r.after[k].iter().chain(&r.turn_after[k - 1]) {
                 let j = w.robot as usize;
-                let idx = (w.index as usize).min(robots[j].path.len() - 1);
+                // A turn at an index comes before entering the next one:
+                // waiting for the entry is stronger, so no cycle is missed.
+                let idx = (w.index as usize + usize::from(w.turned)).min(robots[j].path.len() - 1);
                 next[base[j] + idx].push(node);
                 indegree[node] += 1;
             }

@@ -237,6 +237,7 @@ impl Onto {
                 out.push(Reached {
                     robot: k as u32,
                     index,
+                    turned: false,
                 });
             }
         }

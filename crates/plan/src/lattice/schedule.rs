@@ -193,6 +193,7 @@ pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached
             after[i as usize][ki as usize].push(Reached {
                 robot: j,
                 index: kj + 1 + offset,
+                turned: false,
             });
         }
     }
@@ -279,4 +280,103 @@ pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
             return saved;
         }
     }
+}
+
+/// Takes out a robot's sideways detours: a move one way across its
+/// course, a run of moves along it, and a move back, become the run alone
+/// on the line it started from, wherever those cells are free from the
+/// step before it would enter each to the step after it would leave. Two
+/// moves and two turns fewer; the makespan does not change, and every cell
+/// a robot enters stays empty the step before, as before. Returns how many
+/// detours were taken out.
+pub fn undetour(steps: &mut Steps, grid: &Grid) -> usize {
+    let n = steps.first().map_or(0, Vec::len);
+    let horizon = steps.len();
+    let cells = grid.len();
+    let mut occ = vec![FAR; horizon * cells];
+    for (t, row) in steps.iter().enumerate() {
+        for (i, &v) in row.iter().enumerate() {
+            occ[t * cells + v as usize] = i as u32;
+        }
+    }
+    let step = |a: Cell, b: Cell| {
+        let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
+        (bx - ax, by - ay)
+    };
+    let mut removed = 0;
+    for i in 0..n {
+        loop {
+            let moves: Vec<(usize, (i32, i32))> = steps
+                .windows(2)
+                .enumerate()
+                .filter(|(_, w)| w[0][i] != w[1][i])
+                .map(|(t, w)| (t, step(w[0][i], w[1][i])))
+                .collect();
+            let mut done = true;
+            'pairs: for a in 0..moves.len() {
+                let (t1, side) = moves[a];
+                for &(t2, d) in &moves[a + 1..] {
+                    if d == (-side.0, -side.1) {
+                        // Shift steps t1 + 1 ..= t2 back across the course.
+                        let shifted: Option<Vec<Cell>> = (t1 + 1..=t2)
+                            .map(|t| {
+                                let (x, y) = grid.coords(steps[t][i]);
+                                grid.index((x - side.0, y - side.1))
+                                    .filter(|&c| !grid.blocked(c))
+                            })
+                            .collect();
+                        let Some(shifted) = shifted else { break };
+                        let free = shifted.iter().enumerate().all(|(k, &c)| {
+                            let t = t1 + 1 + k;
+                            (t - 1..=(t + 1).min(horizon - 1)).all(|u| {
+                                let o = occ[u * cells + c as usize];
+                                o == FAR || o == i as u32
+                            })
+                        });
+                        if !free {
+                            break;
+                        }
+                        for (k, &c) in shifted.iter().enumerate() {
+                            let t = t1 + 1 + k;
+                            occ[t * cells + steps[t][i] as usize] = FAR;
+                            occ[t * cells + c as usize] = i as u32;
+                            steps[t][i] = c;
+                        }
+                        removed += 1;
+                        done = false;
+                        break 'pairs;
+                    }
+                    if d == side || d == (-side.0, -side.1) {
+                        break;
+                    }
+                }
+            }
+            if done {
+                break;
+            }
+        }
+    }
+    removed
+}
+
+/// Checks that no robot enters a cell in the step its occupant leaves it.
+pub fn check_no_following(steps: &Steps, cells: usize) -> Result<(), String> {
+    let mut at = vec![FAR; cells];
+    for t in 0..steps.len().saturating_sub(1) {
+        for (i, &v) in steps[t].iter().enumerate() {
+            at[v as usize] = i as u32;
+        }
+        for (i, (&a, &b)) in steps[t].iter().zip(&steps[t + 1]).enumerate() {
+            let o = at[b as usize];
+            if a != b && o != FAR && o as usize != i {
+                return Err(format!(
+                    "robot {i} follows robot {o} into a cell at step {t}"
+                ));
+            }
+        }
+        for &v in &steps[t] {
+            at[v as usize] = FAR;
+        }
+    }
+    Ok(())
 }

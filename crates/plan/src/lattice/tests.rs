@@ -204,7 +204,18 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
         let a = &plan.robots[i];
         (k + 1 < a.path.len()).then(|| a.path[k + 1] - a.path[k])
     };
-    let met = |conds: &[Reached], at: &[u32]| conds.iter().all(|w| at[w.robot as usize] >= w.index);
+    // turned[j]: robot j will not turn again where it stands.
+    let mut turned = vec![false; n];
+    let met = |conds: &[Reached], at: &[u32], turned: &[bool]| {
+        conds.iter().all(|w| {
+            let (k, t) = (at[w.robot as usize], turned[w.robot as usize]);
+            if w.turned {
+                k > w.index || (k == w.index && t)
+            } else {
+                k >= w.index
+            }
+        })
+    };
     loop {
         let can: Vec<usize> = (0..n)
             .filter(|&i| {
@@ -214,11 +225,11 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                     Doing::Turning | Doing::Moving => true,
                     Doing::Standing => match dir(i, k) {
                         None => false,
-                        Some(d) if d.norm() < 1e-9 => met(&a.after[k + 1], &at),
+                        Some(d) if d.norm() < 1e-9 => met(&a.after[k + 1], &at, &turned),
                         Some(d) if facing[i].dot(d.normalized()).abs() < 0.999 => {
-                            met(&a.turn_after[k], &at)
+                            met(&a.turn_after[k], &at, &turned)
                         }
-                        Some(_) => met(&a.after[k + 1], &at),
+                        Some(_) => met(&a.after[k + 1], &at, &turned),
                     },
                 }
             })
@@ -233,6 +244,7 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
             Doing::Turning => {
                 facing[i] = dir(i, k).unwrap_or(facing[i]).normalized();
                 doing[i] = Doing::Standing;
+                turned[i] = true;
             }
             Doing::Moving => {
                 doing[i] = Doing::Standing;
@@ -240,11 +252,13 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                     held.remove(&key(a.path[k]));
                 }
                 at[i] += 1;
+                turned[i] = false;
             }
             Doing::Standing => {
                 let d = dir(i, k).unwrap_or_default();
                 if d.norm() < 1e-9 {
                     at[i] += 1;
+                    turned[i] = false;
                     continue;
                 }
                 if facing[i].dot(d.normalized()).abs() < 0.999 {
@@ -257,6 +271,7 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                         held.insert(key(a.path[k + 1]), i);
                     }
                     doing[i] = Doing::Moving;
+                    turned[i] = true;
                 }
             }
         }

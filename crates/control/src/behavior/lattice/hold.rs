@@ -8,9 +8,11 @@
 //! once every robot named in `after[k]` is known to have reached the
 //! index given there, that is, to have left the cell (rule H1). What it
 //! knows grows only: news of a robot's progress replaces older news only
-//! if it is further along (H2), so a lost, late or repeated message can
-//! delay a robot but never let it in early. It announces each cell it
-//! reaches, and repeats its newest index while it lives (H3).
+//! if it is further along (H2; having turned on the spot at an index is
+//! further along than only having reached it), so a lost, late or
+//! repeated message can delay a robot but never let it in early. It
+//! announces each cell it reaches and each turn, and repeats its newest
+//! state while it lives (H3).
 
 use std::collections::BTreeMap;
 use swarmform_core::{Reached, RobotId};
@@ -22,8 +24,11 @@ pub struct Holding {
     after: Vec<Vec<Reached>>,
     turn_after: Vec<Vec<Reached>>,
     reached: u32,
-    /// The furthest index known of every robot this one ever waits for.
-    known: BTreeMap<RobotId, u32>,
+    /// The furthest index known of every robot this one ever waits for,
+    /// and whether it is known to have turned there.
+    known: BTreeMap<RobotId, (u32, bool)>,
+    /// Whether this robot has turned where it stands.
+    turned: bool,
 }
 
 impl Holding {
@@ -35,13 +40,14 @@ impl Holding {
             .chain(&turn_after)
             .flatten()
             .filter(|w| w.robot != id)
-            .map(|w| (w.robot, 0))
+            .map(|w| (w.robot, (0, false)))
             .collect();
         Holding {
             id,
             after,
             turn_after,
             reached: 0,
+            turned: false,
             known,
         }
     }
@@ -66,16 +72,29 @@ impl Holding {
         self.reached as usize + 1 >= self.len()
     }
 
-    /// H2: folds in news that `robot` has reached `index`. Returns whether
-    /// it changed anything this robot waits on.
-    pub fn hear(&mut self, robot: RobotId, index: u32) -> bool {
+    /// H2: folds in news that `robot` has reached `index` (and, with
+    /// `turned`, turned there). Returns whether it changed anything this
+    /// robot waits on.
+    pub fn hear(&mut self, robot: RobotId, index: u32, turned: bool) -> bool {
         match self.known.get_mut(&robot) {
-            Some(k) if index > *k => {
-                *k = index;
+            Some(k) if (index, turned) > *k => {
+                *k = (index, turned);
                 true
             }
             _ => false,
         }
+    }
+
+    /// Whether it has turned where it stands (it will not turn there
+    /// again).
+    pub fn turned(&self) -> bool {
+        self.turned
+    }
+
+    /// It has turned where it stands, toward its next leg (or needs no
+    /// turn there).
+    pub fn turn_done(&mut self) {
+        self.turned = true;
     }
 
     /// H1: whether every condition for entering cell `k` is known to hold.
@@ -114,12 +133,16 @@ impl Holding {
 
     fn met(&self, conds: &[Reached]) -> bool {
         conds.iter().all(|w| {
-            let at = if w.robot == self.id {
-                self.reached
+            let (at, turned) = if w.robot == self.id {
+                (self.reached, self.turned)
             } else {
-                self.known.get(&w.robot).copied().unwrap_or(0)
+                self.known.get(&w.robot).copied().unwrap_or((0, false))
             };
-            at >= w.index
+            if w.turned {
+                at > w.index || (at == w.index && turned)
+            } else {
+                at >= w.index
+            }
         })
     }
 
@@ -140,6 +163,7 @@ impl Holding {
         let next = self.reached as usize + 1;
         if next < self.len() && self.may_enter(next) {
             self.reached = next as u32;
+            self.turned = false;
             Some(self.reached)
         } else {
             None
@@ -152,7 +176,11 @@ mod tests {
     use super::*;
 
     fn r(robot: RobotId, index: u32) -> Reached {
-        Reached { robot, index }
+        Reached {
+            robot,
+            index,
+            turned: false,
+        }
     }
 
     #[test]
@@ -160,9 +188,9 @@ mod tests {
         let mut h = Holding::new(1, vec![vec![], vec![r(0, 2)], vec![]], vec![]);
         assert_eq!(h.holds_to(), 0);
         assert_eq!(h.arrive(), None);
-        assert!(!h.hear(0, 1) || h.holds_to() == 0);
+        assert!(!h.hear(0, 1, false) || h.holds_to() == 0);
         assert_eq!(h.holds_to(), 0);
-        assert!(h.hear(0, 2));
+        assert!(h.hear(0, 2, false));
         assert_eq!(h.holds_to(), 2);
         assert_eq!(h.arrive(), Some(1));
         assert_eq!(h.arrive(), Some(2));
@@ -174,12 +202,15 @@ mod tests {
     fn old_or_repeated_news_changes_nothing() {
         let mut h = Holding::new(1, vec![vec![], vec![r(0, 3)]], vec![vec![r(0, 1)]]);
         assert!(!h.may_turn(0));
-        assert!(h.hear(0, 3));
+        assert!(h.hear(0, 3, false));
         assert!(h.may_turn(0));
-        assert!(!h.hear(0, 3));
-        assert!(!h.hear(0, 1));
+        assert!(!h.hear(0, 3, false));
+        assert!(!h.hear(0, 1, false));
         assert!(h.may_enter(1));
         // News of robots it never waits for is not kept.
-        assert!(!h.hear(7, 9));
+        assert!(!h.hear(7, 9, false));
+        // Turned there is further along than only reached.
+        assert!(h.hear(0, 3, true));
+        assert!(!h.hear(0, 3, false));
     }
 }

@@ -28,6 +28,12 @@ pub const STOP_GAIN: f64 = 4.0;
 /// turning at once leave each other only 2.5 cm on 0.25 m cells.
 pub const PARK_TOLERANCE_FACTOR: f64 = 0.25;
 
+/// The angular deceleration a robot plans its turns on the spot with, as
+/// a fraction of the base's limit (the axis controller's default is half).
+pub const TURN_DECEL_FACTOR: f64 = 0.9;
+/// Gain on the heading error of a turn on the spot, 1/s (default 4).
+pub const TURN_GAIN: f64 = 8.0;
+
 /// How far ahead a robot aims when steering back onto its cells' line,
 /// m: its neighbours in the next line of cells are 7 cm from its flank.
 pub const STEER_LOOKAHEAD_M: f64 = 0.1;
@@ -80,6 +86,11 @@ impl LatticeRobot {
                 // Stop on a cell's centre briskly: the last centimetres at
                 // the paper's gain cost most of a second per stop.
                 a.k_v = STOP_GAIN;
+                // Turn on the spot nearer the base's limits than the paper's
+                // go-to-point profile does: a robot turns once or more per
+                // path, each turn a second of its makespan.
+                a.alpha_stop = TURN_DECEL_FACTOR * cfg.params.alpha_max;
+                a.k_w = TURN_GAIN;
                 a.lookahead = Some(STEER_LOOKAHEAD_M);
                 a
             },
@@ -138,6 +149,8 @@ impl LatticeRobot {
         let next = path.get(from + 1).and_then(|&b| direction(path[from], b));
         if let (Some(dir), Some(run)) = (next, self.run) {
             if dir == run && self.hold.may_enter(from + 1) {
+                // On through: no turn here.
+                self.hold.turn_done();
                 let to = self.run_end();
                 let within = 0.5 * self.cfg.epsilon;
                 let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
@@ -166,6 +179,8 @@ impl LatticeRobot {
             self.axis.reset();
         }
         let Some(dir) = next else {
+            // Its last cell (or a point it is already on): no turn here.
+            self.hold.turn_done();
             return Twist::default();
         };
         // Within the heading error the leg itself steers out while
@@ -179,6 +194,7 @@ impl LatticeRobot {
                 Twist::default()
             };
         }
+        self.hold.turn_done();
         if !self.hold.may_enter(from + 1) {
             return Twist::default();
         }
@@ -266,6 +282,7 @@ impl LatticeRobot {
                     index: self.hold.reached(),
                     repeat: !news,
                     stuck: self.stuck,
+                    turned: self.hold.turned(),
                 },
             ));
             self.next_repeat = now + REPEAT_PERIOD_S;
@@ -295,10 +312,11 @@ impl Controller for LatticeRobot {
                 robot,
                 index,
                 stuck,
+                turned,
                 ..
             } = env.msg
             {
-                self.hold.hear(robot, index);
+                self.hold.hear(robot, index, turned);
                 self.heard.insert(robot, (inputs.now, stuck));
             }
         }
@@ -313,7 +331,9 @@ impl Controller for LatticeRobot {
             }
             news |= self.hold.arrive().is_some();
         }
+        let was_turned = self.hold.turned();
         let cmd = self.drive(inputs.neighbours);
+        news |= self.hold.turned() && !was_turned;
         self.give_up_if_waiting_in_vain(inputs.now);
         self.announce(inputs.now, news, cmd)
     }
