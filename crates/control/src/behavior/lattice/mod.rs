@@ -112,8 +112,13 @@ impl LatticeRobot {
         let tol = 0.5 * self.cfg.epsilon;
         let err = self.estimate.p - b;
         match direction(a, b) {
-            // Along a run: within tolerance short of the centre, or past it.
-            Some(dir) => err.dot(dir) >= -tol && err.dot(dir.perp()).abs() <= 0.5 * self.plan.cell,
+            // Driving a run along the leg (so not turning on the spot),
+            // within tolerance short of the centre, or past it.
+            Some(dir) => {
+                self.run == Some(dir)
+                    && err.dot(dir) >= -tol
+                    && err.dot(dir.perp()).abs() <= 0.5 * self.plan.cell
+            }
             // The shift onto the lattice, or a cell it already stands on.
             None => err.x.abs() <= tol && err.y.abs() <= tol,
         }
