@@ -405,6 +405,55 @@ fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
     }
 }
 
+/// The lattice planner refuses what it cannot plan with the reason, for
+/// `run` and for `plan` alike.
+#[test]
+fn the_lattice_planner_names_what_it_cannot_plan() {
+    let lattice = GOOD.replace("kind = \"direct\"", "kind = \"lattice\"");
+    // Robots 0.3 m apart are on no grid of the target's 0.25 m.
+    expect_bad(
+        "off-lattice",
+        Some(&lattice),
+        &["--set", "start.cell=0.3"],
+        &["planner.kind", "does not stand on the grid"],
+    );
+    expect_bad(
+        "moves",
+        Some(&lattice),
+        &["--set", "planner.moves=diagonal"],
+        &["planner.moves", "alternating, following"],
+    );
+    // Cells too small for two Burgers turning side by side.
+    expect_bad(
+        "small-cells",
+        Some(&lattice),
+        &["--set", "start.cell=0.2", "--set", "target.cell=0.2"],
+        &["planner.kind", "too small"],
+    );
+    let d = dir("plan-cmd");
+    let file = d.join("scenario.toml");
+    std::fs::write(&file, &lattice).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_swarmform"))
+        .args(["plan", file.to_str().unwrap(), "--set", "start.cell=0.3"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("scenario.toml") && err.contains("does not stand on the grid"), "{err}");
+    let ok = Command::new(env!("CARGO_BIN_EXE_swarmform"))
+        .args(["plan", file.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(ok.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    // No plan beats the optimum, and the optimum does not beat the bound.
+    let l = &v["lattice"];
+    let moves = |k: &str| l[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"));
+    assert!(moves("makespan_moves") >= moves("optimal_moves"), "{v}");
+    assert!(moves("optimal_moves") >= moves("lattice_lower_bound_moves"), "{v}");
+    let _ = std::fs::remove_dir_all(d);
+}
+
 /// Issue 15, class 2 (work without a bound) and class 3 (values that make
 /// nonsense), the examples of the issue that this round bounds: each ends
 /// fast with one line and exit 2.
