@@ -439,7 +439,10 @@ fn the_lattice_planner_names_what_it_cannot_plan() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("scenario.toml") && err.contains("does not stand on the grid"), "{err}");
+    assert!(
+        err.contains("scenario.toml") && err.contains("does not stand on the grid"),
+        "{err}"
+    );
     let ok = Command::new(env!("CARGO_BIN_EXE_swarmform"))
         .args(["plan", file.to_str().unwrap(), "--json"])
         .output()
@@ -450,7 +453,10 @@ fn the_lattice_planner_names_what_it_cannot_plan() {
     let l = &v["lattice"];
     let moves = |k: &str| l[k].as_u64().unwrap_or_else(|| panic!("{k}: {v}"));
     assert!(moves("makespan_moves") >= moves("optimal_moves"), "{v}");
-    assert!(moves("optimal_moves") >= moves("lattice_lower_bound_moves"), "{v}");
+    assert!(
+        moves("optimal_moves") >= moves("lattice_lower_bound_moves"),
+        "{v}"
+    );
     let _ = std::fs::remove_dir_all(d);
 }
 
