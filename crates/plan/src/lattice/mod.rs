@@ -14,6 +14,7 @@
 //!    order in which robots pass it; each robot's [`LatticeAssignment`]
 //!    lists, per cell of its path, whom it waits for.
 
+mod check;
 pub mod flow;
 pub mod grid;
 pub mod onto;
@@ -21,13 +22,15 @@ pub mod region;
 pub mod schedule;
 #[cfg(test)]
 mod tests;
+mod turns;
 
 use crate::assignment::hopcroft_karp;
 use grid::{Cell, Grid, FAR};
 use onto::Onto;
 use region::Body;
 use std::collections::HashMap;
-use swarmform_core::{Footprint, LatticeAssignment, Reached, Vec2};
+use swarmform_core::{Footprint, LatticeAssignment, Vec2};
+use turns::Turns;
 
 /// Default arc budget of the time-expanded graph (about 1.5 GB at most).
 pub const ARC_BUDGET: usize = 120_000_000;
@@ -265,7 +268,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             cell: input.cell,
         });
     }
-    acyclic(&robots).map_err(LatticeError::Internal)?;
+    check::acyclic(&robots).map_err(LatticeError::Internal)?;
     let sum_of_costs = routes.iter().map(|r| r.cells.len() as u64 - 1).sum();
     Ok(LatticePlan {
         robots,
@@ -332,141 +335,6 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
         })
         .collect();
     Ok((cells, shift))
-}
-
-/// Turns on the spot on the lattice, ordered between neighbours: two
-/// robots on neighbouring cells both turning at once leave each other
-/// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
-/// stop's error plus an estimate's. Of two turns on 4-neighbouring cells,
-/// the one whose robot leaves later in the plan (then the higher id)
-/// waits until the other robot has turned (or left its cell).
-struct Turns {
-    /// Per robot, per route index, the robots to wait for and the route
-    /// index at which each has left.
-    waits: Vec<Vec<Vec<(u32, u32)>>>,
-}
-
-impl Turns {
-    /// `chains`: whether a robot may enter a cell in the step its occupant
-    /// leaves (then two departures in one step may depend on each other,
-    /// and only strictly earlier ones are waited for).
-    fn of(routes: &[schedule::Route], grid: &Grid, shift: Vec2, chains: bool) -> Turns {
-        let dir = |a: Cell, b: Cell| {
-            let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
-            (bx - ax, by - ay)
-        };
-        // Heading when the robot arrives on the lattice: along its last
-        // leg onto it (y, else x), or as deployed (unknown: assume a turn).
-        let arrive = if shift.y != 0.0 {
-            Some((0, 1))
-        } else if shift.x != 0.0 {
-            Some((1, 0))
-        } else {
-            None
-        };
-        let parallel = |a: (i32, i32), b: (i32, i32)| a.0 * b.1 == a.1 * b.0;
-        // Every turn: (cell, robot, route index, entered, left).
-        let mut at_cell: HashMap<Cell, Vec<(u32, u32, u32, u32)>> = HashMap::new();
-        for (i, r) in routes.iter().enumerate() {
-            for k in 0..r.cells.len().saturating_sub(1) {
-                let out = dir(r.cells[k], r.cells[k + 1]);
-                let came = if k == 0 {
-                    arrive
-                } else {
-                    Some(dir(r.cells[k - 1], r.cells[k]))
-                };
-                if came.is_some_and(|c| parallel(c, out)) {
-                    continue;
-                }
-                at_cell.entry(r.cells[k]).or_default().push((
-                    i as u32,
-                    k as u32,
-                    r.enter[k],
-                    r.enter[k + 1],
-                ));
-            }
-        }
-        let mut waits: Vec<Vec<Vec<(u32, u32)>>> = routes
-            .iter()
-            .map(|r| vec![Vec::new(); r.cells.len()])
-            .collect();
-        let mut cells: Vec<&Cell> = at_cell.keys().collect();
-        cells.sort_unstable();
-        for &c in cells {
-            for &(i, k, _, l1) in &at_cell[&c] {
-                for n in grid.neighbours(c) {
-                    for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
-                        let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
-                        if first {
-                            waits[i as usize][k as usize].push((j, kj));
-                        }
-                    }
-                }
-            }
-        }
-        Turns { waits }
-    }
-
-    /// Robot `i`'s waits for turning at route index `k`, as path indices.
-    fn waits(&self, i: usize, k: usize) -> impl Iterator<Item = Reached> + '_ {
-        self.waits[i][k].iter().map(|&(robot, index)| Reached {
-            robot,
-            index: index + onto::ON_LATTICE,
-            turned: true,
-        })
-    }
-}
-
-/// Checks that the waits can all be met: no robot waits, directly or
-/// through others, for itself to move on.
-fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
-    // Node (i, k): robot i entering path index k; it follows (i, k - 1)
-    // and every (j, index) it waits for.
-    let base: Vec<usize> = robots
-        .iter()
-        .scan(0, |acc, r| {
-            let b = *acc;
-            *acc += r.path.len();
-            Some(b)
-        })
-        .collect();
-    let total = base
-        .last()
-        .map_or(0, |&b| b + robots.last().map_or(0, |r| r.path.len()));
-    let mut indegree = vec![0u32; total];
-    let mut next: Vec<Vec<usize>> = vec![Vec::new(); total];
-    for (i, r) in robots.iter().enumerate() {
-        for k in 1..r.path.len() {
-            let node = base[i] + k;
-            next[node - 1].push(node);
-            indegree[node] += 1;
-            // A turn at k - 1 comes before entering k.
-            for w in r.after[k].iter().chain(&r.turn_after[k - 1]) {
-                let j = w.robot as usize;
-                // A turn at an index comes before entering the next one:
-                // waiting for the entry is stronger, so no cycle is missed.
-                let idx = (w.index as usize + usize::from(w.turned)).min(robots[j].path.len() - 1);
-                next[base[j] + idx].push(node);
-                indegree[node] += 1;
-            }
-        }
-    }
-    let mut ready: Vec<usize> = (0..total).filter(|&v| indegree[v] == 0).collect();
-    let mut seen = 0;
-    while let Some(v) = ready.pop() {
-        seen += 1;
-        for &u in &next[v] {
-            indegree[u] -= 1;
-            if indegree[u] == 0 {
-                ready.push(u);
-            }
-        }
-    }
-    if seen == total {
-        Ok(())
-    } else {
-        Err(format!("{} moves wait in a cycle", total - seen))
-    }
 }
 
 /// The smallest number of moves within which every robot can reach a

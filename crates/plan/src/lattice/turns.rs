@@ -1,0 +1,89 @@
+//! Turns on the spot on the lattice, ordered between neighbours.
+
+use super::grid::{Cell, Grid};
+use super::{onto, schedule};
+use std::collections::HashMap;
+use swarmform_core::{Reached, Vec2};
+
+/// Turns on the spot on the lattice, ordered between neighbours: two
+/// robots on neighbouring cells both turning at once leave each other
+/// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
+/// stop's error plus an estimate's. Of two turns on 4-neighbouring cells,
+/// the one whose robot leaves later in the plan (then the higher id)
+/// waits until the other robot has turned (or left its cell).
+pub(super) struct Turns {
+    /// Per robot, per route index, the robots to wait for and the route
+    /// index at which each has left.
+    waits: Vec<Vec<Vec<(u32, u32)>>>,
+}
+
+impl Turns {
+    /// `chains`: whether a robot may enter a cell in the step its occupant
+    /// leaves (then two departures in one step may depend on each other,
+    /// and only strictly earlier ones are waited for).
+    pub(super) fn of(routes: &[schedule::Route], grid: &Grid, shift: Vec2, chains: bool) -> Turns {
+        let dir = |a: Cell, b: Cell| {
+            let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
+            (bx - ax, by - ay)
+        };
+        // Heading when the robot arrives on the lattice: along its last
+        // leg onto it (y, else x), or as deployed (unknown: assume a turn).
+        let arrive = if shift.y != 0.0 {
+            Some((0, 1))
+        } else if shift.x != 0.0 {
+            Some((1, 0))
+        } else {
+            None
+        };
+        let parallel = |a: (i32, i32), b: (i32, i32)| a.0 * b.1 == a.1 * b.0;
+        // Every turn: (cell, robot, route index, entered, left).
+        let mut at_cell: HashMap<Cell, Vec<(u32, u32, u32, u32)>> = HashMap::new();
+        for (i, r) in routes.iter().enumerate() {
+            for k in 0..r.cells.len().saturating_sub(1) {
+                let out = dir(r.cells[k], r.cells[k + 1]);
+                let came = if k == 0 {
+                    arrive
+                } else {
+                    Some(dir(r.cells[k - 1], r.cells[k]))
+                };
+                if came.is_some_and(|c| parallel(c, out)) {
+                    continue;
+                }
+                at_cell.entry(r.cells[k]).or_default().push((
+                    i as u32,
+                    k as u32,
+                    r.enter[k],
+                    r.enter[k + 1],
+                ));
+            }
+        }
+        let mut waits: Vec<Vec<Vec<(u32, u32)>>> = routes
+            .iter()
+            .map(|r| vec![Vec::new(); r.cells.len()])
+            .collect();
+        let mut cells: Vec<&Cell> = at_cell.keys().collect();
+        cells.sort_unstable();
+        for &c in cells {
+            for &(i, k, _, l1) in &at_cell[&c] {
+                for n in grid.neighbours(c) {
+                    for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
+                        let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
+                        if first {
+                            waits[i as usize][k as usize].push((j, kj));
+                        }
+                    }
+                }
+            }
+        }
+        Turns { waits }
+    }
+
+    /// Robot `i`'s waits for turning at route index `k`, as path indices.
+    pub(super) fn waits(&self, i: usize, k: usize) -> impl Iterator<Item = Reached> + '_ {
+        self.waits[i][k].iter().map(|&(robot, index)| Reached {
+            robot,
+            index: index + onto::ON_LATTICE,
+            turned: true,
+        })
+    }
+}
