@@ -7,7 +7,7 @@
 //! turns only standing on a cell, and counts a cell as reached once it is
 //! within half of epsilon of its centre along the run: from then on it is
 //! a cell or more from the one it left, which it releases by announcing
-//! the index (REACHED). See `docs/protocol.md`, "The lattice planner".
+//! the index (REACHED). See docs/lattice.md.
 
 pub mod hold;
 
@@ -119,7 +119,9 @@ impl LatticeRobot {
                     && err.dot(dir) >= -tol
                     && err.dot(dir.perp()).abs() <= 0.5 * self.plan.cell
             }
-            // The shift onto the lattice, or a cell it already stands on.
+            // A point it already stands on (an empty leg of the shift).
+            None if a.dist(b) < 1e-9 => true,
+            // Off the axes (no plan has such a leg): arrived.
             None => err.x.abs() <= tol && err.y.abs() <= tol,
         }
     }
