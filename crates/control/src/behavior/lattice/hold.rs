@@ -85,6 +85,11 @@ impl Holding {
         }
     }
 
+    /// Whether it ever waits for `robot`.
+    pub fn waits_on(&self, robot: RobotId) -> bool {
+        self.known.contains_key(&robot)
+    }
+
     /// Whether it has turned where it stands (it will not turn there
     /// again).
     pub fn turned(&self) -> bool {

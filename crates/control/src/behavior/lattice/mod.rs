@@ -66,7 +66,7 @@ pub struct LatticeRobot {
     /// Standing still on the cell reached, the route's next cell not held.
     parked: bool,
     next_repeat: f64,
-    /// When each robot it heard from was last heard, and whether it said
+    /// When each robot it waits for was last heard, and whether it said
     /// it had given up.
     heard: BTreeMap<RobotId, (f64, bool)>,
     /// Given up: it waits on a robot that failed or gave up.
@@ -323,8 +323,12 @@ impl Controller for LatticeRobot {
                 ..
             } = env.msg
             {
-                self.hold.hear(robot, index, turned);
-                self.heard.insert(robot, (inputs.now, stuck));
+                // Only news of robots it waits for is kept: with a global
+                // channel everyone hears everyone.
+                if self.hold.waits_on(robot) {
+                    self.hold.hear(robot, index, turned);
+                    self.heard.insert(robot, (inputs.now, stuck));
+                }
             }
         }
         if self.stuck {
