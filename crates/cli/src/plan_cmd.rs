@@ -73,6 +73,14 @@ struct LatticeSummary {
 
 pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
     let scenario = Scenario::load(&args.file, &args.set).map_err(|e| BadInput(e.to_string()))?;
+    if let Some(id) = args.robot.filter(|&id| id as usize >= scenario.start.len()) {
+        return Err(BadInput(format!(
+            "--robot {id}: {} has {} robots",
+            args.file.display(),
+            scenario.start.len()
+        ))
+        .into());
+    }
     let spinner = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new_spinner();
         b.set_style(
@@ -158,14 +166,7 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(id) = args.robot {
-        let spec = (id < scenario.start.len() as u32)
-            .then(|| plan.spec(&scenario, id))
-            .ok_or_else(|| {
-                BadInput(format!(
-                    "--robot {id}: the scenario has {} robots",
-                    scenario.start.len()
-                ))
-            })?;
+        let spec = plan.spec(&scenario, id);
         println!("{}", serde_json::to_string_pretty(&spec.behavior)?);
     }
     Ok(())
