@@ -285,6 +285,51 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     }
 }
 
+/// The lattice planner's robots, each a process built from its `Assign`
+/// frame and holding cells by REACHED over Zenoh, make the same run as
+/// in-process.
+#[test]
+fn the_lattice_planner_runs_distributed_byte_for_byte() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let set = [
+        "--set",
+        "planner.kind=lattice",
+        "--set",
+        "sensors.estimator=ekf",
+    ];
+    let local = temp("lattice-local");
+    let o = bin()
+        .arg("run")
+        .arg(paper())
+        .arg("--out")
+        .arg(&local)
+        .arg("--no-viz")
+        .args(set)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dist = temp("lattice-dist");
+    let (run, port) = (format!("lat{}", std::process::id()), free_port());
+    let mut child = launch(&dist, &run, port, &set);
+    let stderr = await_up(&mut child);
+    let status = child.wait().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(status.success(), "{stderr}");
+    no_orphans(&run, port);
+    for f in ["trajectories.csv", "events.jsonl"] {
+        let a = std::fs::read(local.join(f)).unwrap();
+        let b = std::fs::read(dist.join(f)).unwrap();
+        assert!(
+            a == b,
+            "lattice: {f} differs between in-process and distributed"
+        );
+    }
+    assert_eq!(metrics_less_wall(&local), metrics_less_wall(&dist));
+    for d in [local, dist] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 #[test]
 fn ctrl_c_stops_every_process() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
