@@ -220,6 +220,20 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
     })
 }
 
+/// The two output folders hold the same run: trajectories and events byte
+/// for byte, metrics but for wall time.
+fn assert_same_run(local: &Path, dist: &Path) {
+    for f in ["trajectories.csv", "events.jsonl"] {
+        let a = std::fs::read(local.join(f)).unwrap();
+        let b = std::fs::read(dist.join(f)).unwrap();
+        assert!(
+            a == b,
+            "{f} differs between the in-process and the distributed run"
+        );
+    }
+    assert_eq!(metrics_less_wall(local), metrics_less_wall(dist));
+}
+
 #[test]
 fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
@@ -254,15 +268,7 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     assert_eq!(stranger.status.code(), Some(2), "{says}");
     assert!(says.contains("--id 36: this run has 36 robots"), "{says}");
     no_orphans(&run, port);
-    for f in ["trajectories.csv", "events.jsonl"] {
-        let a = std::fs::read(local.join(f)).unwrap();
-        let b = std::fs::read(dist.join(f)).unwrap();
-        assert!(
-            a == b,
-            "{f} differs between the in-process and the distributed run"
-        );
-    }
-    assert_eq!(metrics_less_wall(&local), metrics_less_wall(&dist));
+    assert_same_run(&local, &dist);
     let d: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dist.join("distributed.json")).unwrap())
             .unwrap();
@@ -316,15 +322,7 @@ fn the_lattice_planner_runs_distributed_byte_for_byte() {
     let stderr = stderr.join().unwrap();
     assert!(status.success(), "{stderr}");
     no_orphans(&run, port);
-    for f in ["trajectories.csv", "events.jsonl"] {
-        let a = std::fs::read(local.join(f)).unwrap();
-        let b = std::fs::read(dist.join(f)).unwrap();
-        assert!(
-            a == b,
-            "lattice: {f} differs between in-process and distributed"
-        );
-    }
-    assert_eq!(metrics_less_wall(&local), metrics_less_wall(&dist));
+    assert_same_run(&local, &dist);
     for d in [local, dist] {
         let _ = std::fs::remove_dir_all(d);
     }

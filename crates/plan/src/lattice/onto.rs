@@ -102,7 +102,7 @@ impl Onto {
                 if !parallel(heading, dir) {
                     let k = key(kind, p, dir, id);
                     st.push(State {
-                        region: vec![super::region::Piece::Disk { c: a, r: body.r }],
+                        region: body.turning(a),
                         key: k,
                         exit: 0,
                         what: What::Turn { at: to - 1 },
@@ -215,11 +215,7 @@ impl Onto {
 
     /// The waits of a turn on the spot on the lattice at `at`.
     pub fn lattice_turn_waits(&self, i: usize, at: Vec2, near: &[usize]) -> Vec<Reached> {
-        let disk = vec![super::region::Piece::Disk {
-            c: at,
-            r: self.body.r,
-        }];
-        self.waits(&disk, LATTICE, i, near)
+        self.waits(&self.body.turning(at), LATTICE, i, near)
     }
 
     fn waits(&self, region: &Region, key: Key, i: usize, near: &[usize]) -> Vec<Reached> {

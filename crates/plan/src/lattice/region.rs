@@ -82,25 +82,17 @@ impl Body {
         }]
     }
 
+    /// Turning on the spot at `at`: the circumscribed disk.
+    pub fn turning(&self, at: Vec2) -> Region {
+        vec![Piece::Disk { c: at, r: self.r }]
+    }
+
     /// Turning on the spot at `from`, then driving straight to `to`
     /// facing along the leg, and standing there.
     pub fn leg(&self, from: Vec2, to: Vec2) -> Region {
-        let d = to - from;
-        let len = d.norm();
-        let u = if len > 0.0 {
-            d * (1.0 / len)
-        } else {
-            Vec2::new(1.0, 0.0)
-        };
-        vec![
-            Piece::Disk { c: from, r: self.r },
-            Piece::Rect {
-                c: (from + to) * 0.5,
-                u,
-                hl: 0.5 * len + self.a,
-                hw: self.b,
-            },
-        ]
+        let mut r = self.turning(from);
+        r.extend(self.drive(from, to));
+        r
     }
 }
 

@@ -200,6 +200,23 @@ pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached
     after
 }
 
+/// Who is where at every step: `occ[t * cells + v]`, or [`FAR`].
+fn occupancy(steps: &Steps, cells: usize) -> Vec<u32> {
+    let mut occ = vec![FAR; steps.len() * cells];
+    for (t, row) in steps.iter().enumerate() {
+        for (i, &v) in row.iter().enumerate() {
+            occ[t * cells + v as usize] = i as u32;
+        }
+    }
+    occ
+}
+
+/// The lattice step from `a` to `b`, in cells.
+fn grid_step(grid: &Grid, a: Cell, b: Cell) -> (i32, i32) {
+    let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
+    (bx - ax, by - ay)
+}
+
 /// Turns a robot's corners the other way round wherever that saves it a
 /// turn on the spot and the other corner cell stays free meanwhile
 /// (nobody there from the step before it would enter to the step after
@@ -215,16 +232,8 @@ pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
         return 0;
     }
     let cells = grid.len();
-    let mut occ = vec![FAR; horizon * cells];
-    for (t, row) in steps.iter().enumerate() {
-        for (i, &v) in row.iter().enumerate() {
-            occ[t * cells + v as usize] = i as u32;
-        }
-    }
-    let step = |a: Cell, b: Cell| {
-        let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
-        (bx - ax, by - ay)
-    };
+    let mut occ = occupancy(steps, cells);
+    let step = |a: Cell, b: Cell| grid_step(grid, a, b);
     let mut saved = 0;
     loop {
         let mut changed = false;
@@ -293,16 +302,8 @@ pub fn undetour(steps: &mut Steps, grid: &Grid) -> usize {
     let n = steps.first().map_or(0, Vec::len);
     let horizon = steps.len();
     let cells = grid.len();
-    let mut occ = vec![FAR; horizon * cells];
-    for (t, row) in steps.iter().enumerate() {
-        for (i, &v) in row.iter().enumerate() {
-            occ[t * cells + v as usize] = i as u32;
-        }
-    }
-    let step = |a: Cell, b: Cell| {
-        let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
-        (bx - ax, by - ay)
-    };
+    let mut occ = occupancy(steps, cells);
+    let step = |a: Cell, b: Cell| grid_step(grid, a, b);
     let mut removed = 0;
     for i in 0..n {
         loop {

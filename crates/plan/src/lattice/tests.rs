@@ -280,7 +280,7 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
             let k = at[j] as usize;
             match doing[j] {
                 Doing::Standing => body.standing(p[k], facing[j]),
-                Doing::Turning => vec![region::Piece::Disk { c: p[k], r: body.r }],
+                Doing::Turning => body.turning(p[k]),
                 Doing::Moving => body.drive(p[k], p[k + 1]),
             }
         };
