@@ -19,8 +19,10 @@ use std::collections::BTreeMap;
 use swarmform_core::{Channel, LatticeAssignment, Message, Pose, RobotId, Vec2};
 
 /// Gain on the distance to the cell it stops on, 1/s (the axis
-/// controller's default is 1.5).
-pub const STOP_GAIN: f64 = 4.0;
+/// controller's default is 1.5): the stopping profile's deceleration
+/// bounds the speed all the way but the last few millimetres
+/// (paper.toml, 100 seeds: 4 gave 22.9 s, 8 gives 22.0 s, 0 contacts both).
+pub const STOP_GAIN: f64 = 8.0;
 
 /// How close to a cell's centre along its run a robot stops, in units of
 /// epsilon: a quarter, tighter than the half it passes cells within,
