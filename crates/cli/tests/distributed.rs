@@ -220,6 +220,22 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
     })
 }
 
+/// `swarmform run` of paper.toml with `extra`, into a fresh folder.
+fn run_in_process(tag: &str, extra: &[&str]) -> PathBuf {
+    let out = temp(tag);
+    let o = bin()
+        .arg("run")
+        .arg(paper())
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-viz")
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
 /// The two output folders hold the same run: trajectories and events byte
 /// for byte, metrics but for wall time.
 fn assert_same_run(local: &Path, dist: &Path) {
@@ -237,16 +253,7 @@ fn assert_same_run(local: &Path, dist: &Path) {
 #[test]
 fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let local = temp("local");
-    let o = bin()
-        .arg("run")
-        .arg(paper())
-        .arg("--out")
-        .arg(&local)
-        .arg("--no-viz")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let local = run_in_process("local", &[]);
     let dist = temp("dist");
     let (run, port) = (format!("same{}", std::process::id()), free_port());
     let mut child = launch(&dist, &run, port, &[]);
@@ -303,17 +310,7 @@ fn the_lattice_planner_runs_distributed_byte_for_byte() {
         "--set",
         "sensors.estimator=ekf",
     ];
-    let local = temp("lattice-local");
-    let o = bin()
-        .arg("run")
-        .arg(paper())
-        .arg("--out")
-        .arg(&local)
-        .arg("--no-viz")
-        .args(set)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let local = run_in_process("lattice-local", &set);
     let dist = temp("lattice-dist");
     let (run, port) = (format!("lat{}", std::process::id()), free_port());
     let mut child = launch(&dist, &run, port, &set);
