@@ -10,11 +10,20 @@ paper's complementary filter; and square-to-chevron swarms of 144, 400 and
 takes half a minute, and the row protocol's 144-robot run most of one).
 Prints Markdown tables. Wall times are the sweep's, on all cores.
 
-Usage: cargo build --release && python3 scripts/planners.py [SEEDS]
+Usage: cargo build --release && python3 scripts/planners.py [SEEDS] [--only PLANNER]
+
+`--only lattice` (or another planner's label) runs that planner's rows
+alone, for regenerating them after a change that touches no other planner.
 """
 import csv, os, statistics, subprocess, sys, tempfile, time
 
-SEEDS = int(sys.argv[1]) if len(sys.argv) > 1 else 100
+ARGS = sys.argv[1:]
+ONLY = None
+if "--only" in ARGS:
+    i = ARGS.index("--only")
+    ONLY = ARGS[i + 1]
+    del ARGS[i:i + 2]
+SEEDS = int(ARGS[0]) if ARGS else 100
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.path.join(ROOT, "target", "release", "swarmform")
 SCENARIOS = ["paper", "paper-33", "paper-l", "paper-t", "paper-ring", "paper-inplace",
@@ -72,6 +81,8 @@ with tempfile.TemporaryDirectory() as tmp:
     for sc in SCENARIOS:
         path = os.path.join(ROOT, "scenarios", f"{sc}.toml")
         for name, sets in PLANNERS:
+            if ONLY and name != ONLY:
+                continue
             rows, wall = sweep(path, sets + ["sensors.estimator=ekf"], os.path.join(tmp, f"{sc}-{name}"), SEEDS)
             print(row(f"{sc}, {name}", rows, wall))
             sys.stdout.flush()
@@ -79,7 +90,7 @@ with tempfile.TemporaryDirectory() as tmp:
     print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
     print(HEAD)
     path = os.path.join(ROOT, "scenarios", "lattice.toml")
-    for name, sets in [("as shipped", [])] + LATTICE_FAULTS:
+    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if ONLY in (None, "lattice") else []:
         rows, wall = sweep(path, sets, os.path.join(tmp, f"lf-{name}"), SEEDS)
         print(row(f"lattice, {name}", rows, wall))
         sys.stdout.flush()
@@ -89,6 +100,8 @@ with tempfile.TemporaryDirectory() as tmp:
     for n, seeds, planners in [(144, 5, ["lattice", "rows", "direct"]), (400, 3, ["lattice", "direct"]),
                                (1024, 1, ["lattice", "direct"])]:
         for planner in planners:
+            if ONLY and planner != ONLY:
+                continue
             path = os.path.join(tmp, f"swarm-{n}-{planner}.toml")
             with open(path, "w") as f:
                 subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n),

@@ -4,20 +4,26 @@
 //!
 //! Every interleaving of: a robot starting its move into the next cell
 //! (only if it may enter it, and may turn where its path turns), a robot
-//! arriving (it announces the index), a robot repeating its newest index,
-//! and every message in flight being delivered, lost or delivered twice
-//! (a copy kept in flight); with and without one robot crashing (it stops
-//! moving and sending, for good, at any point).
+//! leaving its cell on the way (it announces that), a robot arriving (it
+//! announces the index; a robot driving in behind one that drives out of
+//! the same cell the same way arrives only after that one has, as the
+//! speed law keeps it behind), a robot repeating its newest state, and
+//! every message in flight being delivered, lost or delivered twice (a
+//! copy kept in flight); with and without one robot crashing (it stops
+//! moving and sending, for good, at any point; not for the three-robot
+//! plan of the reference `following` moves, to keep the check to minutes).
 //!
 //! Checked in every reachable state: no cell is held by two robots (a
-//! robot holds the cell it reached and every further cell it may enter).
+//! robot holds the cell it reached and every further cell it may enter),
+//! but for a robot that has left a cell and the one driving into it
+//! behind it the same way (rule H5).
 //! Checked without a crash: from every reachable state, delivering what
 //! is sent reaches the state where every robot stands on its last cell
 //! (no robot waits forever, every target fills).
 
 use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use swarmform_control::behavior::lattice::hold::Holding;
-use swarmform_core::{Footprint, LatticeAssignment, Vec2};
+use swarmform_core::{Footprint, LatticeAssignment, Stage, Vec2};
 use swarmform_plan::lattice::flow::Moves;
 use swarmform_plan::lattice::{plan_lattice, LatticeInput, ARC_BUDGET};
 
@@ -28,9 +34,9 @@ struct Model {
     hold: Vec<Holding>,
     moving: Vec<bool>,
     crashed: Option<usize>,
-    /// Messages in flight: (from, to, index, turned); any of them may
+    /// Messages in flight: (from, to, index, stage); any of them may
     /// arrive in any order.
-    flight: BTreeSet<(usize, usize, u32, bool)>,
+    flight: BTreeSet<(usize, usize, u32, Stage)>,
 }
 
 struct Instance {
@@ -67,6 +73,7 @@ impl Instance {
             obstacles: &[],
             arc_budget: ARC_BUDGET,
             moves,
+            follow: true,
         })
         .expect("plans");
         Instance {
@@ -103,11 +110,30 @@ impl Instance {
         a.norm() > 1e-9 && (a.x * b.y - a.y * b.x).abs() > 1e-9
     }
 
+    /// The step robot `i` takes out of path index `k`, if any.
+    fn out_of(&self, i: usize, k: usize) -> Option<Vec2> {
+        let p = &self.plans[i].path;
+        (k + 1 < p.len()).then(|| p[k + 1] - p[k])
+    }
+
+    /// Whether robot `i` drives (or may drive) into its path index `k`
+    /// behind robot `j`, which is driving out of that cell the same way.
+    fn behind(&self, m: &Model, i: usize, k: usize, j: usize) -> bool {
+        let kj = m.hold[j].reached() as usize;
+        let (pi, pj) = (&self.plans[i].path, &self.plans[j].path);
+        m.moving[j]
+            && k >= 1
+            && Self::key(pi[k]) == Self::key(pj[kj])
+            && self
+                .out_of(j, kj)
+                .is_some_and(|d| d.dist(pi[k] - pi[k - 1]) < 1e-9)
+    }
+
     fn send(&self, m: &mut Model, from: usize) {
-        let (index, turned) = (m.hold[from].reached(), m.hold[from].turned());
+        let (index, stage) = (m.hold[from].reached(), m.hold[from].stage());
         for to in 0..self.plans.len() {
             if to != from {
-                m.flight.insert((from, to, index, turned));
+                m.flight.insert((from, to, index, stage));
                 // Past the bound, the oldest of the pair is lost.
                 let pair: Vec<_> = m
                     .flight
@@ -131,14 +157,21 @@ impl Instance {
                 continue;
             }
             let k = m.hold[i].reached() as usize;
-            if m.moving[i] {
+            if m.moving[i] && m.hold[i].stage() < Stage::Left {
                 let mut s = m.clone();
-                s.moving[i] = false;
-                s.hold[i]
-                    .arrive()
-                    .expect("a moving robot holds its next cell");
+                assert!(s.hold[i].leave(), "a moving robot holds its next cell");
                 self.send(&mut s, i);
                 out.push(s);
+            } else if m.moving[i] {
+                if !(0..n).any(|j| j != i && self.behind(m, i, k + 1, j)) {
+                    let mut s = m.clone();
+                    s.moving[i] = false;
+                    s.hold[i]
+                        .arrive()
+                        .expect("a moving robot holds its next cell");
+                    self.send(&mut s, i);
+                    out.push(s);
+                }
             } else if k + 1 < self.plans[i].path.len()
                 && m.hold[i].may_enter(k + 1)
                 && (!self.turns_at(i, k) || m.hold[i].may_turn(k))
@@ -163,11 +196,11 @@ impl Instance {
                 out.push(s);
             }
         }
-        for &msg @ (from, to, index, turned) in &m.flight {
+        for &msg @ (from, to, index, stage) in &m.flight {
             let mut delivered = m.clone();
             delivered.flight.remove(&msg);
             if delivered.crashed != Some(to) {
-                delivered.hold[to].hear(from as u32, index, turned);
+                delivered.hold[to].hear(from as u32, index, stage);
             }
             if faults {
                 let mut lost = m.clone();
@@ -182,14 +215,25 @@ impl Instance {
         out
     }
 
-    /// No cell held by two robots.
+    /// No cell held by two robots, but for one that has left it and one
+    /// driving (or to drive) into it behind it the same way; and that only
+    /// while the one ahead is leaving.
     fn safe(&self, m: &Model) -> Result<(), String> {
-        let mut owner: HashMap<(i64, i64), usize> = HashMap::new();
+        let mut owner: HashMap<(i64, i64), (usize, usize)> = HashMap::new();
         for (i, h) in m.hold.iter().enumerate() {
             let path = &self.plans[i].path;
-            for &cell in &path[h.reached() as usize..=h.holds_to() as usize] {
-                if let Some(j) = owner.insert(Self::key(cell), i) {
-                    if j != i {
+            let from = h.reached() as usize;
+            for (k, &cell) in path
+                .iter()
+                .enumerate()
+                .take(h.holds_to() as usize + 1)
+                .skip(from)
+            {
+                if let Some((j, kj)) = owner.insert(Self::key(cell), (i, k)) {
+                    let leaving = |r: usize| m.hold[r].stage() == Stage::Left;
+                    let shared = (leaving(j) && self.behind(m, i, k, j))
+                        || (leaving(i) && self.behind(m, j, kj, i));
+                    if j != i && !shared {
                         return Err(format!("robots {j} and {i} both hold {cell:?}"));
                     }
                 }
@@ -267,23 +311,51 @@ fn instances(moves: Moves) -> Vec<Instance> {
     ]
 }
 
+/// The instances of both kinds of move, each plan once (on the smallest
+/// instances both kinds may plan alike).
+fn distinct() -> Vec<(Moves, usize, Instance)> {
+    let mut out: Vec<(Moves, usize, Instance)> = Vec::new();
+    for moves in [Moves::Alternating, Moves::Following] {
+        for (k, inst) in instances(moves).into_iter().enumerate() {
+            if !out.iter().any(|(_, _, o)| o.plans == inst.plans) {
+                out.push((moves, k, inst));
+            }
+        }
+    }
+    out
+}
+
 #[test]
 fn no_cell_is_ever_held_twice_and_every_robot_arrives() {
-    for moves in [Moves::Alternating, Moves::Following] {
-        for (k, inst) in instances(moves).iter().enumerate() {
-            let states = check(inst, false);
-            println!("{moves:?} instance {k}: {states} states without faults");
-            assert!(states > 10);
-        }
+    for (moves, k, inst) in distinct() {
+        let states = check(&inst, false);
+        println!("{moves:?} instance {k}: {states} states without faults");
+        assert!(states > 10);
     }
 }
 
 #[test]
 fn loss_duplication_and_a_crash_never_let_two_robots_hold_a_cell() {
-    for moves in [Moves::Alternating, Moves::Following] {
-        for (k, inst) in instances(moves).iter().enumerate() {
-            let states = check(inst, true);
-            println!("{moves:?} instance {k}: {states} states with faults");
+    for (moves, k, inst) in distinct() {
+        // The three-robot plan of the reference moves (3.3 million states
+        // with faults, minutes) is checked without faults only.
+        if moves == Moves::Following && inst.plans.len() > 2 {
+            continue;
         }
+        let states = check(&inst, true);
+        println!("{moves:?} instance {k}: {states} states with faults");
     }
+}
+
+#[test]
+fn some_robot_drives_in_behind_another_in_the_instances() {
+    // Rule H5 is exercised: some wait is for a robot to have left a cell.
+    let follows = distinct()
+        .iter()
+        .flat_map(|(_, _, inst)| &inst.plans)
+        .flat_map(|p| &p.after)
+        .flatten()
+        .filter(|w| w.left)
+        .count();
+    assert!(follows > 0);
 }

@@ -6,10 +6,13 @@ use crate::geom::Vec2;
 use crate::message::RobotId;
 use serde::{Deserialize, Serialize};
 
-/// "Robot `robot` has reached cell `index` of its own path" (and, with
-/// `turned`, "has turned there toward its next leg, or gone on"): the only
+/// "Robot `robot` has reached cell `index` of its own path" (with
+/// `turned`, "has turned there toward its next leg, or gone on"; with
+/// `left`, "has left it, driving straight on toward the next"): the only
 /// facts the holding protocol ever waits for. Reaching cell `index` means
-/// it has left every cell before it.
+/// it has left every cell before it. Of one robot's facts, reaching an
+/// index comes before turning there, turning before leaving, and leaving
+/// before reaching the next index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reached {
@@ -20,6 +23,42 @@ pub struct Reached {
     /// Also turned on the spot there (it will not turn there again).
     #[serde(default)]
     pub turned: bool,
+    /// Also left it, driving straight on (only ever waited for by a robot
+    /// that enters the cell behind it along the same line).
+    #[serde(default)]
+    pub left: bool,
+}
+
+impl Reached {
+    /// How far along its path this fact puts the robot: reaching an index,
+    /// then turning there, then leaving it.
+    pub fn progress(&self) -> (u32, Stage) {
+        (self.index, Stage::of(self.turned, self.left))
+    }
+}
+
+/// How far a robot has got at the index it has reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    /// Reached it.
+    Reached = 0,
+    /// Turned on the spot there toward its next leg (or needed no turn).
+    Turned = 1,
+    /// Left it, driving straight on toward the next index.
+    Left = 2,
+}
+
+impl Stage {
+    /// The stage that the flags of a [`Reached`] name.
+    pub fn of(turned: bool, left: bool) -> Stage {
+        if left {
+            Stage::Left
+        } else if turned {
+            Stage::Turned
+        } else {
+            Stage::Reached
+        }
+    }
 }
 
 /// One robot's part of a lattice plan.

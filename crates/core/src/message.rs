@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -124,6 +124,11 @@ pub enum Message {
         /// It will not turn on the spot again where it stands (it has
         /// turned toward its next leg, or needs no turn there).
         turned: bool,
+        /// It has left cell `index`, driving straight on toward the next
+        /// one (further along than `turned`): a robot following it along
+        /// the same line may enter the cell behind it.
+        #[serde(default)]
+        left: bool,
     },
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first

@@ -185,6 +185,10 @@ pub fn lattice_plan(s: &Scenario, moves: Moves) -> Result<LatticePlan, PlanError
         obstacles: &[],
         arc_budget: ARC_BUDGET,
         moves,
+        // Following needs the robot behind to hear the one ahead leave;
+        // on a local radio the one ahead may be out of range by then (the
+        // back of paper.toml's column fell out of reach at 0.6 m).
+        follow: s.radio.global,
     })
     .map_err(|e| PlanError {
         key: "planner.kind".into(),

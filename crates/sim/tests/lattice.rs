@@ -7,6 +7,7 @@ mod common;
 
 use serde_json::Value;
 use std::collections::HashMap;
+use swarmform_core::Stage;
 use swarmform_sim::run::run_to_dir;
 
 /// Runs `name` with `set` over `seeds` and checks every run.
@@ -33,8 +34,9 @@ fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
         assert!(m.final_error_m.max < eps, "{what}: {:?}", m.final_error_m);
 
         // The plan's order kept: when a robot announces it reached index
-        // k, every wait of index k was already announced.
-        let mut reached: HashMap<(u64, u64), f64> = HashMap::new();
+        // k, every wait of index k was already announced (as far along as
+        // the wait asks: reached, turned or left).
+        let mut reached: HashMap<(u64, (u32, Stage)), f64> = HashMap::new();
         let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
         for line in events.lines() {
             let e: Value = serde_json::from_str(line).unwrap();
@@ -45,20 +47,25 @@ fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
                 e["msg"]["robot"].as_u64().unwrap(),
                 e["msg"]["index"].as_u64().unwrap(),
             );
+            let flag = |f: &str| e["msg"][f].as_bool().unwrap_or(false);
+            let stage = Stage::of(flag("turned"), flag("left"));
             let t = e["t"].as_f64().unwrap();
-            reached.entry((r, k)).or_insert(t);
+            reached.entry((r, (k as u32, stage))).or_insert(t);
+            if stage != Stage::Reached {
+                continue;
+            }
             for w in &lattice.robots[r as usize].after[k as usize] {
-                // Reaching a later index implies the earlier ones.
+                // Getting further along implies every earlier stage.
                 let before = reached
                     .iter()
-                    .filter(|(&(rr, kk), _)| rr == w.robot as u64 && kk >= w.index as u64)
+                    .filter(|(&(rr, p), _)| rr == w.robot as u64 && p >= w.progress())
                     .map(|(_, &tt)| tt)
                     .fold(f64::INFINITY, f64::min);
                 assert!(
                     before <= t,
-                    "{what}: robot {r} reached index {k} at {t} s before robot {} reached {}",
+                    "{what}: robot {r} reached index {k} at {t} s before robot {} got to {:?}",
                     w.robot,
-                    w.index
+                    w.progress()
                 );
             }
         }

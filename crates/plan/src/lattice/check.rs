@@ -28,9 +28,11 @@ pub(super) fn acyclic(robots: &[LatticeAssignment]) -> Result<(), String> {
             // A turn at k - 1 comes before entering k.
             for w in r.after[k].iter().chain(&r.turn_after[k - 1]) {
                 let j = w.robot as usize;
-                // A turn at an index comes before entering the next one:
-                // waiting for the entry is stronger, so no cycle is missed.
-                let idx = (w.index as usize + usize::from(w.turned)).min(robots[j].path.len() - 1);
+                // A turn at an index, or leaving it, comes before entering
+                // the next one: waiting for the entry is stronger, so no
+                // cycle is missed.
+                let idx = (w.index as usize + usize::from(w.turned || w.left))
+                    .min(robots[j].path.len() - 1);
                 next[base[j] + idx].push(node);
                 indegree[node] += 1;
             }

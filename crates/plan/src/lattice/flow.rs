@@ -56,10 +56,15 @@ struct Network {
     rev: Vec<u32>,
     cap: Vec<bool>,
     forward: Vec<bool>,
+    /// Per arc slot, its cost (a reverse arc: minus its forward arc's);
+    /// empty when only the flow's size matters.
+    cost: Vec<i32>,
 }
 
 impl Network {
-    fn new(nodes: usize, arcs: &[(u32, u32)]) -> Network {
+    /// The network of `arcs`, costing `costs[k]` for arc `k` when
+    /// `costs` is not empty.
+    fn new(nodes: usize, arcs: &[(u32, u32)], costs: &[i32]) -> Network {
         let mut deg = vec![0u32; nodes + 1];
         for &(u, v) in arcs {
             deg[u as usize + 1] += 1;
@@ -76,8 +81,13 @@ impl Network {
             rev: vec![0; total],
             cap: vec![false; total],
             forward: vec![false; total],
+            cost: if costs.is_empty() {
+                Vec::new()
+            } else {
+                vec![0; total]
+            },
         };
-        for &(u, v) in arcs {
+        for (k, &(u, v)) in arcs.iter().enumerate() {
             let a = pos[u as usize] as usize;
             pos[u as usize] += 1;
             let b = pos[v as usize] as usize;
@@ -88,8 +98,68 @@ impl Network {
             net.forward[a] = true;
             net.to[b] = u;
             net.rev[b] = a as u32;
+            if let Some(&c) = costs.get(k) {
+                net.cost[a] = c;
+                net.cost[b] = -c;
+            }
         }
         net
+    }
+
+    /// Successive shortest paths (Dijkstra on reduced costs with Johnson
+    /// potentials) from `s` to `t`, stopping at `want` units: of all flows
+    /// of that size, one of least total cost. The network starts with no
+    /// flow and non-negative costs.
+    fn min_cost_flow(&mut self, s: u32, t: u32, want: usize) -> usize {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let n = self.start.len() - 1;
+        let mut pot = vec![0i64; n];
+        let mut dist = vec![i64::MAX; n];
+        let mut via = vec![u32::MAX; n];
+        let mut heap = BinaryHeap::new();
+        let mut flow = 0;
+        while flow < want {
+            dist.fill(i64::MAX);
+            via.fill(u32::MAX);
+            dist[s as usize] = 0;
+            heap.clear();
+            heap.push(Reverse((0i64, s)));
+            while let Some(Reverse((d, u))) = heap.pop() {
+                if d > dist[u as usize] {
+                    continue;
+                }
+                for a in self.arcs(u) {
+                    if !self.cap[a] {
+                        continue;
+                    }
+                    let v = self.to[a] as usize;
+                    let nd = d + i64::from(self.cost[a]) + pot[u as usize] - pot[v];
+                    if nd < dist[v] {
+                        dist[v] = nd;
+                        via[v] = a as u32;
+                        heap.push(Reverse((nd, v as u32)));
+                    }
+                }
+            }
+            let reach = dist[t as usize];
+            if reach == i64::MAX {
+                break;
+            }
+            for (p, &d) in pot.iter_mut().zip(&dist) {
+                *p += d.min(reach);
+            }
+            let mut v = t;
+            while v != s {
+                let a = via[v as usize] as usize;
+                self.cap[a] = false;
+                let r = self.rev[a] as usize;
+                self.cap[r] = true;
+                v = self.to[r];
+            }
+            flow += 1;
+        }
+        flow
     }
 
     /// Sends one unit along the nodes `path` (consecutive nodes joined by
@@ -214,6 +284,7 @@ pub fn plan_within(
         moves,
         arc_budget,
         &[],
+        false,
     )? {
         Outcome::Complete(steps) => Ok(Some(steps)),
         Outcome::Partial(_) => Ok(None),
@@ -232,6 +303,7 @@ fn within(
     moves: Moves,
     arc_budget: usize,
     warm: &[Vec<Cell>],
+    cheapest: bool,
 ) -> Result<Outcome, FlowLimit> {
     let cells = grid.len();
     let t_max = horizon as usize;
@@ -249,6 +321,9 @@ fn within(
     }
     if copies.saturating_mul(7) > arc_budget {
         return Err(FlowLimit::TooLarge);
+    }
+    if cheapest && copies.saturating_mul(7).saturating_mul(starts.len()) > CHEAPEST_WORK {
+        return Ok(Outcome::Partial(Vec::new()));
     }
     let mut id = vec![u32::MAX; cells * (t_max + 1)];
     let mut cell_of: Vec<Cell> = Vec::with_capacity(copies);
@@ -277,6 +352,9 @@ fn within(
         stay_until[s as usize] = r;
     }
     let mut next: Vec<Cell> = Vec::with_capacity(5);
+    // Per arc, 1 for a move and 0 for the rest (filled only when the
+    // cheapest flow is wanted; arcs past its end cost 0).
+    let mut costs: Vec<i32> = Vec::new();
     for t in 0..=t_max {
         for v in 0..cells {
             let c = id[t * cells + v];
@@ -312,6 +390,10 @@ fn within(
             for &u in &next {
                 let d = id[(t + 1) * cells + u as usize];
                 if d != u32::MAX {
+                    if cheapest {
+                        costs.resize(arcs.len(), 0);
+                        costs.push(i32::from(u != v32));
+                    }
                     arcs.push((node_in(c) + 1, node_in(d)));
                 }
             }
@@ -323,9 +405,17 @@ fn within(
             arcs.push((node_in(c) + 1, sink));
         }
     }
-    let mut net = Network::new(2 + 2 * copies, &arcs);
+    if cheapest {
+        costs.resize(arcs.len(), 0);
+    }
+    let mut net = Network::new(2 + 2 * copies, &arcs, &costs);
     drop(arcs);
+    drop(costs);
     let n = starts.len();
+    if cheapest {
+        let flow = net.min_cost_flow(src, sink, n);
+        return Ok(read_off(&net, grid, starts, &id, &cell_of, t_max, flow));
+    }
     // Warm start: the units of a shorter horizon's flow, each waiting on
     // its target for the steps added.
     let mut have = 0;
@@ -348,8 +438,24 @@ fn within(
         }
     }
     let flow = have + net.max_flow(src, sink, n - have.min(n));
-    // Read the units' paths off the flow: every used copy passes its unit
-    // on along exactly one forward arc.
+    Ok(read_off(&net, grid, starts, &id, &cell_of, t_max, flow))
+}
+
+/// The units' paths read off a flow of `flow` units: every used copy
+/// passes its unit on along exactly one forward arc.
+fn read_off(
+    net: &Network,
+    grid: &Grid,
+    starts: &[Cell],
+    id: &[u32],
+    cell_of: &[Cell],
+    t_max: usize,
+    flow: usize,
+) -> Outcome {
+    let cells = grid.len();
+    let (src, sink) = (0u32, 1u32);
+    let node_in = |c: u32| 2 + 2 * c;
+    let n = starts.len();
     let paths: Vec<Vec<Cell>> = starts
         .iter()
         .filter_map(|&s| {
@@ -373,14 +479,20 @@ fn within(
         })
         .collect();
     if flow < n {
-        return Ok(Outcome::Partial(paths));
+        return Outcome::Partial(paths);
     }
     // Every start carries a unit: `paths[i]` is robot i's.
     let steps: Steps = (0..=t_max)
         .map(|t| paths.iter().map(|p| p[t]).collect())
         .collect();
-    Ok(Outcome::Complete(steps))
+    Outcome::Complete(steps)
 }
+
+/// The most work (arcs times robots, each robot one shortest-path search
+/// over the arcs) spent on finding, among the plans of the optimal
+/// makespan, one with the fewest moves; a larger instance keeps the first
+/// plan found.
+pub const CHEAPEST_WORK: usize = 400_000_000;
 
 /// What one horizon gave.
 enum Outcome {
@@ -438,9 +550,29 @@ pub fn optimal(
     let mut warm = Vec::new();
     for horizon in lower..=upper {
         match within(
-            grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm,
+            grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm, false,
         )? {
-            Outcome::Complete(steps) => return Ok((horizon, steps)),
+            Outcome::Complete(steps) => {
+                // Of the plans of this makespan, one with the fewest moves
+                // (no detour a wait would do), where that is cheap enough.
+                let fewest = within(
+                    grid,
+                    starts,
+                    release,
+                    targets,
+                    &ds,
+                    &dg,
+                    horizon,
+                    moves,
+                    arc_budget,
+                    &[],
+                    true,
+                )?;
+                return Ok(match fewest {
+                    Outcome::Complete(fewer) => (horizon, fewer),
+                    Outcome::Partial(_) => (horizon, steps),
+                });
+            }
             Outcome::Partial(paths) => warm = paths,
         }
     }

@@ -18,6 +18,7 @@ mod check;
 pub mod flow;
 pub mod grid;
 pub mod onto;
+mod prune;
 pub mod region;
 pub mod schedule;
 #[cfg(test)]
@@ -61,6 +62,10 @@ pub struct LatticeInput<'a> {
     pub arc_budget: usize,
     /// Which moves a step of the plan allows.
     pub moves: flow::Moves,
+    /// Whether a robot behind another on a line of cells, driving the
+    /// same way, drives in as that one drives out (rule H5), rather than
+    /// once it has reached its next cell.
+    pub follow: bool,
 }
 
 /// Why a lattice plan could not be made.
@@ -166,7 +171,14 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     }
     let lower_bound = bottleneck(&grid, &starts, &targets)?;
     let body = Body::of(input.footprint);
-    let onto = Onto::new(input.starts, input.headings, shift, body, input.clearance);
+    let onto = Onto::new(
+        input.starts,
+        input.headings,
+        shift,
+        body,
+        input.clearance,
+        input.follow,
+    );
     let release = match input.moves {
         flow::Moves::Following => Vec::new(),
         flow::Moves::Alternating => onto.release(),
@@ -197,7 +209,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         schedule::check_no_following(&steps, grid.len()).map_err(LatticeError::Internal)?;
     }
     let routes = schedule::routes(&steps);
-    let mut after = schedule::order(&routes, grid.len(), onto::ON_LATTICE);
+    let mut after = schedule::order(&routes, &grid, onto::ON_LATTICE, input.follow);
     let centre = |v: Cell| {
         let (c, r) = grid.coords(v);
         input.origin + Vec2::new(c as f64 * input.cell, r as f64 * input.cell)
@@ -268,6 +280,8 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             cell: input.cell,
         });
     }
+    check::acyclic(&robots).map_err(LatticeError::Internal)?;
+    prune::prune(&mut robots);
     check::acyclic(&robots).map_err(LatticeError::Internal)?;
     let sum_of_costs = routes.iter().map(|r| r.cells.len() as u64 - 1).sum();
     Ok(LatticePlan {

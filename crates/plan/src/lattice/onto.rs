@@ -41,6 +41,8 @@ struct State {
     exit: u32,
     /// What it is, for finding a robot's own turns and legs.
     what: What,
+    /// A leg's ends.
+    line: Option<(Vec2, Vec2)>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,10 +66,24 @@ pub struct Onto {
     pub points: Vec<[Vec2; 2]>,
     body: Body,
     margin: f64,
+    /// Whether a leg may follow the leg ahead on its line (rule H5).
+    follow: bool,
 }
 
 fn key(kind: u8, p: Vec2, dir: Vec2, robot: u32) -> Key {
     (kind, -(p.dot(dir) * 1e6).round() as i64, robot)
+}
+
+/// Whether leg `ahead` is on the same line as leg `leg`, driven the same
+/// way and ahead of it, by at least a leg's length (the follower ends
+/// where the leader started, or short of it).
+fn in_line(leg: &State, ahead: &State) -> bool {
+    let (Some((a, b)), Some((c, d))) = (leg.line, ahead.line) else {
+        return false;
+    };
+    let (u, v) = (b - a, d - c);
+    let len = u.norm();
+    len > 1e-9 && u.dist(v) < 1e-9 && (c - a).cross(u).abs() < 1e-9 * len && (c - b).dot(u) >= -1e-9
 }
 
 fn parallel(a: Vec2, b: Vec2) -> bool {
@@ -76,8 +92,16 @@ fn parallel(a: Vec2, b: Vec2) -> bool {
 
 impl Onto {
     /// The move onto the lattice of robots deployed at `starts` facing
-    /// `headings`, shifted by `shift`.
-    pub fn new(starts: &[Vec2], headings: &[f64], shift: Vec2, body: Body, margin: f64) -> Onto {
+    /// `headings`, shifted by `shift`; `follow`: a leg may follow the leg
+    /// ahead of it on its line (rule H5).
+    pub fn new(
+        starts: &[Vec2],
+        headings: &[f64],
+        shift: Vec2,
+        body: Body,
+        margin: f64,
+        follow: bool,
+    ) -> Onto {
         let mut states = Vec::with_capacity(starts.len());
         let mut points = Vec::with_capacity(starts.len());
         for (i, (&p, &th)) in starts.iter().zip(headings).enumerate() {
@@ -90,6 +114,7 @@ impl Onto {
                 key: (0, i64::MIN, id),
                 exit: 0,
                 what: What::Standing,
+                line: None,
             }];
             let legs = [
                 (p, x, AFTER_X, 1u8, Vec2::new(shift.x.signum(), 0.0)),
@@ -106,12 +131,14 @@ impl Onto {
                         key: k,
                         exit: 0,
                         what: What::Turn { at: to - 1 },
+                        line: None,
                     });
                     st.push(State {
                         region: body.standing(a, dir),
                         key: k,
                         exit: 0,
                         what: What::Standing,
+                        line: None,
                     });
                     heading = dir;
                 }
@@ -121,6 +148,7 @@ impl Onto {
                     key: k,
                     exit: to,
                     what: What::Leg { to },
+                    line: Some((a, b)),
                 });
                 if to < ON_LATTICE {
                     st.push(State {
@@ -128,6 +156,7 @@ impl Onto {
                         key: k,
                         exit: 0,
                         what: What::Standing,
+                        line: None,
                     });
                 }
             }
@@ -149,6 +178,7 @@ impl Onto {
             points,
             body,
             margin,
+            follow,
         }
     }
 
@@ -174,15 +204,16 @@ impl Onto {
                 .find(|s| s.what == What::Leg { to: ON_LATTICE });
             if let Some(leg) = leg {
                 for (k, states) in self.states.iter().enumerate() {
-                    if k != i
-                        && states.iter().any(|s| {
-                            s.key < leg.key
-                                && s.exit == ON_LATTICE
-                                && s.what == (What::Leg { to: ON_LATTICE })
-                                && !apart(&leg.region, &s.region, self.margin)
-                        })
-                    {
-                        depth[i] = depth[i].max(depth[k] + 1);
+                    let ahead = states.iter().find(|s| {
+                        s.key < leg.key
+                            && s.exit == ON_LATTICE
+                            && s.what == (What::Leg { to: ON_LATTICE })
+                            && !apart(&leg.region, &s.region, self.margin)
+                    });
+                    if let Some(ahead) = ahead.filter(|_| k != i) {
+                        // Behind it on its line, it drives off with it.
+                        let step = u32::from(!(self.follow && in_line(leg, ahead)));
+                        depth[i] = depth[i].max(depth[k] + step);
                     }
                 }
             }
@@ -194,7 +225,7 @@ impl Onto {
     /// `to` (1: the x leg, 2: the y leg), among robots `near`.
     pub fn leg_waits(&self, i: usize, to: u32, near: &[usize]) -> Vec<Reached> {
         match self.states[i].iter().find(|s| s.what == What::Leg { to }) {
-            Some(leg) => self.waits(&leg.region, leg.key, i, near),
+            Some(leg) => self.waits_of(&leg.region, leg.key, Some(leg), i, near),
             None => Vec::new(),
         }
     }
@@ -219,21 +250,48 @@ impl Onto {
     }
 
     fn waits(&self, region: &Region, key: Key, i: usize, near: &[usize]) -> Vec<Reached> {
+        self.waits_of(region, key, None, i, near)
+    }
+
+    /// The waits of `region` at `key`; `leg`: it is a leg onto the
+    /// lattice, which may follow a robot's leg ahead of it on its line.
+    fn waits_of(
+        &self,
+        region: &Region,
+        key: Key,
+        leg: Option<&State>,
+        i: usize,
+        near: &[usize],
+    ) -> Vec<Reached> {
         let mut out = Vec::new();
         for &k in near {
             if k == i {
                 continue;
             }
-            let exit = self.states[k]
-                .iter()
-                .filter(|s| s.key < key && !apart(region, &s.region, self.margin))
-                .map(|s| s.exit)
-                .max();
-            if let Some(index) = exit {
+            let conflicts = || {
+                self.states[k]
+                    .iter()
+                    .filter(|s| s.key < key && !apart(region, &s.region, self.margin))
+            };
+            let last = conflicts().max_by_key(|s| s.exit);
+            if let Some(last) = last {
+                // Rule H5: where the last of them is the robot's leg ahead
+                // on the same line, driven the same way, it may drive in
+                // behind once that robot has left the leg's start (every
+                // state before that leg is over then).
+                let behind = self.follow
+                    && leg.is_some_and(|l| {
+                        conflicts().any(|s| {
+                            s.exit == last.exit
+                                && s.what == (What::Leg { to: s.exit })
+                                && in_line(l, s)
+                        })
+                    });
                 out.push(Reached {
                     robot: k as u32,
-                    index,
+                    index: last.exit - u32::from(behind),
                     turned: false,
+                    left: behind,
                 });
             }
         }

@@ -171,11 +171,13 @@ pub fn routes(steps: &Steps) -> Vec<Route> {
 
 /// For every robot and every cell of its route, the robot that passed
 /// through that cell just before it, and the index into that robot's
-/// route at which it had left (reached its next cell). `offset` is added
-/// to every index (the executed path may start before the route does).
-pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached>>> {
+/// route at which it had left: reached its next cell, or, where it drove
+/// out of the cell the way this robot drives in (one behind the other on
+/// a line), only left it (rule H5, with `follow`). `offset` is added to
+/// every index (the executed path may start before the route does).
+pub fn order(routes: &[Route], grid: &Grid, offset: u32, follow: bool) -> Vec<Vec<Vec<Reached>>> {
     // Visits of every cell: (entry step, robot, index in its route).
-    let mut visits: Vec<Vec<(u32, u32, u32)>> = vec![Vec::new(); cells];
+    let mut visits: Vec<Vec<(u32, u32, u32)>> = vec![Vec::new(); grid.len()];
     for (i, r) in routes.iter().enumerate() {
         for (k, (&v, &t)) in r.cells.iter().zip(&r.enter).enumerate() {
             visits[v as usize].push((t, i as u32, k as u32));
@@ -185,15 +187,22 @@ pub fn order(routes: &[Route], cells: usize, offset: u32) -> Vec<Vec<Vec<Reached
         .iter()
         .map(|r| vec![Vec::new(); r.cells.len()])
         .collect();
+    let step = |r: &Route, k: usize| r.cells.get(k + 1).map(|&b| grid_step(grid, r.cells[k], b));
     for list in &mut visits {
         list.sort_unstable();
         for w in list.windows(2) {
             let (_, j, kj) = w[0];
             let (_, i, ki) = w[1];
+            let out = step(&routes[j as usize], kj as usize);
+            let into = (ki as usize)
+                .checked_sub(1)
+                .and_then(|k| step(&routes[i as usize], k));
+            let behind = follow && out.is_some() && out == into;
             after[i as usize][ki as usize].push(Reached {
                 robot: j,
-                index: kj + 1 + offset,
+                index: kj + offset + u32::from(!behind),
                 turned: false,
+                left: behind,
             });
         }
     }

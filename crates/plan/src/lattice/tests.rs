@@ -4,7 +4,7 @@ use super::schedule::{check, order, routes, uncycle};
 use super::*;
 use rand::{Rng, SeedableRng};
 use std::collections::{BTreeSet, HashSet, VecDeque};
-use swarmform_core::{Footprint, Reached};
+use swarmform_core::{Footprint, Reached, Stage};
 
 const UP: [f64; 2048] = [std::f64::consts::FRAC_PI_2; 2048];
 
@@ -28,6 +28,7 @@ fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> 
         obstacles: &[],
         arc_budget: ARC_BUDGET,
         moves: flow::Moves::Following,
+        follow: true,
     }
 }
 
@@ -181,17 +182,28 @@ fn rings_become_waits_and_the_cells_stay_filled() {
 }
 
 /// Executes a plan's order with robots starting and finishing their
-/// turns and moves in random order, each in two halves (it starts, later
-/// it ends); panics if the space two robots may cover at once ever
-/// overlaps, or two robots hold one cell. Returns whether every robot
-/// reached its last cell.
+/// turns and moves in random order, each move in three parts (it starts,
+/// later it has left its cell, later it arrives); panics if the space two
+/// robots may cover at once ever overlaps, or two robots hold one cell,
+/// except for a robot driving into a cell behind one driving out of it the
+/// same way (rule H5). Those two are kept apart by the speed law (the one
+/// behind never gains on the one ahead), which the execution models by
+/// letting the one behind arrive only after the one ahead has. Returns
+/// whether every robot reached its last cell.
 fn execute(plan: &LatticePlan, seed: u64) -> bool {
     #[derive(Clone, Copy, PartialEq)]
     enum Doing {
         Standing,
         Turning,
         Moving,
+        Leaving,
     }
+    let doing_name = |d: Doing| match d {
+        Doing::Standing => "standing",
+        Doing::Turning => "turning",
+        Doing::Moving => "moving",
+        Doing::Leaving => "leaving",
+    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let body = region::Body::of(burger());
     let n = plan.robots.len();
@@ -206,15 +218,29 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
     };
     // turned[j]: robot j will not turn again where it stands.
     let mut turned = vec![false; n];
-    let met = |conds: &[Reached], at: &[u32], turned: &[bool]| {
+    let stage = |j: usize, doing: &[Doing], turned: &[bool]| {
+        if doing[j] == Doing::Leaving {
+            Stage::Left
+        } else if turned[j] {
+            Stage::Turned
+        } else {
+            Stage::Reached
+        }
+    };
+    let met = |conds: &[Reached], at: &[u32], doing: &[Doing], turned: &[bool]| {
         conds.iter().all(|w| {
-            let (k, t) = (at[w.robot as usize], turned[w.robot as usize]);
-            if w.turned {
-                k > w.index || (k == w.index && t)
-            } else {
-                k >= w.index
-            }
+            let j = w.robot as usize;
+            (at[j], stage(j, doing, turned)) >= w.progress()
         })
+    };
+    // Robot j drives out of the cell robot i drives into, the same way.
+    let behind = |i: usize, j: usize, at: &[u32], doing: &[Doing]| {
+        let (ki, kj) = (at[i] as usize, at[j] as usize);
+        let (pi, pj) = (&plan.robots[i].path, &plan.robots[j].path);
+        matches!(doing[i], Doing::Moving | Doing::Leaving)
+            && matches!(doing[j], Doing::Moving | Doing::Leaving)
+            && key(pi[ki + 1]) == key(pj[kj])
+            && (pi[ki + 1] - pi[ki]).dist(pj[kj + 1] - pj[kj]) < 1e-9
     };
     loop {
         let can: Vec<usize> = (0..n)
@@ -223,13 +249,16 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                 let k = at[i] as usize;
                 match doing[i] {
                     Doing::Turning | Doing::Moving => true,
+                    // The speed law: it never gains on a robot ahead of it
+                    // on its line, so it arrives only once that one has.
+                    Doing::Leaving => !(0..n).any(|j| j != i && behind(i, j, &at, &doing)),
                     Doing::Standing => match dir(i, k) {
                         None => false,
-                        Some(d) if d.norm() < 1e-9 => met(&a.after[k + 1], &at, &turned),
+                        Some(d) if d.norm() < 1e-9 => met(&a.after[k + 1], &at, &doing, &turned),
                         Some(d) if facing[i].dot(d.normalized()).abs() < 0.999 => {
-                            met(&a.turn_after[k], &at, &turned)
+                            met(&a.turn_after[k], &at, &doing, &turned)
                         }
-                        Some(_) => met(&a.after[k + 1], &at, &turned),
+                        Some(_) => met(&a.after[k + 1], &at, &doing, &turned),
                     },
                 }
             })
@@ -246,9 +275,10 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                 doing[i] = Doing::Standing;
                 turned[i] = true;
             }
-            Doing::Moving => {
+            Doing::Moving => doing[i] = Doing::Leaving,
+            Doing::Leaving => {
                 doing[i] = Doing::Standing;
-                if k >= 2 {
+                if k >= 2 && held.get(&key(a.path[k])) == Some(&i) {
                     held.remove(&key(a.path[k]));
                 }
                 at[i] += 1;
@@ -264,14 +294,17 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                 if facing[i].dot(d.normalized()).abs() < 0.999 {
                     doing[i] = Doing::Turning;
                 } else {
+                    doing[i] = Doing::Moving;
+                    turned[i] = true;
                     if k + 1 >= 2 {
                         if let Some(&j) = held.get(&key(a.path[k + 1])) {
-                            assert_eq!(j, i, "robot {i} enters the cell robot {j} holds");
+                            assert!(
+                                j == i || behind(i, j, &at, &doing),
+                                "robot {i} enters the cell robot {j} holds"
+                            );
                         }
                         held.insert(key(a.path[k + 1]), i);
                     }
-                    doing[i] = Doing::Moving;
-                    turned[i] = true;
                 }
             }
         }
@@ -281,16 +314,22 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
             match doing[j] {
                 Doing::Standing => body.standing(p[k], facing[j]),
                 Doing::Turning => body.turning(p[k]),
-                Doing::Moving => body.drive(p[k], p[k + 1]),
+                Doing::Moving | Doing::Leaving => body.drive(p[k], p[k + 1]),
             }
         };
         let mine = space(i);
         for j in (0..n).filter(|&j| j != i) {
             assert!(
-                region::apart(&mine, &space(j), 0.0),
-                "robots {i} (at {}) and {j} (at {}) may touch",
+                region::apart(&mine, &space(j), 0.0)
+                    || behind(i, j, &at, &doing)
+                    || behind(j, i, &at, &doing),
+                "robots {i} (at {}, {:?}, path {:?}) and {j} (at {}, {:?}, path {:?}) may touch",
                 at[i],
-                at[j]
+                doing_name(doing[i]),
+                &plan.robots[i].path[..5.min(plan.robots[i].path.len())],
+                at[j],
+                doing_name(doing[j]),
+                &plan.robots[j].path[..5.min(plan.robots[j].path.len())],
             );
         }
     }
@@ -351,7 +390,12 @@ fn random_instances_execute_in_any_order_without_sharing_a_cell() {
         for seed in 0..5 {
             assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
         }
-        let _ = order(&routes(&vec![vec![0]]), 1, 0);
+        let _ = order(
+            &routes(&vec![vec![0]]),
+            &Grid::around(&[(0, 0)], 0, &[]),
+            0,
+            true,
+        );
     }
 }
 
@@ -402,6 +446,7 @@ fn measure_plans_at_scale() {
             origin,
             margin: 4,
             moves,
+            follow: true,
             ..input(&starts, &targets)
         })
         .unwrap();

@@ -84,6 +84,7 @@ impl Turns {
             robot,
             index: index + onto::ON_LATTICE,
             turned: true,
+            left: false,
         })
     }
 }

@@ -5,17 +5,20 @@
 //!
 //! A robot holds the cell it has reached and every further cell of its
 //! path it may enter, up to the first it may not. It may enter cell `k`
-//! once every robot named in `after[k]` is known to have reached the
-//! index given there, that is, to have left the cell (rule H1). What it
-//! knows grows only: news of a robot's progress replaces older news only
-//! if it is further along (H2; having turned on the spot at an index is
-//! further along than only having reached it), so a lost, late or
-//! repeated message can delay a robot but never let it in early. It
-//! announces each cell it reaches and each turn, and repeats its newest
-//! state while it lives (H3).
+//! once every robot named in `after[k]` is known to have got as far as
+//! given there (rule H1): to have reached its next cell, so left this
+//! one; or, for the robot just ahead on the same line, driving the same
+//! way, only to have left it (H5: the two share the cell while one drives
+//! out of it and the other in behind it). What it knows grows only: news
+//! of a robot's progress replaces older news only if it is further along
+//! (H2; at one index, having turned on the spot is further along than
+//! only having reached it, and having left further still), so a lost,
+//! late or repeated message can delay a robot but never let it in early.
+//! It announces each cell it reaches, each turn and each cell it leaves,
+//! and repeats its newest state while it lives (H3).
 
 use std::collections::BTreeMap;
-use swarmform_core::{Reached, RobotId};
+use swarmform_core::{Reached, RobotId, Stage};
 
 /// One robot's side of the holding protocol.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -25,10 +28,10 @@ pub struct Holding {
     turn_after: Vec<Vec<Reached>>,
     reached: u32,
     /// The furthest index known of every robot this one ever waits for,
-    /// and whether it is known to have turned there.
-    known: BTreeMap<RobotId, (u32, bool)>,
-    /// Whether this robot has turned where it stands.
-    turned: bool,
+    /// and how far it is known to have got there.
+    known: BTreeMap<RobotId, (u32, Stage)>,
+    /// How far this robot has got at the index it reached.
+    stage: Stage,
 }
 
 impl Holding {
@@ -40,14 +43,14 @@ impl Holding {
             .chain(&turn_after)
             .flatten()
             .filter(|w| w.robot != id)
-            .map(|w| (w.robot, (0, false)))
+            .map(|w| (w.robot, (0, Stage::Reached)))
             .collect();
         Holding {
             id,
             after,
             turn_after,
             reached: 0,
-            turned: false,
+            stage: Stage::Reached,
             known,
         }
     }
@@ -72,13 +75,12 @@ impl Holding {
         self.reached as usize + 1 >= self.len()
     }
 
-    /// H2: folds in news that `robot` has reached `index` (and, with
-    /// `turned`, turned there). Returns whether it changed anything this
-    /// robot waits on.
-    pub fn hear(&mut self, robot: RobotId, index: u32, turned: bool) -> bool {
+    /// H2: folds in news that `robot` has got to `stage` at `index`.
+    /// Returns whether it changed anything this robot waits on.
+    pub fn hear(&mut self, robot: RobotId, index: u32, stage: Stage) -> bool {
         match self.known.get_mut(&robot) {
-            Some(k) if (index, turned) > *k => {
-                *k = (index, turned);
+            Some(k) if (index, stage) > *k => {
+                *k = (index, stage);
                 true
             }
             _ => false,
@@ -90,16 +92,34 @@ impl Holding {
         self.known.contains_key(&robot)
     }
 
+    /// How far it has got at the index it reached.
+    pub fn stage(&self) -> Stage {
+        self.stage
+    }
+
     /// Whether it has turned where it stands (it will not turn there
     /// again).
     pub fn turned(&self) -> bool {
-        self.turned
+        self.stage >= Stage::Turned
     }
 
     /// It has turned where it stands, toward its next leg (or needs no
     /// turn there).
     pub fn turn_done(&mut self) {
-        self.turned = true;
+        self.stage = self.stage.max(Stage::Turned);
+    }
+
+    /// It has left the cell it reached, driving straight on into the next
+    /// one, which it holds. Returns whether that is news (then it
+    /// announces it, H3).
+    pub fn leave(&mut self) -> bool {
+        let next = self.reached as usize + 1;
+        if self.stage < Stage::Left && next < self.len() && self.may_enter(next) {
+            self.stage = Stage::Left;
+            true
+        } else {
+            false
+        }
     }
 
     /// H1: whether every condition for entering cell `k` is known to hold.
@@ -138,16 +158,15 @@ impl Holding {
 
     fn met(&self, conds: &[Reached]) -> bool {
         conds.iter().all(|w| {
-            let (at, turned) = if w.robot == self.id {
-                (self.reached, self.turned)
+            let at = if w.robot == self.id {
+                (self.reached, self.stage)
             } else {
-                self.known.get(&w.robot).copied().unwrap_or((0, false))
+                self.known
+                    .get(&w.robot)
+                    .copied()
+                    .unwrap_or((0, Stage::Reached))
             };
-            if w.turned {
-                at > w.index || (at == w.index && turned)
-            } else {
-                at >= w.index
-            }
+            at >= w.progress()
         })
     }
 
@@ -168,7 +187,7 @@ impl Holding {
         let next = self.reached as usize + 1;
         if next < self.len() && self.may_enter(next) {
             self.reached = next as u32;
-            self.turned = false;
+            self.stage = Stage::Reached;
             Some(self.reached)
         } else {
             None
@@ -185,6 +204,7 @@ mod tests {
             robot,
             index,
             turned: false,
+            left: false,
         }
     }
 
@@ -193,9 +213,9 @@ mod tests {
         let mut h = Holding::new(1, vec![vec![], vec![r(0, 2)], vec![]], vec![]);
         assert_eq!(h.holds_to(), 0);
         assert_eq!(h.arrive(), None);
-        assert!(!h.hear(0, 1, false) || h.holds_to() == 0);
+        assert!(!h.hear(0, 1, Stage::Reached) || h.holds_to() == 0);
         assert_eq!(h.holds_to(), 0);
-        assert!(h.hear(0, 2, false));
+        assert!(h.hear(0, 2, Stage::Reached));
         assert_eq!(h.holds_to(), 2);
         assert_eq!(h.arrive(), Some(1));
         assert_eq!(h.arrive(), Some(2));
@@ -207,15 +227,42 @@ mod tests {
     fn old_or_repeated_news_changes_nothing() {
         let mut h = Holding::new(1, vec![vec![], vec![r(0, 3)]], vec![vec![r(0, 1)]]);
         assert!(!h.may_turn(0));
-        assert!(h.hear(0, 3, false));
+        assert!(h.hear(0, 3, Stage::Reached));
         assert!(h.may_turn(0));
-        assert!(!h.hear(0, 3, false));
-        assert!(!h.hear(0, 1, false));
+        assert!(!h.hear(0, 3, Stage::Reached));
+        assert!(!h.hear(0, 1, Stage::Reached));
         assert!(h.may_enter(1));
         // News of robots it never waits for is not kept.
-        assert!(!h.hear(7, 9, false));
-        // Turned there is further along than only reached.
-        assert!(h.hear(0, 3, true));
-        assert!(!h.hear(0, 3, false));
+        assert!(!h.hear(7, 9, Stage::Reached));
+        // Turned there is further along than only reached, and left
+        // further still.
+        assert!(h.hear(0, 3, Stage::Turned));
+        assert!(!h.hear(0, 3, Stage::Reached));
+        assert!(h.hear(0, 3, Stage::Left));
+        assert!(!h.hear(0, 3, Stage::Turned));
+        assert!(h.hear(0, 4, Stage::Reached));
+    }
+
+    #[test]
+    fn the_robot_behind_on_the_line_may_enter_once_the_one_ahead_has_left() {
+        let follow = Reached {
+            left: true,
+            ..r(0, 1)
+        };
+        let mut h = Holding::new(1, vec![vec![], vec![follow]], vec![]);
+        assert!(!h.may_enter(1));
+        h.hear(0, 1, Stage::Turned);
+        assert!(!h.may_enter(1));
+        h.hear(0, 1, Stage::Left);
+        assert!(h.may_enter(1));
+        // A robot leaves only into a cell it holds.
+        let mut ahead = Holding::new(0, vec![vec![], vec![r(2, 1)]], vec![]);
+        assert!(!ahead.leave());
+        assert_eq!(ahead.stage(), Stage::Reached);
+        ahead.hear(2, 1, Stage::Reached);
+        assert!(ahead.leave());
+        assert!(!ahead.leave());
+        assert_eq!(ahead.arrive(), Some(1));
+        assert_eq!(ahead.stage(), Stage::Reached);
     }
 }

@@ -7,7 +7,11 @@
 //! turns only standing on a cell, and counts a cell as reached once it is
 //! within half of epsilon of its centre along the run: from then on it is
 //! a cell or more from the one it left, which it releases by announcing
-//! the index (REACHED). See docs/lattice.md.
+//! the index (REACHED). Half of epsilon past a cell's centre, driving on,
+//! it has left the cell, and says so, for the robot behind it on the same
+//! line, which may then drive in behind it; every robot keeps
+//! [`FOLLOW_GAP_M`] behind whatever its range sensor sees ahead on its
+//! line. See docs/lattice.md.
 
 pub mod hold;
 
@@ -16,13 +20,17 @@ use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Neighbour, Outputs, Phase, Status, Twist};
 use hold::Holding;
 use std::collections::BTreeMap;
-use swarmform_core::{Channel, LatticeAssignment, Message, Pose, RobotId, Vec2};
+use swarmform_core::{Channel, LatticeAssignment, Message, Pose, RobotId, Stage, Vec2};
 
 /// Gain on the distance to the cell it stops on, 1/s (the axis
 /// controller's default is 1.5): the stopping profile's deceleration
 /// bounds the speed all the way but the last few millimetres
 /// (paper.toml, 100 seeds: 4 gave 22.9 s, 8 gives 22.0 s, 0 contacts both).
 pub const STOP_GAIN: f64 = 8.0;
+
+/// The deceleration a robot plans its stops with, as a fraction of the
+/// base's limit (the axis controller's default is half).
+pub const STOP_DECEL_FACTOR: f64 = 0.9;
 
 /// How close to a cell's centre along its run a robot stops, in units of
 /// epsilon: a quarter, tighter than the half it passes cells within,
@@ -50,6 +58,14 @@ pub const SPACING_MAX_M: f64 = 0.04;
 /// failed, s: twenty repeats, all lost, at half the messages lost, about
 /// once in a million.
 pub const FAIL_TIMEOUT_S: f64 = 10.0;
+
+/// The least distance between the centres of a robot and one its range
+/// sensor sees ahead on its line, m: it never plans to stop closer. Two
+/// Burgers one behind the other touch at 0.138 m; robots following each
+/// other along a line of cells are a cell (0.25 m) apart, so the limit
+/// bites only when the one ahead stops short of where the plan has it
+/// (it crashed, or its estimate lags), never in a plan kept.
+pub const FOLLOW_GAP_M: f64 = 0.2;
 
 /// How often a robot repeats its newest REACHED, s.
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -88,6 +104,7 @@ impl LatticeRobot {
                 // Stop on a cell's centre briskly: the last centimetres at
                 // the paper's gain cost most of a second per stop.
                 a.k_v = STOP_GAIN;
+                a.a_stop = STOP_DECEL_FACTOR * cfg.params.a_max;
                 // Turn on the spot nearer the base's limits than the paper's
                 // go-to-point profile does: a robot turns once or more per
                 // path, each turn a second of its makespan.
@@ -162,7 +179,7 @@ impl LatticeRobot {
                 self.hold.turn_done();
                 let to = self.run_end();
                 let within = 0.5 * self.cfg.epsilon;
-                let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
+                let goal = self.goal(path[to], dir, neighbours);
                 return self
                     .axis
                     .command_along(self.estimate, goal, leg_of(dir), within)
@@ -212,10 +229,44 @@ impl LatticeRobot {
         self.parked = false;
         let to = self.run_end();
         let within = 0.5 * self.cfg.epsilon;
-        let goal = path[to] + dir.perp() * self.spacing(dir, neighbours);
+        let goal = self.goal(path[to], dir, neighbours);
         self.axis
             .command_along(self.estimate, goal, leg_of(dir), within)
             .0
+    }
+
+    /// Where to drive along a run in direction `dir` that ends at `end`:
+    /// on a line shifted away from robots beside it ([`Self::spacing`]),
+    /// and no nearer than [`FOLLOW_GAP_M`] to a robot ahead on the line.
+    fn goal(&self, end: Vec2, dir: Vec2, neighbours: &[Neighbour]) -> Vec2 {
+        let goal = end + dir.perp() * self.spacing(dir, neighbours);
+        let room = neighbours
+            .iter()
+            .filter(|n| n.rel_pos.dot(dir.perp()).abs() < 0.5 * self.plan.cell)
+            .map(|n| n.rel_pos.dot(dir))
+            .filter(|&ahead| ahead > 0.0)
+            .fold(f64::INFINITY, f64::min)
+            - FOLLOW_GAP_M;
+        let along = (goal - self.estimate.p).dot(dir);
+        if room < along {
+            goal - dir * (along - room.max(0.0))
+        } else {
+            goal
+        }
+    }
+
+    /// Whether it has left the cell it reached: driving the run toward
+    /// the next one, half of epsilon or more past its centre.
+    fn left(&self) -> bool {
+        let from = self.hold.reached() as usize;
+        let path = &self.plan.path;
+        let Some(&next) = path.get(from + 1) else {
+            return false;
+        };
+        direction(path[from], next).is_some_and(|dir| {
+            self.run == Some(dir)
+                && (self.estimate.p - path[from]).dot(dir) >= 0.5 * self.cfg.epsilon
+        })
     }
 
     /// How far to shift the line it drives on, across the run, m: away
@@ -292,6 +343,7 @@ impl LatticeRobot {
                     repeat: !news,
                     stuck: self.stuck,
                     turned: self.hold.turned(),
+                    left: self.hold.stage() == Stage::Left,
                 },
             ));
             self.next_repeat = now + REPEAT_PERIOD_S;
@@ -322,13 +374,14 @@ impl Controller for LatticeRobot {
                 index,
                 stuck,
                 turned,
+                left,
                 ..
             } = env.msg
             {
                 // Only news of robots it waits for is kept: with a global
                 // channel everyone hears everyone.
                 if self.hold.waits_on(robot) {
-                    self.hold.hear(robot, index, turned);
+                    self.hold.hear(robot, index, Stage::of(turned, left));
                     self.heard.insert(robot, (inputs.now, stuck));
                 }
             }
@@ -347,6 +400,9 @@ impl Controller for LatticeRobot {
         let was_turned = self.hold.turned();
         let cmd = self.drive(inputs.neighbours);
         news |= self.hold.turned() && !was_turned;
+        if self.left() {
+            news |= self.hold.leave();
+        }
         self.give_up_if_waiting_in_vain(inputs.now);
         self.announce(inputs.now, news, cmd)
     }
