@@ -233,14 +233,21 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
             (at[j], stage(j, doing, turned)) >= w.progress()
         })
     };
-    // Robot j drives out of the cell robot i drives into, the same way.
+    // Robot j drives out of the cell robot i drives into (or, onto the
+    // lattice, from a point at or ahead of where i's leg ends), the same
+    // way, on the same line.
     let behind = |i: usize, j: usize, at: &[u32], doing: &[Doing]| {
+        let moving = |r: usize| matches!(doing[r], Doing::Moving | Doing::Leaving);
+        if !moving(i) || !moving(j) {
+            return false;
+        }
         let (ki, kj) = (at[i] as usize, at[j] as usize);
         let (pi, pj) = (&plan.robots[i].path, &plan.robots[j].path);
-        matches!(doing[i], Doing::Moving | Doing::Leaving)
-            && matches!(doing[j], Doing::Moving | Doing::Leaving)
-            && key(pi[ki + 1]) == key(pj[kj])
-            && (pi[ki + 1] - pi[ki]).dist(pj[kj + 1] - pj[kj]) < 1e-9
+        let (u, v) = (pi[ki + 1] - pi[ki], pj[kj + 1] - pj[kj]);
+        u.norm() > 1e-9
+            && u.dist(v) < 1e-9
+            && (pj[kj] - pi[ki]).cross(u).abs() < 1e-9
+            && (pj[kj] - pi[ki + 1]).dot(u) >= -1e-9
     };
     loop {
         let can: Vec<usize> = (0..n)
