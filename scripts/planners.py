@@ -25,7 +25,7 @@ if "--only" in ARGS:
     del ARGS[i:i + 2]
 SEEDS = int(ARGS[0]) if ARGS else 100
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-BIN = os.path.join(ROOT, "target", "release", "swarmform")
+BIN = os.environ.get("SWARMFORM_BIN", os.path.join(ROOT, "target", "release", "swarmform"))
 SCENARIOS = ["paper", "paper-33", "paper-l", "paper-t", "paper-ring", "paper-inplace",
              "paper-left", "paper-right", "paper-faults", "direct"]
 PLANNERS = [
