@@ -52,7 +52,7 @@ pub(crate) struct Progress<'a> {
     /// `k` of `n` robot processes have said hello.
     pub up: &'a mut dyn FnMut(usize, usize),
     /// Simulated time now, s.
-    pub sim: &'a mut dyn FnMut(f64),
+    pub sim: &'a mut dyn FnMut(&swarmform_sim::world::Progress),
 }
 
 /// Plans `scenario` once, hands every robot process of run `run` its

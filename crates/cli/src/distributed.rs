@@ -186,7 +186,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
     let session = a.connect.open()?;
     let bar = progress_bar(s.max_time);
-    let mut progress = |t: f64| bar.show(t);
+    let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
     let mut up = |k: usize, n: usize| {
         if k == n || k.is_multiple_of(10) {
             eprintln!("world: {k} of {n} robot processes up");

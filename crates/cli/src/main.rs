@@ -155,7 +155,7 @@ fn run(
     }
     let name = file.display().to_string();
     let bar = progress_bar(scenario.max_time);
-    let mut progress = |t: f64| bar.show(t);
+    let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
     let m = run_to_dir(scenario, &name, &out, &mut progress).map_err(run_error)?;
     bar.done();
     finish(&m, &out, no_viz)
@@ -169,17 +169,20 @@ pub(crate) fn run_error(e: RunError) -> anyhow::Error {
     }
 }
 
-/// Simulated-time progress on a terminal.
+/// A run's progress on a terminal: simulated time against `max_time`,
+/// targets filled and robots done.
 pub(crate) struct SimProgress {
     bar: Option<ProgressBar>,
-    max_time: f64,
 }
 
 impl SimProgress {
-    pub(crate) fn show(&self, t: f64) {
+    pub(crate) fn show(&self, p: &swarmform_sim::world::Progress) {
         if let Some(b) = &self.bar {
-            b.set_position((t * 10.0) as u64);
-            b.set_message(format!("{t:.1} s of at most {:.0} s", self.max_time));
+            b.set_position((p.t * 10.0) as u64);
+            b.set_message(format!(
+                "{:.1} s of at most {:.0} s, {}/{} targets filled, {}/{} robots done",
+                p.t, p.max_time, p.targets_filled, p.targets, p.robots_done, p.robots
+            ));
         }
     }
 
@@ -201,7 +204,7 @@ pub(crate) fn progress_bar(max_time: f64) -> SimProgress {
     } else {
         None
     };
-    SimProgress { bar, max_time }
+    SimProgress { bar }
 }
 
 /// The viewer, the plots and the one-line summary of a finished run.

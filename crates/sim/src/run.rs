@@ -3,7 +3,7 @@
 use crate::plan::{Plan, PlanError};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
-use crate::world::World;
+use crate::world::{Progress, World};
 use crate::Metrics;
 use std::fs::File;
 use std::io::BufWriter;
@@ -40,7 +40,7 @@ pub fn run_to_dir(
     scenario: Scenario,
     file: &str,
     out: &Path,
-    progress: &mut dyn FnMut(f64),
+    progress: &mut dyn FnMut(&Progress),
 ) -> Result<Metrics, RunError> {
     remove_stale_metrics(out).map_err(io(&out.join("metrics.json")))?;
     let plan = Plan::of(&scenario).map_err(|err| RunError::Plan {
@@ -64,7 +64,7 @@ pub fn run_fleet_to_dir(
     plan: &Plan,
     fleet: &mut dyn Fleet,
     out: &Path,
-    progress: &mut dyn FnMut(f64),
+    progress: &mut dyn FnMut(&Progress),
 ) -> Result<Metrics, RunError> {
     let metrics_path = out.join("metrics.json");
     remove_stale_metrics(out).map_err(io(&metrics_path))?;

@@ -11,6 +11,7 @@ use crate::state::State;
 use crate::tally::Tally;
 use std::time::{Duration, Instant};
 use swarmform_control::fleet::Fleet;
+use swarmform_control::Phase;
 
 /// Wall time spent in each stage, for `swarmform bench`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -112,8 +113,8 @@ impl World {
     }
 
     /// Runs until the formation is complete or `max_time` passes; calls
-    /// `progress` with the simulated time now and then.
-    pub fn run(&mut self, fleet: &mut dyn Fleet, progress: &mut dyn FnMut(f64)) {
+    /// `progress` once per simulated second and at the end.
+    pub fn run(&mut self, fleet: &mut dyn Fleet, progress: &mut dyn FnMut(&Progress)) {
         let max_steps = (self.scenario.max_time / self.scenario.dt).round() as u64;
         let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
         while self.tally.completed_at.is_none()
@@ -122,9 +123,52 @@ impl World {
         {
             self.step(fleet);
             if self.state.clock.step.is_multiple_of(every) {
-                progress(self.now());
+                progress(&self.progress());
             }
         }
-        progress(self.now());
+        progress(&self.progress());
     }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        let s = &self.scenario;
+        let mut held = vec![false; s.target.len()];
+        for idx in crate::outcome::holding(s, &self.state)
+            .into_iter()
+            .flatten()
+        {
+            held[idx] = true;
+        }
+        Progress {
+            t: self.now(),
+            max_time: s.max_time,
+            targets_filled: held.iter().filter(|&&h| h).count(),
+            targets: held.len(),
+            robots_done: self
+                .tally
+                .phases
+                .iter()
+                .filter(|&&p| p == Phase::Done)
+                .count(),
+            robots: self.state.bodies.len(),
+        }
+    }
+}
+
+/// Where a run stands, reported while it runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Simulated time, s.
+    pub t: f64,
+    /// The scenario's `max_time`, s.
+    pub max_time: f64,
+    /// Targets a robot stands on (within half a cell of the centre), as
+    /// `targets_filled` in the metrics counts them.
+    pub targets_filled: usize,
+    /// Targets in all.
+    pub targets: usize,
+    /// Robots that report themselves done.
+    pub robots_done: usize,
+    /// Robots in all.
+    pub robots: usize,
 }

@@ -26,8 +26,17 @@ fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
         let eps = s.epsilon;
         let plan = swarmform_sim::Plan::of(&s).unwrap();
         let lattice = plan.lattice().cloned().unwrap();
-        let m = run_to_dir(s, name, &dir, &mut |_| {}).unwrap();
+        let mut last = None;
+        let m = run_to_dir(s, name, &dir, &mut |p| last = Some(*p)).unwrap();
         let what = format!("{name} {set:?} seed {seed}");
+        // The progress reported at the end agrees with the metrics.
+        let last = last.expect("progress reported");
+        assert_eq!(
+            (last.targets_filled, last.robots_done, last.robots),
+            (m.targets_filled, n, n),
+            "{what}"
+        );
+        assert_eq!(last.t, m.end_time_s, "{what}");
         assert!(m.completed, "{what}: not completed: {:?}", m.reason);
         assert_eq!(m.collisions, 0, "{what}: {} collisions", m.collisions);
         assert_eq!(m.targets_filled, n, "{what}");

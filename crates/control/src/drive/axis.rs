@@ -63,6 +63,13 @@ pub struct AxisAligned {
     /// lattice moves between close neighbours); `None` aims at the goal's
     /// distance along the leg (at least 0.1 m), as the paper's robots do.
     pub lookahead: Option<f64>,
+    /// Largest heading offset used to steer back onto the leg's line, rad.
+    pub max_steer: f64,
+    /// Never turn on the spot while driving a leg (ours, for lattice
+    /// moves): the heading is turned toward the one wanted by at most
+    /// nine tenths of `turn_in_place` at a time, so the robot steers in an
+    /// arc instead of stopping to pivot.
+    pub no_pivot: bool,
 }
 
 impl AxisAligned {
@@ -83,6 +90,8 @@ impl AxisAligned {
             turn_in_place: 0.15,
             square_up: false,
             lookahead: None,
+            max_steer: MAX_STEER,
+            no_pivot: false,
         }
     }
 
@@ -236,7 +245,8 @@ impl AxisAligned {
         let straight = axis * along.signum();
         let ahead = self.lookahead.unwrap_or(along.abs().max(0.1));
         let aim = straight * ahead + axis.perp() * (line - axis.perp().dot(pose.p));
-        let steer = wrap_angle(aim.angle() - straight.angle()).clamp(-MAX_STEER, MAX_STEER);
+        let steer =
+            wrap_angle(aim.angle() - straight.angle()).clamp(-self.max_steer, self.max_steer);
         let motion_angle = straight.angle() + steer;
         // Forward or backward, chosen once per leg so that a heading half way
         // between the two never makes the robot dither.
@@ -248,7 +258,11 @@ impl AxisAligned {
         } else {
             motion_angle + std::f64::consts::PI
         };
-        let heading_err = wrap_angle(desired - pose.theta);
+        let mut heading_err = wrap_angle(desired - pose.theta);
+        if self.no_pivot {
+            let most = 0.9 * self.turn_in_place;
+            heading_err = heading_err.clamp(-most, most);
+        }
         // The same stopping profile for turning: without it the turn rate
         // cannot fall to zero in time under the angular acceleration limit,
         // and the robot swings back and forth across the axis.
@@ -273,8 +287,9 @@ impl AxisAligned {
     }
 }
 
-/// Largest heading offset used to steer back onto the leg's line, rad.
-const MAX_STEER: f64 = 0.35;
+/// Largest heading offset used to steer back onto the leg's line, rad,
+/// by default.
+pub const MAX_STEER: f64 = 0.35;
 
 fn first_leg(order: AxisOrder) -> Leg {
     match order {

@@ -51,6 +51,13 @@ pub const TURN_GAIN: f64 = 8.0;
 /// m: its neighbours in the next line of cells are 7 cm from its flank.
 pub const STEER_LOOKAHEAD_M: f64 = 0.1;
 
+/// How close to its next leg's axis a robot turns on the spot before it
+/// counts the turn as done, rad. From then on it steers without ever
+/// pivoting on the spot again (`AxisAligned::no_pivot`): it has said it
+/// has turned, and the neighbour that waited for that may be turning
+/// beside it.
+pub const ALIGN_WITHIN_RAD: f64 = 0.05;
+
 /// A robot beside it may be this much closer than a cell before the robot
 /// moves its line away, m.
 pub const SPACING_SLACK_M: f64 = 0.005;
@@ -114,6 +121,7 @@ impl LatticeRobot {
                 a.alpha_stop = TURN_DECEL_FACTOR * cfg.params.alpha_max;
                 a.k_w = TURN_GAIN;
                 a.lookahead = Some(STEER_LOOKAHEAD_M);
+                a.no_pivot = true;
                 a
             },
             estimate: cfg.initial,
@@ -212,9 +220,9 @@ impl LatticeRobot {
             self.hold.turn_done();
             return Twist::default();
         };
-        // Within the heading error the leg itself steers out while
-        // driving: turning further on the spot only costs time.
-        let within = self.axis.turn_in_place;
+        // Near enough the axis to set off at once (the leg's steering
+        // never pivots on the spot, ALIGN_WITHIN_RAD).
+        let within = ALIGN_WITHIN_RAD;
         let (turn, aligned) = self.axis.align_within(self.estimate, leg_of(dir), within);
         if !aligned {
             return if self.hold.may_turn(from) {
