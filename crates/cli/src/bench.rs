@@ -27,6 +27,10 @@ pub struct StepArgs {
     /// Steps to time.
     #[arg(long, default_value_t = 200)]
     pub steps: usize,
+    /// Threads the contact scan of a large swarm is split among (default:
+    /// one per core; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -87,6 +91,7 @@ struct StagesMs {
 #[derive(Serialize)]
 struct StepReport {
     robots: usize,
+    threads: usize,
     median_step_ms: f64,
     per_robot_us: f64,
     stages_ms: StagesMs,
@@ -101,6 +106,16 @@ pub fn bench(cmd: BenchCmd) -> anyhow::Result<()> {
 }
 
 fn step(a: &StepArgs) -> anyhow::Result<()> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = a.threads.unwrap_or(cores).clamp(1, cores);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start {threads} threads: {e}"))?;
+    pool.install(|| step_in(a, threads))
+}
+
+fn step_in(a: &StepArgs, threads: usize) -> anyhow::Result<()> {
     let (mut w, mut fleet) = step_world(a.robots)?;
     let n = w.state.bodies.len();
     let steps = a.steps.max(1);
@@ -121,6 +136,7 @@ fn step(a: &StepArgs) -> anyhow::Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() / steps as f64 * 1e3;
     let report = StepReport {
         robots: n,
+        threads,
         median_step_ms: median * 1e3,
         per_robot_us: median / n as f64 * 1e6,
         stages_ms: StagesMs {
@@ -138,7 +154,7 @@ fn step(a: &StepArgs) -> anyhow::Result<()> {
     } else {
         let s = &report.stages_ms;
         println!(
-            "{n} robots: median step {:.3} ms, {:.3} us per robot-step",
+            "{n} robots, {threads} thread(s): median step {:.3} ms, {:.3} us per robot-step",
             report.median_step_ms, report.per_robot_us
         );
         println!(

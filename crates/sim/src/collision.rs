@@ -8,10 +8,20 @@ use swarmform_core::{Footprint, Pose, Vec2};
 /// the heading) overlap or touch. Separating-axis test on the four edge
 /// normals, exact for rectangles.
 pub fn footprints_touch(a: Pose, b: Pose, f: Footprint) -> bool {
+    rectangles_touch(
+        a.p,
+        Vec2::from_angle(a.theta),
+        b.p,
+        Vec2::from_angle(b.theta),
+        f,
+    )
+}
+
+/// [`footprints_touch`] with the headings as unit vectors `ua`, `ub`
+/// (worked out once per robot rather than once per pair).
+pub fn rectangles_touch(pa: Vec2, ua: Vec2, pb: Vec2, ub: Vec2, f: Footprint) -> bool {
     let (hl, hw) = (0.5 * f.length, 0.5 * f.width);
-    let ua = Vec2::from_angle(a.theta);
-    let ub = Vec2::from_angle(b.theta);
-    let d = b.p - a.p;
+    let d = pb - pa;
     for n in [ua, ua.perp(), ub, ub.perp()] {
         let ra = hl * ua.dot(n).abs() + hw * ua.perp().dot(n).abs();
         let rb = hl * ub.dot(n).abs() + hw * ub.perp().dot(n).abs();

@@ -132,3 +132,41 @@ fn the_order_robots_are_stepped_in_changes_nothing() {
     run_fleet_to_dir(s, &plan, &mut fleet, &shuffled, &mut |_| {}).expect("run");
     same_outputs("paper in a shuffled order", &[plain, shuffled]);
 }
+
+#[test]
+fn a_large_swarm_steps_alike_on_one_thread_and_on_two() {
+    // 6,400 robots: the contact scan is split among threads from 4,096.
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (mut w, mut fleet) = swarmform_sim::bench_support::step_world(6400).unwrap();
+            for _ in 0..60 {
+                w.step(&mut fleet);
+            }
+            let poses: Vec<(u64, u64, u64)> = w
+                .state
+                .bodies
+                .iter()
+                .map(|b| {
+                    (
+                        b.pose.p.x.to_bits(),
+                        b.pose.p.y.to_bits(),
+                        b.pose.theta.to_bits(),
+                    )
+                })
+                .collect();
+            (
+                poses,
+                w.tally.collisions,
+                w.tally.min_separation.to_bits(),
+                w.tally.touching.clone(),
+            )
+        })
+    };
+    let one = run(1);
+    assert!(one.2 != f64::INFINITY.to_bits());
+    assert_eq!(one, run(2));
+}
