@@ -66,9 +66,9 @@ pub struct AxisAligned {
     /// Largest heading offset used to steer back onto the leg's line, rad.
     pub max_steer: f64,
     /// Never turn on the spot while driving a leg (ours, for lattice
-    /// moves): the heading is turned toward the one wanted by at most
-    /// nine tenths of `turn_in_place` at a time, so the robot steers in an
-    /// arc instead of stopping to pivot.
+    /// moves): a heading error up to [`NO_PIVOT_WITHIN`] is turned away by
+    /// at most nine tenths of `turn_in_place` at a time, so the robot
+    /// steers in an arc instead of stopping to pivot.
     pub no_pivot: bool,
 }
 
@@ -259,7 +259,9 @@ impl AxisAligned {
             motion_angle + std::f64::consts::PI
         };
         let mut heading_err = wrap_angle(desired - pose.theta);
-        if self.no_pivot {
+        // A heading far off the leg (not one a leg starts with after its
+        // turn on the spot) still pivots.
+        if self.no_pivot && heading_err.abs() <= NO_PIVOT_WITHIN {
             let most = 0.9 * self.turn_in_place;
             heading_err = heading_err.clamp(-most, most);
         }
@@ -286,6 +288,11 @@ impl AxisAligned {
         }
     }
 }
+
+/// With `no_pivot`, the largest heading error steered out in an arc, rad:
+/// more than a leg starts with (its turn on the spot plus the steering
+/// toward the line, [`MAX_STEER`]).
+pub const NO_PIVOT_WITHIN: f64 = 0.5;
 
 /// Largest heading offset used to steer back onto the leg's line, rad,
 /// by default.

@@ -31,8 +31,8 @@ pub const STOP_GAIN: f64 = 8.0;
 /// The deceleration a robot plans its stops with, as a fraction of the
 /// base's limit (the axis controller's default is half). At 0.9 a robot
 /// of paper-33.toml's last row once stopped 1 cm too far and touched its
-/// neighbour turning (1 run of 100); 0.7 touched in none of 200 runs of
-/// paper.toml and paper-33.toml and costs 0.1 s.
+/// neighbour turning (1 run of 100); with 0.7 none of the 800 runs of the
+/// eight formation scenarios touched, and paper.toml took 0.1 s longer.
 pub const STOP_DECEL_FACTOR: f64 = 0.7;
 
 /// How close to a cell's centre along its run a robot stops, in units of
