@@ -85,11 +85,20 @@ pub(super) fn apply_overrides(
         if key.is_empty() || parts.iter().any(|p| p.is_empty()) {
             return Err(set_err("empty key".into()));
         }
-        // A TOML value if it parses as one, otherwise a bare string.
-        let value: toml_edit::Value = value
-            .trim()
-            .parse()
-            .unwrap_or_else(|_| toml_edit::Value::from(value.trim()));
+        // A TOML value if it parses as one; otherwise a bare word (a name
+        // or a path) is a string, and anything that reads as the start of
+        // an array, table, quoted string or number is a syntax error.
+        let text = value.trim();
+        let value: toml_edit::Value = match text.parse() {
+            Ok(v) => v,
+            Err(e) if meant_as_toml(text) => {
+                return Err(set_err(format!(
+                    "not a TOML value: {}",
+                    one_line(&e.to_string())
+                )))
+            }
+            Err(_) => toml_edit::Value::from(text),
+        };
         let mut table = doc.as_table_mut();
         for p in &parts[..parts.len() - 1] {
             if !table.contains_key(p) {
@@ -111,6 +120,21 @@ pub(super) fn apply_overrides(
         line: None,
         message: format!("after --set: {}", one_line(e.message())),
     })
+}
+
+/// Whether `text`, which is not a TOML value, was meant as one: it opens
+/// an array, an inline table or a quoted string, or starts as a number
+/// does (a bare word or a path such as `ekf` or `shapes/a.png` is taken
+/// as a string instead).
+fn meant_as_toml(text: &str) -> bool {
+    let mut chars = text.chars();
+    match chars.next() {
+        Some('[' | '{' | '"' | '\'') => true,
+        Some('0'..='9') => true,
+        Some('+' | '-') => chars.next().is_some_and(|c| c.is_ascii_digit() || c == '.'),
+        Some('.') => chars.next().is_some_and(|c| c.is_ascii_digit()),
+        _ => false,
+    }
 }
 
 /// Folds a multi-line parser message onto one line.

@@ -79,3 +79,24 @@ fn set_overrides_and_reports_set() {
     let e = Scenario::from_toml("t.toml", OK, &["sensors.alpha=2".into()]).unwrap_err();
     assert!(e.to_string().contains("--set"), "{e}");
 }
+
+#[test]
+fn a_set_value_that_is_broken_toml_is_a_syntax_error_not_a_string() {
+    for bad in [
+        "radio.loss=[0.1",
+        "radio.loss=0.1.2",
+        "radio.loss=\"0.1",
+        "faults=[{kind=",
+        "dt=-.5x",
+    ] {
+        let e = Scenario::from_toml("t.toml", OK, &[bad.into()]).unwrap_err();
+        let m = e.to_string();
+        assert!(
+            m.contains(&format!("--set {bad}: not a TOML value")),
+            "{bad}: {m}"
+        );
+    }
+    // A bare word is still a string.
+    let s = Scenario::from_toml("t.toml", OK, &["sensors.estimator=ekf".into()]).unwrap();
+    assert_eq!(s.sensors.estimator, EstimatorKind::Ekf);
+}
