@@ -395,7 +395,10 @@ pub fn from_image(
     let mut cells = Vec::new();
     for (x, y, p) in img.enumerate_pixels() {
         let [r, g, b, a] = p.0;
-        let luma = (0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64) / 255.0;
+        // Rec. 709 luma in integer weights summing to 10,000 exactly, so
+        // that pure white is 1.0 and never darker than a threshold of 1.
+        let luma = (2126 * u32::from(r) + 7152 * u32::from(g) + 722 * u32::from(b)) as f64
+            / (10_000.0 * 255.0);
         if a >= 128 && luma < threshold {
             cells.push((x as i32, (h - 1 - y) as i32));
         }

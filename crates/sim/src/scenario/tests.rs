@@ -23,6 +23,10 @@ fn shapes_from_images() {
     assert!(s.is_err(), "3 cells for 2 robots");
     let e = Scenario::load(&file, &["target.threshold=0".into()]).unwrap_err();
     assert!(e.message.contains("no pixel darker"), "{e}");
+    // Pure white is never a cell, even at the highest threshold: 5 cells
+    // would be 3 too many for 2 robots; 3 (the grey one too) is one.
+    let e = Scenario::load(&file, &["target.threshold=1.0".into()]).unwrap_err();
+    assert!(e.to_string().contains("but 3 cells"), "{e}");
     let e = Scenario::load(&file, &["target.image=missing.png".into()]).unwrap_err();
     assert_eq!(e.key.as_deref(), Some("target.image"));
     let _ = std::fs::remove_dir_all(dir);
