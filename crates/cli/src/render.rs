@@ -38,6 +38,15 @@ pub struct RenderArgs {
     max_frames: usize,
 }
 
+/// Smallest picture side, px.
+pub const MIN_PX: u32 = 16;
+/// Largest PNG side, px.
+pub const MAX_PNG_PX: u32 = 8192;
+/// Largest GIF side, px.
+pub const MAX_GIF_PX: u32 = 2048;
+/// Most GIF frames.
+pub const MAX_FRAMES: usize = 10_000;
+
 /// Runs `swarmform render`.
 pub fn render(a: RenderArgs) -> anyhow::Result<()> {
     if a.gif.is_none() && a.png.is_none() && a.html.is_none() {
@@ -50,6 +59,25 @@ pub fn render(a: RenderArgs) -> anyhow::Result<()> {
     }
     if a.at.is_some_and(|t| !t.is_finite()) {
         return Err(crate::BadInput("--at: give a time in seconds".into()).into());
+    }
+    // Bounds checked before any pixel is allocated: a PNG of MAX_PNG_PX
+    // squared is 256 MB of RGBA; a GIF holds one frame of MAX_GIF_PX
+    // squared at a time.
+    let most = if a.gif.is_some() {
+        MAX_GIF_PX
+    } else {
+        MAX_PNG_PX
+    };
+    if !(MIN_PX..=most).contains(&a.size) {
+        return Err(crate::BadInput(format!(
+            "--size {}: give {MIN_PX} to {most} px{}",
+            a.size,
+            if a.gif.is_some() { " for a GIF" } else { "" }
+        ))
+        .into());
+    }
+    if !(1..=MAX_FRAMES).contains(&a.max_frames) {
+        return Err(crate::BadInput(format!("--max-frames: give 1 to {MAX_FRAMES}")).into());
     }
     let run = RunData::load(&a.dir).map_err(|e| crate::BadInput(e.to_string()))?;
     if let Some(gif) = &a.gif {

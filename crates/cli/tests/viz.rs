@@ -118,6 +118,20 @@ fn render_without_outputs_is_bad_input() {
 }
 
 #[test]
+fn render_refuses_a_picture_too_large_before_drawing_it() {
+    // 100,000 px square would be 40 GB of pixels: refused at once, exit 2.
+    for (kind, size) in [("--png", "100000"), ("--gif", "4096"), ("--png", "3")] {
+        let o = bin()
+            .args(["render", "/nonexistent", kind, "/tmp/never", "--size", size])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{kind} {size}: {err}");
+        assert!(err.contains(&format!("--size {size}")), "{err}");
+    }
+}
+
+#[test]
 fn sweep_is_identical_with_one_and_two_threads() {
     let mut csv = Vec::new();
     for threads in ["1", "2"] {
