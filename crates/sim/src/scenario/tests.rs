@@ -104,3 +104,14 @@ fn a_set_value_that_is_broken_toml_is_a_syntax_error_not_a_string() {
     let s = Scenario::from_toml("t.toml", OK, &["sensors.estimator=ekf".into()]).unwrap();
     assert_eq!(s.sensors.estimator, EstimatorKind::Ekf);
 }
+
+#[test]
+fn a_radio_delay_past_a_minute_is_refused_with_its_key() {
+    for key in ["radio.latency", "radio.jitter", "radio.reorder_delay"] {
+        let e = Scenario::from_toml("t.toml", OK, &[format!("{key}=1e18")]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        assert!(e.to_string().contains("in [0, 60] s"), "{e}");
+    }
+    let s = Scenario::from_toml("t.toml", OK, &["radio.latency=60".into()]).unwrap();
+    assert_eq!(s.radio.latency, 60.0);
+}

@@ -22,6 +22,21 @@ pub const MAX_DT_S: f64 = 1.0;
 pub const MAX_STEPS: f64 = 1e9;
 /// The largest coordinate or offset accepted, m.
 pub const MAX_COORD_M: f64 = 1e6;
+/// The longest radio latency, jitter or reordering delay accepted, s: a
+/// minute, past every timeout of every protocol here (a latency of 1e18 s
+/// once wrapped the step counter and ran as if it were 0).
+pub const MAX_DELAY_S: f64 = 60.0;
+
+/// A delay in [0, [`MAX_DELAY_S`]], s.
+pub(super) fn delay(src: &Source<'_>, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    check(
+        src,
+        key,
+        v,
+        (0.0..=MAX_DELAY_S).contains(&v),
+        &format!("in [0, {MAX_DELAY_S}] s"),
+    )
+}
 
 pub(super) fn check(
     src: &Source<'_>,
@@ -250,10 +265,10 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         loss,
         loss_global: unit(src, "radio.loss_global", rr.loss_global.unwrap_or(loss))?,
         loss_local: unit(src, "radio.loss_local", rr.loss_local.unwrap_or(loss))?,
-        latency: non_negative(src, "radio.latency", rr.latency.unwrap_or(0.0))?,
-        jitter: non_negative(src, "radio.jitter", rr.jitter.unwrap_or(0.0))?,
+        latency: delay(src, "radio.latency", rr.latency.unwrap_or(0.0))?,
+        jitter: delay(src, "radio.jitter", rr.jitter.unwrap_or(0.0))?,
         reorder: unit(src, "radio.reorder", rr.reorder.unwrap_or(0.0))?,
-        reorder_delay: non_negative(src, "radio.reorder_delay", rr.reorder_delay.unwrap_or(0.2))?,
+        reorder_delay: delay(src, "radio.reorder_delay", rr.reorder_delay.unwrap_or(0.2))?,
         duplicate: unit(src, "radio.duplicate", rr.duplicate.unwrap_or(0.0))?,
         burst,
         global: rr.global.unwrap_or(true),
