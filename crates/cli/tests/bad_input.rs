@@ -319,7 +319,14 @@ fn bad_radio_keys() {
         "radio-jitter",
         Some(&format!("{GOOD}[radio]\njitter = -1.0\n")),
         &[],
-        &["radio.jitter", ">= 0"],
+        &["radio.jitter", "in [0, 60] s"],
+    );
+    // A latency that once wrapped the step counter.
+    expect_bad(
+        "radio-latency",
+        Some(&format!("{GOOD}[radio]\nlatency = 1e18\n")),
+        &[],
+        &["radio.latency", "in [0, 60] s"],
     );
     expect_bad(
         "radio-burst",
