@@ -11,6 +11,7 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
 use swarmform_core::{Channel, Envelope, Message, RobotId, Vec2};
 
 /// Counters of the medium.
@@ -84,7 +85,8 @@ impl MediumModel {
 /// One message in flight to one receiver.
 #[derive(Debug, Clone)]
 struct InFlight {
-    due: u64,
+    /// Queued before every message with a higher number.
+    seq: u64,
     to: RobotId,
     id: u64,
     quiet: bool,
@@ -108,7 +110,10 @@ pub struct SendRecord {
 #[derive(Debug, Clone)]
 pub struct Radio {
     model: MediumModel,
-    in_flight: Vec<InFlight>,
+    /// Messages in flight by the step they are due: a step's deliveries
+    /// cost only their own number, however many are queued behind them.
+    in_flight: BTreeMap<u64, Vec<InFlight>>,
+    queued: u64,
     next_id: u64,
     /// Whether each receiver's link is in the bad state.
     bad: Vec<bool>,
@@ -124,7 +129,8 @@ impl Radio {
                 latency_steps: model.latency_steps.max(1),
                 ..model
             },
-            in_flight: Vec::new(),
+            in_flight: BTreeMap::new(),
+            queued: 0,
             next_id: 0,
             bad: vec![false; n],
             stats: RadioStats::default(),
@@ -207,13 +213,17 @@ impl Radio {
                 if m.reorder > 0.0 && rng.gen::<f64>() < m.reorder {
                     delay += m.reorder_steps;
                 }
-                self.in_flight.push(InFlight {
-                    due: now + delay,
-                    to,
-                    id,
-                    quiet,
-                    env: env.clone(),
-                });
+                self.in_flight
+                    .entry(now + delay)
+                    .or_default()
+                    .push(InFlight {
+                        seq: self.queued,
+                        to,
+                        id,
+                        quiet,
+                        env: env.clone(),
+                    });
+                self.queued += 1;
             }
         }
         rec
@@ -226,11 +236,14 @@ impl Radio {
         for inbox in inboxes.iter_mut() {
             inbox.clear();
         }
-        let (mut due, keep): (Vec<InFlight>, Vec<InFlight>) =
-            self.in_flight.drain(..).partition(|f| f.due <= now);
-        self.in_flight = keep;
-        // Stable: copies of one message stay in the order they were queued.
-        due.sort_by_key(|f| f.id);
+        let later = self.in_flight.split_off(&(now + 1));
+        let mut due: Vec<InFlight> = std::mem::replace(&mut self.in_flight, later)
+            .into_values()
+            .flatten()
+            .collect();
+        // In send order; copies of one message in the order they were
+        // queued.
+        due.sort_by_key(|f| (f.id, f.seq));
         let mut log: Vec<(u64, Vec<RobotId>)> = Vec::new();
         for f in due {
             self.stats.delivered += 1;
@@ -314,7 +327,10 @@ mod tests {
         }
         let rate = radio.stats.dropped as f64 / 10_000.0;
         assert!((rate - 0.3).abs() < 0.02, "{rate}");
-        assert_eq!(radio.stats.dropped + radio.in_flight.len() as u64, 10_000);
+        assert_eq!(
+            radio.stats.dropped + radio.in_flight.values().map(Vec::len).sum::<usize>() as u64,
+            10_000
+        );
     }
 
     fn sends(radio: &mut Radio, rng: &mut ChaCha8Rng, pos: &[Vec2], steps: u64) {
