@@ -271,40 +271,59 @@ pub fn plan_within(
     moves: Moves,
     arc_budget: usize,
 ) -> Result<Option<Steps>, FlowLimit> {
-    let ds = grid.distances(starts);
-    let dg = grid.distances(targets);
-    match within(
-        grid,
-        starts,
-        release,
-        targets,
-        &ds,
-        &dg,
-        horizon,
-        moves,
-        arc_budget,
-        &[],
-        false,
-    )? {
+    let inst = Instance::new(grid, starts, release, targets, moves, arc_budget);
+    match within(&inst, horizon, &[], false)? {
         Outcome::Complete(steps) => Ok(Some(steps)),
         Outcome::Partial(_) => Ok(None),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn within(
-    grid: &Grid,
-    starts: &[Cell],
-    release: &[u32],
-    targets: &[Cell],
-    ds: &[u32],
-    dg: &[u32],
-    horizon: u32,
+/// One instance, to be expanded in time at any horizon.
+struct Instance<'a> {
+    grid: &'a Grid,
+    starts: &'a [Cell],
+    release: &'a [u32],
+    targets: &'a [Cell],
+    /// Lattice distances from the nearest start and to the nearest target.
+    ds: Vec<u32>,
+    dg: Vec<u32>,
     moves: Moves,
     arc_budget: usize,
+}
+
+impl<'a> Instance<'a> {
+    fn new(
+        grid: &'a Grid,
+        starts: &'a [Cell],
+        release: &'a [u32],
+        targets: &'a [Cell],
+        moves: Moves,
+        arc_budget: usize,
+    ) -> Instance<'a> {
+        Instance {
+            grid,
+            starts,
+            release,
+            targets,
+            ds: grid.distances(starts),
+            dg: grid.distances(targets),
+            moves,
+            arc_budget,
+        }
+    }
+}
+
+/// The flow of `inst` at `horizon`: warm-started with the units of
+/// `warm`, or, with `cheapest`, of least cost (then `Partial` with no
+/// paths where that would cost more than [`CHEAPEST_WORK`]).
+fn within(
+    inst: &Instance<'_>,
+    horizon: u32,
     warm: &[Vec<Cell>],
     cheapest: bool,
 ) -> Result<Outcome, FlowLimit> {
+    let (grid, starts, release, targets) = (inst.grid, inst.starts, inst.release, inst.targets);
+    let (ds, dg, moves, arc_budget) = (&inst.ds[..], &inst.dg[..], inst.moves, inst.arc_budget);
     let cells = grid.len();
     let t_max = horizon as usize;
     // Which copies exist, numbered densely.
@@ -542,33 +561,17 @@ pub fn optimal(
     if starts.len() > targets.len() {
         return Err(FlowLimit::Unreachable);
     }
-    let ds = grid.distances(starts);
-    let dg = grid.distances(targets);
-    if starts.iter().any(|&s| dg[s as usize] == FAR) {
+    let inst = Instance::new(grid, starts, release, targets, moves, arc_budget);
+    if starts.iter().any(|&s| inst.dg[s as usize] == FAR) {
         return Err(FlowLimit::Unreachable);
     }
     let mut warm = Vec::new();
     for horizon in lower..=upper {
-        match within(
-            grid, starts, release, targets, &ds, &dg, horizon, moves, arc_budget, &warm, false,
-        )? {
+        match within(&inst, horizon, &warm, false)? {
             Outcome::Complete(steps) => {
                 // Of the plans of this makespan, one with the fewest moves
                 // (no detour a wait would do), where that is cheap enough.
-                let fewest = within(
-                    grid,
-                    starts,
-                    release,
-                    targets,
-                    &ds,
-                    &dg,
-                    horizon,
-                    moves,
-                    arc_budget,
-                    &[],
-                    true,
-                )?;
-                return Ok(match fewest {
+                return Ok(match within(&inst, horizon, &[], true)? {
                     Outcome::Complete(fewer) => (horizon, fewer),
                     Outcome::Partial(_) => (horizon, steps),
                 });
