@@ -7,5 +7,5 @@ mod axis;
 pub mod guard;
 mod pd;
 
-pub use axis::{AxisAligned, AxisOrder, Leg};
+pub use axis::{AxisAligned, AxisOrder, Leg, MAX_STEER, NO_PIVOT_WITHIN};
 pub use pd::{PdGains, PdGainsError, PdGoto};
