@@ -29,7 +29,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a scenario; writes metrics.json, trajectories.csv and events.jsonl.
+    /// Run a scenario; writes metrics.json, trajectories.csv and events.jsonl
+    /// (and run.mcap with --mcap).
     Run {
         /// Scenario TOML file.
         file: PathBuf,
@@ -45,6 +46,9 @@ enum Cmd {
         /// Skip replay.html and the plots.
         #[arg(long)]
         no_viz: bool,
+        /// Also write run.mcap, a ROS 2 bag (as `output.mcap = true`).
+        #[arg(long)]
+        mcap: bool,
     },
     /// List the built-in shapes, or print one.
     Shapes {
@@ -118,7 +122,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             seed,
             set,
             no_viz,
-        } => run(file, out, seed, set, no_viz),
+            mcap,
+        } => run(file, out, seed, set, no_viz, mcap),
         Cmd::Shapes {
             show,
             width,
@@ -142,6 +147,7 @@ fn run(
     seed: Option<u64>,
     set: Vec<String>,
     no_viz: bool,
+    mcap: bool,
 ) -> anyhow::Result<()> {
     swarmform_sim::run::remove_stale_metrics(&out).with_context(|| {
         format!(
@@ -153,6 +159,7 @@ fn run(
     if let Some(s) = seed {
         scenario.seed = s;
     }
+    scenario.output.mcap |= mcap;
     let name = file.display().to_string();
     let bar = progress_bar(scenario.max_time);
     let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);

@@ -21,7 +21,7 @@ pub mod keys;
 pub mod launch;
 pub mod remote;
 pub mod robot;
-pub mod ros;
+pub use swarmform_ros as ros;
 pub mod session;
 
 /// The Zenoh crate this mode is built on, for callers that hold a session.

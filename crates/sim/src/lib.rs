@@ -15,6 +15,7 @@
 //! simulation. The same scenario and seed give the same bytes.
 #![deny(missing_docs)]
 
+pub mod bag;
 pub mod bench_support;
 pub mod body;
 pub mod collision;

@@ -1,17 +1,21 @@
-//! Writes `trajectories.csv` and `events.jsonl` as the run goes.
+//! Writes `trajectories.csv` and `events.jsonl` as the run goes, and
+//! `run.mcap` when asked ([`crate::bag`]).
 
-use crate::body::Body;
+use crate::bag::Bag;
 use crate::event::Event;
+use crate::scenario::Scenario;
+use crate::state::State;
 use std::io::{self, Write};
-use swarmform_control::Status;
+use swarmform_control::{Outputs, Status};
 
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w,phase";
 
-/// Streams records to two writers.
+/// Streams records to two writers, and to a bag if it has one.
 pub struct Recorder {
     traj: Box<dyn Write + Send>,
     events: Box<dyn Write + Send>,
+    bag: Option<Bag>,
     every: u64,
     error: Option<io::Error>,
 }
@@ -24,28 +28,43 @@ impl Recorder {
         Recorder {
             traj,
             events,
+            bag: None,
             every: every.max(1),
             error,
         }
     }
 
+    /// The recorder, writing the run to `bag` as well.
+    pub fn with_bag(mut self, bag: Bag) -> Self {
+        self.bag = Some(bag);
+        self
+    }
+
     pub(crate) fn step(
         &mut self,
-        step: u64,
-        t: f64,
-        bodies: &[Body],
+        s: &Scenario,
+        state: &State,
         statuses: &[Status],
+        outputs: &[Outputs],
         events: &[Event],
     ) {
         if self.error.is_some() {
             return;
         }
+        let (step, t, bodies) = (state.clock.step, state.now(), &state.bodies);
         let mut go = || -> io::Result<()> {
             for e in events {
                 serde_json::to_writer(&mut self.events, e)?;
                 self.events.write_all(b"\n")?;
             }
-            if step % self.every == 1 || self.every == 1 {
+            let sample = step % self.every == 1 || self.every == 1;
+            if let Some(bag) = &mut self.bag {
+                bag.events(t, bodies, events)?;
+                if sample {
+                    bag.sample(t, s, state, statuses, outputs)?;
+                }
+            }
+            if sample {
                 for (i, (b, s)) in bodies.iter().zip(statuses).enumerate() {
                     writeln!(
                         self.traj,
@@ -67,13 +86,17 @@ impl Recorder {
         self.error = go().err();
     }
 
-    /// Flushes both files; reports the first write error of the run.
+    /// Flushes every file; reports the first write error of the run.
     pub fn finish(mut self) -> io::Result<()> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
         self.traj.flush()?;
-        self.events.flush()
+        self.events.flush()?;
+        match self.bag.take() {
+            Some(bag) => bag.finish(),
+            None => Ok(()),
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! Running a scenario to an output directory.
 
+use crate::bag::Bag;
 use crate::plan::{Plan, PlanError};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
@@ -33,8 +34,8 @@ pub enum RunError {
 }
 
 /// Plans `scenario` and simulates it with every controller in this
-/// process, writing `scene.json`, `trajectories.csv`, `events.jsonl` and,
-/// last, `metrics.json` into `out` (created if needed). `file` names the
+/// process, writing `scene.json`, `trajectories.csv`, `events.jsonl`,
+/// `run.mcap` with `output.mcap`, and, last, `metrics.json` into `out` (created if needed). `file` names the
 /// scenario in errors.
 pub fn run_to_dir(
     scenario: Scenario,
@@ -79,12 +80,27 @@ pub fn run_fleet_to_dir(
     let every = (scenario.output.trajectory_dt / scenario.dt)
         .round()
         .max(1.0) as u64;
-    let mut world = World::new(scenario, fleet);
-    world.recorder = Some(Recorder::new(
+    let bag_path = out.join("run.mcap");
+    let bag = if scenario.output.mcap {
+        let file = File::create(&bag_path).map_err(io(&bag_path))?;
+        Some(Bag::create(file, &scenario).map_err(io(&bag_path))?)
+    } else {
+        // A bag left by an earlier run in this folder is not this run's.
+        match std::fs::remove_file(&bag_path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&bag_path)(e)),
+            _ => None,
+        }
+    };
+    let mut recorder = Recorder::new(
         Box::new(BufWriter::new(traj)),
         Box::new(BufWriter::new(events)),
         every,
-    ));
+    );
+    if let Some(bag) = bag {
+        recorder = recorder.with_bag(bag);
+    }
+    let mut world = World::new(scenario, fleet);
+    world.recorder = Some(recorder);
     let t0 = Instant::now();
     world.run(fleet, progress);
     let wall = t0.elapsed().as_secs_f64();

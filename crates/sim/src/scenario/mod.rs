@@ -265,6 +265,8 @@ pub struct AvoidanceConfig {
 pub struct OutputConfig {
     /// Interval between trajectory rows, s (0 writes every step).
     pub trajectory_dt: f64,
+    /// Whether the run is also written as a rosbag2 MCAP file, `run.mcap`.
+    pub mcap: bool,
 }
 
 /// A validated scenario, ready to simulate.
@@ -445,6 +447,7 @@ struct RawBurst {
 #[serde(deny_unknown_fields)]
 struct RawOutput {
     trajectory_dt: Option<f64>,
+    mcap: Option<bool>,
 }
 
 /// Where the raw text came from, to put lines on errors.

@@ -290,6 +290,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             "output.trajectory_dt",
             raw.output.trajectory_dt.unwrap_or(0.1),
         )?,
+        mcap: raw.output.mcap.unwrap_or(false),
     };
     let av = &raw.avoidance;
     let neighbor_dist = positive(

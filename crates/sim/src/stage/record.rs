@@ -62,7 +62,7 @@ pub fn record(
         tally.ended = Some((t, reason));
     }
     if let Some(rec) = recorder {
-        rec.step(state.clock.step, t, &state.bodies, statuses, events);
+        rec.step(s, state, statuses, &scratch.outputs, events);
     }
     events.clear();
 }

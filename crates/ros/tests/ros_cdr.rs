@@ -4,8 +4,12 @@
 
 use serde_json::Value;
 use swarmform_control::Twist;
-use swarmform_net::ros::{
-    decode_odometry, decode_twist, encode_odometry, encode_twist, stamp_of, Odometry, TwistKind,
+use swarmform_ros::scene::{
+    encode_markers, encode_string, encode_tf, Action, Marker, Shape, Transform,
+};
+use swarmform_ros::{
+    decode_odometry, decode_twist, encode_odometry, encode_twist, quaternion_of_yaw, stamp_of,
+    Odometry, TwistKind,
 };
 
 fn reference() -> Value {
@@ -109,4 +113,78 @@ fn broken_cdr_is_an_error_not_a_crash() {
     assert!(decode_odometry(&bad_len).is_err());
     let twist = hex(&reference()["humble"]["twist"]["cdr"]);
     assert!(decode_twist(TwistKind::Stamped, &twist).is_err());
+}
+
+fn shape_of(n: i64) -> Shape {
+    match n {
+        1 => Shape::Cube,
+        2 => Shape::Sphere,
+        3 => Shape::Cylinder,
+        9 => Shape::Text,
+        other => panic!("shape {other} not in the reference"),
+    }
+}
+
+#[test]
+fn transforms_match_rosbags() {
+    for store in ["humble", "jazzy"] {
+        let c = &reference()[store]["tf"];
+        let items = c["transforms"].as_array().unwrap();
+        let transforms: Vec<Transform<'_>> = items
+            .iter()
+            .map(|x| Transform {
+                stamp: (
+                    x["sec"].as_i64().unwrap() as i32,
+                    x["nanosec"].as_u64().unwrap() as u32,
+                ),
+                parent: x["parent"].as_str().unwrap(),
+                child: x["child"].as_str().unwrap(),
+                translation: arr(&x["translation"]),
+                rotation: quaternion_of_yaw(f(&x["yaw"])),
+            })
+            .collect();
+        assert_eq!(encode_tf(&transforms), hex(&c["cdr"]), "{store}");
+    }
+}
+
+#[test]
+fn markers_match_rosbags() {
+    for store in ["humble", "jazzy"] {
+        let c = &reference()[store]["markers"];
+        let items = c["markers"].as_array().unwrap();
+        let markers: Vec<Marker<'_>> = items
+            .iter()
+            .map(|m| Marker {
+                stamp: (
+                    m["sec"].as_i64().unwrap() as i32,
+                    m["nanosec"].as_u64().unwrap() as u32,
+                ),
+                frame_id: m["frame_id"].as_str().unwrap(),
+                ns: m["ns"].as_str().unwrap(),
+                id: m["id"].as_i64().unwrap() as i32,
+                shape: shape_of(m["type"].as_i64().unwrap()),
+                action: Action::Add,
+                position: arr(&m["position"]),
+                orientation: quaternion_of_yaw(f(&m["yaw"])),
+                scale: arr(&m["scale"]),
+                color: arr::<4>(&m["color"]).map(|v| v as f32),
+                lifetime_s: f(&m["lifetime"]),
+                frame_locked: m["frame_locked"].as_bool().unwrap(),
+                text: m["text"].as_str().unwrap(),
+            })
+            .collect();
+        assert_eq!(encode_markers(&markers), hex(&c["cdr"]), "{store}");
+    }
+}
+
+#[test]
+fn a_string_matches_rosbags() {
+    for store in ["humble", "jazzy"] {
+        let c = &reference()[store]["string"];
+        assert_eq!(
+            encode_string(c["data"].as_str().unwrap()),
+            hex(&c["cdr"]),
+            "{store}"
+        );
+    }
 }
