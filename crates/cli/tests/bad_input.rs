@@ -146,6 +146,26 @@ fn wrong_type() {
 }
 
 #[test]
+fn a_value_set_of_the_wrong_type_or_variant_names_its_key() {
+    expect_bad(
+        "set-variant",
+        Some(GOOD),
+        &["--set", "sensors.estimator=kalman"],
+        &[
+            "key `sensors.estimator`",
+            "unknown variant `kalman`",
+            "(value from --set)",
+        ],
+    );
+    expect_bad(
+        "set-type",
+        Some(GOOD),
+        &["--set", "planner.margin=-3"],
+        &["key `planner.margin`", "(value from --set)"],
+    );
+}
+
+#[test]
 fn sigma_negative() {
     expect_bad(
         "sigma",

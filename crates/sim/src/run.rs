@@ -7,8 +7,9 @@ use crate::scenario::Scenario;
 use crate::world::{Progress, World};
 use crate::Metrics;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use swarmform_control::fleet::{Fleet, InProcess};
 
@@ -77,9 +78,6 @@ pub fn run_fleet_to_dir(
     let events_path = out.join("events.jsonl");
     let traj = File::create(&traj_path).map_err(io(&traj_path))?;
     let events = File::create(&events_path).map_err(io(&events_path))?;
-    let every = (scenario.output.trajectory_dt / scenario.dt)
-        .round()
-        .max(1.0) as u64;
     let bag_path = out.join("run.mcap");
     let bag = if scenario.output.mcap {
         let file = File::create(&bag_path).map_err(io(&bag_path))?;
@@ -91,11 +89,39 @@ pub fn run_fleet_to_dir(
             _ => None,
         }
     };
-    let mut recorder = Recorder::new(
+    let metrics = simulate(
+        scenario,
+        plan,
+        fleet,
         Box::new(BufWriter::new(traj)),
         Box::new(BufWriter::new(events)),
-        every,
-    );
+        bag,
+        progress,
+    )
+    .map_err(io(out))?;
+    std::fs::write(&metrics_path, metrics_json(&metrics)).map_err(io(&metrics_path))?;
+    Ok(metrics)
+}
+
+/// `metrics.json`'s text.
+pub fn metrics_json(m: &Metrics) -> String {
+    serde_json::to_string_pretty(m).unwrap_or_default() + "\n"
+}
+
+/// Steps the world to its end, recording into `traj`, `events` and `bag`.
+fn simulate(
+    scenario: Scenario,
+    plan: &Plan,
+    fleet: &mut dyn Fleet,
+    traj: Box<dyn Write + Send>,
+    events: Box<dyn Write + Send>,
+    bag: Option<Bag>,
+    progress: &mut dyn FnMut(&Progress),
+) -> std::io::Result<Metrics> {
+    let every = (scenario.output.trajectory_dt / scenario.dt)
+        .round()
+        .max(1.0) as u64;
+    let mut recorder = Recorder::new(traj, events, every);
     if let Some(bag) = bag {
         recorder = recorder.with_bag(bag);
     }
@@ -105,12 +131,89 @@ pub fn run_fleet_to_dir(
     world.run(fleet, progress);
     let wall = t0.elapsed().as_secs_f64();
     if let Some(rec) = world.recorder.take() {
-        rec.finish().map_err(io(out))?;
+        rec.finish()?;
     }
-    let metrics = Metrics::of(&world, fleet.statuses(), plan.lower_bound_s, wall);
-    let json = serde_json::to_string_pretty(&metrics).unwrap_or_default();
-    std::fs::write(&metrics_path, json + "\n").map_err(io(&metrics_path))?;
-    Ok(metrics)
+    Ok(Metrics::of(
+        &world,
+        fleet.statuses(),
+        plan.lower_bound_s,
+        wall,
+    ))
+}
+
+/// A run's outputs held in memory: the bytes `run_to_dir` writes to
+/// `scene.json`, `trajectories.csv` and `events.jsonl`, and the metrics.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    /// The metrics (`metrics.json` is [`metrics_json`] of them).
+    pub metrics: Metrics,
+    /// `scene.json`.
+    pub scene: String,
+    /// `trajectories.csv`.
+    pub trajectories: Vec<u8>,
+    /// `events.jsonl`.
+    pub events: Vec<u8>,
+}
+
+/// A growable buffer that stays readable after it is handed to the
+/// recorder.
+#[derive(Clone, Default)]
+struct Shared(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self.0.lock() {
+            Ok(mut v) => {
+                v.extend_from_slice(buf);
+                Ok(buf.len())
+            }
+            Err(_) => Err(std::io::Error::other("recorder buffer poisoned")),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Shared {
+    fn take(&self) -> Vec<u8> {
+        self.0
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default()
+    }
+}
+
+/// Plans and simulates `scenario` in this process, as [`run_to_dir`] does,
+/// and keeps its outputs in memory (no bag: `output.mcap` needs a file).
+pub fn run_recorded(
+    scenario: Scenario,
+    file: &str,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Recorded, RunError> {
+    let plan = Plan::of(&scenario).map_err(|err| RunError::Plan {
+        file: file.to_string(),
+        err,
+    })?;
+    let scene = serde_json::to_string(&plan.scene(&scenario)).unwrap_or_default();
+    let mut fleet = InProcess::new(plan.controllers(&scenario));
+    let (traj, events) = (Shared::default(), Shared::default());
+    let metrics = simulate(
+        scenario,
+        &plan,
+        &mut fleet,
+        Box::new(BufWriter::new(traj.clone())),
+        Box::new(BufWriter::new(events.clone())),
+        None,
+        progress,
+    )
+    .map_err(io(Path::new("<memory>")))?;
+    Ok(Recorded {
+        metrics,
+        scene,
+        trajectories: traj.take(),
+        events: events.take(),
+    })
 }
 
 /// Removes `out/metrics.json` if a previous run left one, so that a run

@@ -2,6 +2,7 @@
 //! overrides applied to the document before validation.
 
 use super::*;
+use std::collections::BTreeSet;
 
 impl Source<'_> {
     pub(super) fn line_of_offset(&self, off: usize) -> usize {
@@ -114,12 +115,45 @@ pub(super) fn apply_overrides(
         table.insert(parts[parts.len() - 1], toml_edit::Item::Value(value));
         src.overridden.insert(key.to_string());
     }
-    toml::from_str(&doc.to_string()).map_err(|e| ScenarioError {
-        file: src.file.clone(),
-        key: None,
-        line: None,
-        message: format!("after --set: {}", one_line(e.message())),
+    let text = doc.to_string();
+    toml::from_str(&text).map_err(|e| {
+        // The file alone parsed, so the error is in a value set: name it.
+        match e
+            .span()
+            .and_then(|sp| overridden_key_at(&text, sp, &src.overridden))
+        {
+            Some(key) => src.err(&key, one_line(e.message())),
+            None => ScenarioError {
+                file: src.file.clone(),
+                key: None,
+                line: None,
+                message: format!("after --set: {}", one_line(e.message())),
+            },
+        }
     })
+}
+
+/// The overridden key whose value in `text` overlaps `span`.
+fn overridden_key_at(
+    text: &str,
+    span: std::ops::Range<usize>,
+    overridden: &BTreeSet<String>,
+) -> Option<String> {
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    overridden
+        .iter()
+        .find(|key| {
+            let mut item = doc.as_item();
+            for part in key.split('.') {
+                match item.get(part) {
+                    Some(i) => item = i,
+                    None => return false,
+                }
+            }
+            item.span()
+                .is_some_and(|s| s.start < span.end.max(span.start + 1) && span.start < s.end)
+        })
+        .cloned()
 }
 
 /// Whether `text`, which is not a TOML value, was meant as one: it opens
