@@ -6,6 +6,7 @@ mod distributed;
 mod orca_bench;
 mod plan_cmd;
 mod render;
+mod staging;
 mod sweep;
 
 use anyhow::Context;
@@ -107,6 +108,8 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             if e.downcast_ref::<BadInput>().is_some() {
                 ExitCode::from(2)
+            } else if let Some(Interrupted(code)) = e.downcast_ref::<Interrupted>() {
+                ExitCode::from(*code)
             } else {
                 ExitCode::FAILURE
             }
@@ -149,23 +152,69 @@ fn run(
     no_viz: bool,
     mcap: bool,
 ) -> anyhow::Result<()> {
-    swarmform_sim::run::remove_stale_metrics(&out).with_context(|| {
-        format!(
-            "cannot remove the old {}",
-            out.join("metrics.json").display()
-        )
-    })?;
+    // The folder holds one run: the one there goes first, so that nothing
+    // of it is left beside this run's files, or taken for them if this
+    // run fails.
+    staging::prepare(&out)?;
+    staging::clear(&out)
+        .with_context(|| format!("cannot clear the old run in {}", out.display()))?;
     let mut scenario = Scenario::load(&file, &set).map_err(|e| BadInput(e.to_string()))?;
     if let Some(s) = seed {
         scenario.seed = s;
     }
     scenario.output.mcap |= mcap;
     let name = file.display().to_string();
+    stop_on_signals()?;
+    let stage = staging::Staging::new(&out)?;
     let bar = progress_bar(scenario.max_time);
     let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
-    let m = run_to_dir(scenario, &name, &out, &mut progress).map_err(run_error)?;
+    let m = run_to_dir(scenario, &name, stage.path(), &mut progress).map_err(run_error)?;
     bar.done();
-    finish(&m, &out, no_viz)
+    let interrupted = m.outcome == swarmform_sim::metrics::Outcome::Interrupted;
+    if !no_viz && !interrupted {
+        write_viz(stage.path())?;
+    }
+    stage.commit()?;
+    finish(&m, &out, true)?;
+    if interrupted {
+        let signal = swarmform_sim::world::stop_signal().load(std::sync::atomic::Ordering::Relaxed);
+        return Err(Interrupted(128 + signal as u8).into());
+    }
+    Ok(())
+}
+
+/// A run stopped by a signal: exit 128 + its number (130 for SIGINT, 143
+/// for SIGTERM), as a shell reports it.
+#[derive(Debug)]
+pub(crate) struct Interrupted(pub u8);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted (signal {}); the run so far is in place, marked interrupted",
+            self.0 - 128
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// SIGINT and SIGTERM ask every running world to stop at its next step
+/// boundary (it then flushes its files and marks the run interrupted); a
+/// second one ends the process at once.
+fn stop_on_signals() -> anyhow::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let stop = swarmform_sim::world::stop_signal();
+    let asked = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, asked.clone())
+            .context("cannot handle signals")?;
+        signal_hook::flag::register(sig, asked.clone()).context("cannot handle signals")?;
+        signal_hook::flag::register_usize(sig, stop.clone(), sig as usize)
+            .context("cannot handle signals")?;
+    }
+    Ok(())
 }
 
 /// Setup errors are bad input (exit 2), the rest are not.
@@ -214,6 +263,14 @@ pub(crate) fn progress_bar(max_time: f64) -> SimProgress {
     SimProgress { bar }
 }
 
+/// The viewer and the plots of the run in `out`.
+fn write_viz(out: &std::path::Path) -> anyhow::Result<()> {
+    let data = swarmform_viz::RunData::load(out)?;
+    swarmform_viz::replay::write(&data, &out.join("replay.html"))?;
+    swarmform_viz::plots::write_run_plots(&data, out)?;
+    Ok(())
+}
+
 /// The viewer, the plots and the one-line summary of a finished run.
 pub(crate) fn finish(
     m: &swarmform_sim::Metrics,
@@ -221,9 +278,7 @@ pub(crate) fn finish(
     no_viz: bool,
 ) -> anyhow::Result<()> {
     if !no_viz {
-        let data = swarmform_viz::RunData::load(out)?;
-        swarmform_viz::replay::write(&data, &out.join("replay.html"))?;
-        swarmform_viz::plots::write_run_plots(&data, out)?;
+        write_viz(out)?;
     }
     let makespan = m
         .makespan_s
@@ -239,10 +294,10 @@ pub(crate) fn finish(
             None => "completed".to_string(),
             Some(why) => format!(
                 "{} after {:.2} s: {why}",
-                if m.outcome == swarmform_sim::metrics::Outcome::Timeout {
-                    "TIMEOUT"
-                } else {
-                    "INFEASIBLE"
+                match m.outcome {
+                    swarmform_sim::metrics::Outcome::Timeout => "TIMEOUT",
+                    swarmform_sim::metrics::Outcome::Interrupted => "INTERRUPTED",
+                    _ => "INFEASIBLE",
                 },
                 m.end_time_s
             ),

@@ -16,6 +16,8 @@ pub enum Outcome {
     Infeasible,
     /// `max_time` passed first.
     Timeout,
+    /// A stop request (SIGINT or SIGTERM) ended it first.
+    Interrupted,
 }
 
 /// Mean and max of a set of distances, m.
@@ -185,6 +187,11 @@ impl Metrics {
             (Outcome::Completed, None)
         } else if let Some((_, why)) = &tally.ended {
             (Outcome::Infeasible, Some(why.clone()))
+        } else if let Some((t, signal)) = tally.interrupted {
+            (
+                Outcome::Interrupted,
+                Some(format!("interrupted by signal {signal} at {t:.2} s")),
+            )
         } else {
             (
                 Outcome::Timeout,

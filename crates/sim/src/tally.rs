@@ -15,6 +15,8 @@ pub struct Tally {
     /// When every live robot reported nothing left to do short of
     /// completion, s, and why.
     pub ended: Option<(f64, String)>,
+    /// When a stop request ended the run, and the signal that asked.
+    pub interrupted: Option<(f64, usize)>,
     /// Heartbeats sent.
     pub heartbeats: u64,
     /// Relays handed on.
@@ -35,6 +37,7 @@ impl Tally {
             min_separation: f64::INFINITY,
             completed_at: None,
             ended: None,
+            interrupted: None,
             heartbeats: 0,
             relayed: 0,
             known_failed: vec![0; phases.len()],

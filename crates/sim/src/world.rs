@@ -9,6 +9,8 @@ use crate::scratch::Scratch;
 use crate::stage;
 use crate::state::State;
 use crate::tally::Tally;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use swarmform_control::fleet::Fleet;
 use swarmform_control::Phase;
@@ -30,6 +32,14 @@ pub struct StageTimers {
     pub collide: Duration,
     /// record
     pub record: Duration,
+}
+
+/// The process's stop request: 0 while none, else the signal number that
+/// asked for it. A handler (the CLI's, for SIGINT and SIGTERM) stores into
+/// it; every running [`World::run`] stops at its next step boundary.
+pub fn stop_signal() -> Arc<AtomicUsize> {
+    static STOP: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+    STOP.get_or_init(|| Arc::new(AtomicUsize::new(0))).clone()
 }
 
 /// Everything the simulator owns.
@@ -112,15 +122,22 @@ impl World {
         );
     }
 
-    /// Runs until the formation is complete or `max_time` passes; calls
-    /// `progress` once per simulated second and at the end.
+    /// Runs until the formation is complete or `max_time` passes, or a
+    /// stop is requested ([`stop_signal`]); calls `progress` once per
+    /// simulated second and at the end.
     pub fn run(&mut self, fleet: &mut dyn Fleet, progress: &mut dyn FnMut(&Progress)) {
         let max_steps = (self.scenario.max_time / self.scenario.dt).round() as u64;
         let every = (1.0 / self.scenario.dt).round().max(1.0) as u64;
+        let stop = stop_signal();
         while self.tally.completed_at.is_none()
             && self.tally.ended.is_none()
             && self.state.clock.step < max_steps
         {
+            let signal = stop.load(Ordering::Relaxed);
+            if signal != 0 {
+                self.tally.interrupted = Some((self.now(), signal));
+                break;
+            }
             self.step(fleet);
             if self.state.clock.step.is_multiple_of(every) {
                 progress(&self.progress());
