@@ -22,6 +22,9 @@ pub const MAX_DT_S: f64 = 1.0;
 pub const MAX_STEPS: f64 = 1e9;
 /// The largest coordinate or offset accepted, m.
 pub const MAX_COORD_M: f64 = 1e6;
+
+/// The largest lattice cell accepted, m.
+pub const MAX_CELL_M: f64 = 100.0;
 /// The longest radio latency, jitter or reordering delay accepted, s: a
 /// minute, past every timeout of every protocol here (a latency of 1e18 s
 /// once wrapped the step counter and ran as if it were 0).
@@ -490,10 +493,22 @@ pub(super) fn shape_of(
     r: &RawShape,
 ) -> Result<Shape, ScenarioError> {
     let key = |k: &str| format!("{table}.{k}");
-    let cell = positive(src, &key("cell"), r.cell.unwrap_or(paper::CELL))?;
+    let cell = r.cell.unwrap_or(paper::CELL);
+    let cell = check(
+        src,
+        &key("cell"),
+        cell,
+        cell > 0.0 && cell <= MAX_CELL_M,
+        &format!("in (0, {MAX_CELL_M}] m"),
+    )?;
     let origin = r.origin.map(|[x, y]| Vec2::new(x, y)).unwrap_or(Vec2::ZERO);
-    if r.origin.is_some_and(|o| !o.iter().all(|v| v.is_finite())) {
-        return Err(src.err(&key("origin"), "must be two finite numbers [x, y]"));
+    if r.origin
+        .is_some_and(|o| !o.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORD_M))
+    {
+        return Err(src.err(
+            &key("origin"),
+            format!("must be two finite numbers [x, y] within {MAX_COORD_M} m"),
+        ));
     }
     let given = [r.grid.is_some(), r.shape.is_some(), r.image.is_some()]
         .iter()
@@ -532,13 +547,39 @@ pub(super) fn shape_of(
             "needs `grid` (an ASCII grid), `shape` (a built-in name) or `image` (a PNG)",
         ));
     };
-    match r.centroid {
-        None => Ok(shape),
-        Some(_) if r.origin.is_some() => Err(src.err(
-            &key("centroid"),
-            "give either `origin` or `centroid`, not both",
-        )),
-        Some([x, y]) if x.is_finite() && y.is_finite() => Ok(shape.centred_at(Vec2::new(x, y))),
-        Some(_) => Err(src.err(&key("centroid"), "must be two finite numbers [x, y]")),
+    let (shape, placed_by) = match r.centroid {
+        None => (shape, key("origin")),
+        Some(_) if r.origin.is_some() => {
+            return Err(src.err(
+                &key("centroid"),
+                "give either `origin` or `centroid`, not both",
+            ))
+        }
+        Some([x, y]) if x.is_finite() && y.is_finite() && x.abs().max(y.abs()) <= MAX_COORD_M => {
+            (shape.centred_at(Vec2::new(x, y)), key("centroid"))
+        }
+        Some(_) => {
+            return Err(src.err(
+                &key("centroid"),
+                format!("must be two finite numbers [x, y] within {MAX_COORD_M} m"),
+            ))
+        }
+    };
+    // Every cell within the world's bounds, so that distances between any
+    // two stay finite and exact enough to plan with.
+    let far = shape
+        .cells
+        .iter()
+        .map(|&c| {
+            let p = shape.cell_pos(c);
+            p.x.abs().max(p.y.abs())
+        })
+        .fold(0.0, f64::max);
+    if far > MAX_COORD_M {
+        return Err(src.err(
+            &placed_by,
+            format!("the shape reaches {far:.3e} m from (0, 0); every cell must lie within {MAX_COORD_M} m"),
+        ));
     }
+    Ok(shape)
 }
