@@ -512,6 +512,29 @@ fn issue_15_unbounded_work_and_nonsense_values_are_refused() {
         &[],
         &["`max_time`", "steps"],
     );
+    // Coordinates near 1e300 gave infinite distances, "lower bound inf"
+    // and exit 0.
+    expect_bad(
+        "far-origin",
+        Some(&GOOD.replace("origin = [3.0, 0.0]", "origin = [1e300, 0.0]")),
+        &[],
+        &["`target.origin`", ":13", "within 1000000 m"],
+    );
+    expect_bad(
+        "huge-cell",
+        Some(&GOOD.replace("origin = [3.0, 0.0]", "origin = [3.0, 0.0]\ncell = 1e300")),
+        &[],
+        &["`target.cell`", "1e300", "(0, 100] m"],
+    );
+    expect_bad(
+        "far-cells",
+        Some(&GOOD.replace(
+            "origin = [3.0, 0.0]",
+            "origin = [999999.0, 0.0]\ncell = 99.0",
+        )),
+        &[],
+        &["`target.origin`", "every cell must lie within"],
+    );
     // A width that wrapped to a negative and gave "0 robots, completed".
     expect_bad(
         "wrap",

@@ -51,7 +51,16 @@ pub(super) fn check(
     if ok && v.is_finite() {
         Ok(v)
     } else {
-        Err(src.err(key, format!("{v} is out of range: must be {want}")))
+        Err(src.err(key, format!("{} is out of range: must be {want}", shown(v))))
+    }
+}
+
+/// A number as a person reads it: exponent form when very large or small.
+fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
     }
 }
 
