@@ -115,3 +115,40 @@ fn a_radio_delay_past_a_minute_is_refused_with_its_key() {
     let s = Scenario::from_toml("t.toml", OK, &["radio.latency=60".into()]).unwrap();
     assert_eq!(s.radio.latency, 60.0);
 }
+
+#[test]
+fn rows_default_to_a_full_rectangle_starts_width() {
+    let sc = |start: &str, target: &str| {
+        Scenario::from_toml(
+            "t.toml",
+            &format!("[start]\n{start}\n[target]\n{target}\n"),
+            &[],
+        )
+        .unwrap()
+        .planner
+        .row_size
+    };
+    let rect = |w: u32, h: u32| format!("shape = \"rectangle\"\nwidth = {w}\nheight = {h}");
+    assert_eq!(sc(&rect(12, 12), &rect(12, 12)), 12);
+    assert_eq!(sc(&rect(4, 9), &rect(6, 6)), 4);
+    // Not a full rectangle: the paper's 6.
+    assert_eq!(sc("grid = \"\"\"\n###\n#.#\n\"\"\"", "grid = \"#####\""), 6);
+    // Given, it stays.
+    let given = Scenario::from_toml(
+        "t.toml",
+        &format!(
+            "[start]\n{}\n[target]\n{}\n[planner]\nrow_size = 3\n",
+            rect(12, 12),
+            rect(12, 12)
+        ),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(given.planner.row_size, 3);
+    let paper = Scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(paper.planner.row_size, 6);
+}

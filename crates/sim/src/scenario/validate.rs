@@ -55,6 +55,19 @@ pub(super) fn check(
     }
 }
 
+/// The width in cells of `shape` when it is a full rectangle.
+fn full_rectangle_width(shape: &Shape) -> Option<usize> {
+    let xs = shape.cells.iter().map(|c| c.0);
+    let ys = shape.cells.iter().map(|c| c.1);
+    let (x0, x1) = (xs.clone().min()?, xs.max()?);
+    let (y0, y1) = (ys.clone().min()?, ys.max()?);
+    let (w, h) = (
+        i64::from(x1) - i64::from(x0) + 1,
+        i64::from(y1) - i64::from(y0) + 1,
+    );
+    (w.checked_mul(h)? == shape.cells.len() as i64).then_some(w as usize)
+}
+
 /// A number as a person reads it: exponent form when very large or small.
 fn shown(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
@@ -196,7 +209,11 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             ))
         }
     };
-    let row_size = p.row_size.unwrap_or(paper::ROW_SIZE);
+    // The paper's rows are the start formation's: a full rectangle's width,
+    // else the paper's 6.
+    let row_size = p
+        .row_size
+        .unwrap_or_else(|| full_rectangle_width(&start_shape).unwrap_or(paper::ROW_SIZE));
     if row_size == 0 {
         return Err(src.err("planner.row_size", "0 is out of range: must be >= 1"));
     }
