@@ -447,6 +447,7 @@ struct RawBurst {
 #[serde(deny_unknown_fields)]
 struct RawOutput {
     trajectory_dt: Option<f64>,
+    hz: Option<f64>,
     mcap: Option<bool>,
 }
 

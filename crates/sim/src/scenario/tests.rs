@@ -152,3 +152,21 @@ fn rows_default_to_a_full_rectangle_starts_width() {
     .unwrap();
     assert_eq!(paper.planner.row_size, 6);
 }
+
+#[test]
+fn output_hz_is_the_trajectory_rate() {
+    let base = "[start]\ngrid = \"##\"\n[target]\ngrid = \"##\"\n";
+    let dt = |set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml("t.toml", base, &set).map(|s| s.output.trajectory_dt)
+    };
+    assert_eq!(dt(&[]).unwrap(), 0.1);
+    assert_eq!(dt(&["output.hz=2"]).unwrap(), 0.5);
+    assert_eq!(dt(&["output.trajectory_dt=0.25"]).unwrap(), 0.25);
+    let both = dt(&["output.hz=2", "output.trajectory_dt=0.5"]).unwrap_err();
+    assert_eq!(both.key.as_deref(), Some("output.hz"));
+    for bad in ["0", "-1", "nan", "1e9"] {
+        let e = dt(&[&format!("output.hz={bad}")]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("output.hz"), "{bad}: {e}");
+    }
+}

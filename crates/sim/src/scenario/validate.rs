@@ -23,6 +23,9 @@ pub const MAX_STEPS: f64 = 1e9;
 /// The largest coordinate or offset accepted, m.
 pub const MAX_COORD_M: f64 = 1e6;
 
+/// The most trajectory samples per second, `output.hz`.
+pub const MAX_RECORD_HZ: f64 = 10_000.0;
+
 /// The largest lattice cell accepted, m.
 pub const MAX_CELL_M: f64 = 100.0;
 /// The longest radio latency, jitter or reordering delay accepted, s: a
@@ -313,12 +316,23 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         .enumerate()
         .map(|(i, f)| fault_of(src, i, f, start.len()))
         .collect::<Result<Vec<_>, _>>()?;
+    let trajectory_dt = match (raw.output.trajectory_dt, raw.output.hz) {
+        (Some(_), Some(_)) => {
+            return Err(src.err("output.hz", "give `hz` or `trajectory_dt`, not both"))
+        }
+        (None, Some(hz)) => {
+            1.0 / check(
+                src,
+                "output.hz",
+                hz,
+                hz > 0.0 && hz <= MAX_RECORD_HZ,
+                &format!("in (0, {MAX_RECORD_HZ}] samples per second"),
+            )?
+        }
+        (dt, None) => non_negative(src, "output.trajectory_dt", dt.unwrap_or(0.1))?,
+    };
     let output = OutputConfig {
-        trajectory_dt: non_negative(
-            src,
-            "output.trajectory_dt",
-            raw.output.trajectory_dt.unwrap_or(0.1),
-        )?,
+        trajectory_dt,
         mcap: raw.output.mcap.unwrap_or(false),
     };
     let av = &raw.avoidance;
