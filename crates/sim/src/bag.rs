@@ -189,7 +189,7 @@ impl Bag {
         let stamp = stamp_of(t);
         let bodies = &state.bodies;
         let first = self.filled.is_none();
-        let mut transforms = Vec::with_capacity(bodies.len());
+        let mut sampled = Vec::with_capacity(bodies.len());
         for (i, b) in bodies.iter().enumerate() {
             let (Some(topics), Some(st)) = (self.robots.get(i), statuses.get(i)) else {
                 continue;
@@ -213,9 +213,9 @@ impl Bag {
             self.put(gt, t, &truth)?;
             self.put(od, t, &estimate)?;
             self.put(cv, t, &twist)?;
-            transforms.push(i);
+            sampled.push(i);
         }
-        let tf: Vec<Transform<'_>> = transforms
+        let tf: Vec<Transform<'_>> = sampled
             .iter()
             .map(|&i| {
                 let b = &bodies[i];

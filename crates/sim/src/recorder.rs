@@ -65,19 +65,19 @@ impl Recorder {
                 }
             }
             if sample {
-                for (i, (b, s)) in bodies.iter().zip(statuses).enumerate() {
+                for (i, (b, st)) in bodies.iter().zip(statuses).enumerate() {
                     writeln!(
                         self.traj,
                         "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
                         b.pose.p.x,
                         b.pose.p.y,
                         b.pose.theta,
-                        s.estimate.p.x,
-                        s.estimate.p.y,
-                        s.estimate.theta,
+                        st.estimate.p.x,
+                        st.estimate.p.y,
+                        st.estimate.theta,
                         b.v,
                         b.w,
-                        phase_name(s.phase)
+                        phase_name(st.phase)
                     )?;
                 }
             }
