@@ -15,6 +15,8 @@ use swarmform_control::estimation::EstimatorKind;
 use swarmform_core::{paper, Pose, RobotParams, Shape, Vec2};
 pub use swarmform_plan::lattice::flow::Moves;
 
+mod faults;
+mod shapes;
 mod source;
 #[cfg(test)]
 mod tests;
