@@ -182,8 +182,12 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
     let s = load(&a.file, &a.set)?;
     a.world.check()?;
-    swarmform_sim::run::remove_stale_metrics(&a.out)
-        .with_context(|| format!("cannot remove the old metrics in {}", a.out.display()))?;
+    // One run per folder, as `run` keeps it (`staging.rs`): the old run
+    // goes, this one is moved in whole.
+    crate::staging::prepare(&a.out)?;
+    crate::staging::clear(&a.out)
+        .with_context(|| format!("cannot clear the old run in {}", a.out.display()))?;
+    let stage = crate::staging::Staging::new(&a.out)?;
     let session = a.connect.open()?;
     let bar = progress_bar(s.max_time);
     let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
@@ -208,11 +212,12 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         up: &mut up,
         sim: &mut progress,
     };
-    let (m, d) =
-        run_world(s, (&name, &a.out), (&a.run, &session), opts, progress).map_err(|e| match e {
+    let (m, d) = run_world(s, (&name, stage.path()), (&a.run, &session), opts, progress).map_err(
+        |e| match e {
             WorldError::Run(e) => run_error(e),
             WorldError::Net(e) => anyhow::Error::new(e),
-        })?;
+        },
+    )?;
     bar.done();
     eprintln!(
         "world: {} robot processes, {:.2} ms per step (exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
@@ -223,7 +228,11 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         d.link.rejected,
         d.link.lost.len()
     );
-    finish(&m, &a.out, a.no_viz)
+    if !a.no_viz {
+        crate::write_viz(stage.path())?;
+    }
+    stage.commit()?;
+    finish(&m, &a.out, true)
 }
 
 /// `swarmform robot`.

@@ -264,7 +264,7 @@ pub(crate) fn progress_bar(max_time: f64) -> SimProgress {
 }
 
 /// The viewer and the plots of the run in `out`.
-fn write_viz(out: &std::path::Path) -> anyhow::Result<()> {
+pub(crate) fn write_viz(out: &std::path::Path) -> anyhow::Result<()> {
     let data = swarmform_viz::RunData::load(out)?;
     swarmform_viz::replay::write(&data, &out.join("replay.html"))?;
     swarmform_viz::plots::write_run_plots(&data, out)?;

@@ -1,5 +1,6 @@
-//! One run per output folder. A run is written into a hidden staging
-//! folder inside `--out` and moved into place only when it is whole; the
+//! One run per output folder (`run`, and the distributed mode's `world`).
+//! A run is written into a hidden staging folder inside `--out` and moved
+//! into place only when it is whole; the
 //! files of the run that was there before are removed first, so a folder
 //! never holds files of two runs side by side. A run that fails leaves no
 //! run there at all; one stopped by SIGINT or SIGTERM is moved into place
@@ -23,6 +24,7 @@ fn known_outputs() -> Vec<String> {
         "metrics.json",
         "run.mcap",
         "replay.html",
+        "distributed.json",
     ]
     .iter()
     .map(|s| s.to_string())
