@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 use swarmform_net::remote::{stop_run, FleetOptions, LinkStats, NetError, RemoteFleet, Timing};
+use swarmform_net::seal::Link;
 use swarmform_net::zenoh::Session;
 use swarmform_sim::run::{run_fleet_to_dir, RunError};
 use swarmform_sim::{Metrics, Plan, Scenario};
@@ -61,7 +62,7 @@ pub(crate) struct Progress<'a> {
 pub(crate) fn run_world(
     scenario: Scenario,
     (file, out): (&str, &Path),
-    (run, session): (&str, &Session),
+    (link, session): (Link, &Session),
     opts: FleetOptions,
     progress: Progress<'_>,
 ) -> Result<(Metrics, Distributed), WorldError> {
@@ -71,11 +72,14 @@ pub(crate) fn run_world(
         err,
     })?;
     let t0 = Instant::now();
-    let mut fleet = match RemoteFleet::connect(session, run, &plan.specs(&scenario), opts, up) {
+    // A second link for the stop below, should the fleet not come up: it
+    // is the first frame on the control key either way.
+    let mut spare = link.clone();
+    let mut fleet = match RemoteFleet::connect(session, link, &plan.specs(&scenario), opts, up) {
         Ok(f) => f,
         Err(e) => {
             // The robots that did come up are not left waiting.
-            stop_run(session, run, "the world could not start");
+            stop_run(session, &mut spare, "the world could not start");
             return Err(e.into());
         }
     };

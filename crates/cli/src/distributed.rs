@@ -10,6 +10,7 @@ use swarmform_net::launch::{launch as start, stop_on_signals, LaunchOptions};
 use swarmform_net::remote::{FleetOptions, Timing};
 use swarmform_net::robot::{run_robot, RobotError, RosBridge};
 use swarmform_net::ros::TwistKind;
+use swarmform_net::seal::{Link, Secret};
 use swarmform_net::{keys, session};
 use swarmform_sim::Scenario;
 
@@ -93,6 +94,23 @@ fn seconds(flag: &str, v: f64) -> anyhow::Result<()> {
     }
 }
 
+/// The run's secret: every frame is sealed with it (`net/src/seal.rs`).
+#[derive(clap::Args)]
+pub(crate) struct SecretFile {
+    /// The run's secret, in a file only its owner may read (`launch` makes
+    /// one per run; `swarmform secret FILE` writes one for processes
+    /// started by hand). Frames not sealed with it are dropped.
+    #[arg(long, value_name = "FILE")]
+    secret_file: PathBuf,
+}
+
+impl SecretFile {
+    fn link(&self, run: &str) -> anyhow::Result<Link> {
+        let s = Secret::load(&self.secret_file).map_err(|e| BadInput(e.to_string()))?;
+        Ok(Link::new(run, s))
+    }
+}
+
 fn load(file: &std::path::Path, set: &[String]) -> anyhow::Result<Scenario> {
     Ok(Scenario::load(file, set).map_err(|e| BadInput(e.to_string()))?)
 }
@@ -119,6 +137,10 @@ pub(crate) struct LaunchArgs {
     /// Skip replay.html and the plots.
     #[arg(long)]
     no_viz: bool,
+    /// Seal the run with this secret file instead of a fresh one (for
+    /// more robot processes started by hand elsewhere).
+    #[arg(long, value_name = "FILE")]
+    secret_file: Option<PathBuf>,
 }
 
 pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
@@ -139,6 +161,7 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         answer_timeout: a.world.answer_timeout,
         startup_timeout: a.world.startup_timeout,
         realtime: a.world.realtime.then_some(a.world.speed),
+        secret_file: a.secret_file,
     };
     let stop = stop_on_signals();
     match start(&o, stop) {
@@ -168,6 +191,8 @@ pub(crate) struct WorldArgs {
     run: String,
     #[command(flatten)]
     connect: Connect,
+    #[command(flatten)]
+    secret: SecretFile,
     /// Override any scenario key.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -180,6 +205,7 @@ pub(crate) struct WorldArgs {
 
 pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
+    let link = a.secret.link(&a.run)?;
     let s = load(&a.file, &a.set)?;
     a.world.check()?;
     // One run per folder, as `run` keeps it (`staging.rs`): the old run
@@ -212,7 +238,7 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         up: &mut up,
         sim: &mut progress,
     };
-    let (m, d) = run_world(s, (&name, stage.path()), (&a.run, &session), opts, progress).map_err(
+    let (m, d) = run_world(s, (&name, stage.path()), (link, &session), opts, progress).map_err(
         |e| match e {
             WorldError::Run(e) => run_error(e),
             WorldError::Net(e) => anyhow::Error::new(e),
@@ -220,12 +246,14 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
     )?;
     bar.done();
     eprintln!(
-        "world: {} robot processes, {:.2} ms per step (exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected, {} robots lost",
+        "world: {} robot processes, {:.2} ms per step (exchange median {:.2} ms, p95 {:.2} ms), {} frames rejected ({} forged, {} replayed), {} robots lost",
         d.robots,
         d.step_ms_mean,
         d.exchange_ms_median,
         d.exchange_ms_p95,
         d.link.rejected,
+        d.link.forged,
+        d.link.replayed,
         d.link.lost.len()
     );
     if !a.no_viz {
@@ -246,6 +274,8 @@ pub(crate) struct RobotArgs {
     run: String,
     #[command(flatten)]
     connect: Connect,
+    #[command(flatten)]
+    secret: SecretFile,
     /// Also publish the command to a ROS 2 base under this namespace
     /// (NAMESPACE/cmd_vel), and read NAMESPACE/odom, as
     /// zenoh-bridge-ros2dds maps them.
@@ -259,6 +289,7 @@ pub(crate) struct RobotArgs {
 
 pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
     run_id(&a.run)?;
+    let mut link = a.secret.link(&a.run)?;
     let session = a.connect.open()?;
     let bridge = a.ros_namespace.map(|namespace| RosBridge {
         namespace,
@@ -268,13 +299,18 @@ pub(crate) fn robot(a: RobotArgs) -> anyhow::Result<()> {
             TwistKind::Plain
         },
     });
-    let summary = run_robot(a.id, &a.run, &session, bridge).map_err(|e| match e {
+    let summary = run_robot(a.id, &mut link, &session, bridge).map_err(|e| match e {
         RobotError::Refused(why) => anyhow::Error::new(BadInput(why)),
         other => anyhow::Error::new(other),
     })?;
     eprintln!(
-        "robot {}: {} steps, {} frames rejected, stopped: {}",
-        a.id, summary.steps, summary.rejected, summary.reason
+        "robot {}: {} steps, {} frames rejected ({} forged, {} replayed), stopped: {}",
+        a.id,
+        summary.steps,
+        summary.rejected,
+        summary.dropped.forged,
+        summary.dropped.replayed,
+        summary.reason
     );
     Ok(())
 }
@@ -298,11 +334,34 @@ pub(crate) fn router(a: RouterArgs) -> anyhow::Result<()> {
             session::router(&a.listen)?
         }
     };
+    let listen = match &a.zenoh_config {
+        Some(f) => cfg
+            .get_json("listen/endpoints")
+            .unwrap_or_else(|_| format!("what {} says", f.display())),
+        None => a.listen.clone(),
+    };
     let stop = stop_on_signals();
     let _session = session::open(cfg)?;
-    eprintln!("router: listening on {}", a.listen);
+    eprintln!("router: listening on {listen}");
     while !stop.load(std::sync::atomic::Ordering::SeqCst) {
         std::thread::sleep(Duration::from_millis(100));
     }
+    Ok(())
+}
+
+/// `swarmform secret`.
+#[derive(clap::Args)]
+pub(crate) struct SecretArgs {
+    /// Where to write it (must not exist yet); copy it, owner-only, to
+    /// every machine of the run.
+    file: PathBuf,
+}
+
+pub(crate) fn secret(a: SecretArgs) -> anyhow::Result<()> {
+    Secret::create(&a.file).map_err(|e| BadInput(e.to_string()))?;
+    eprintln!(
+        "secret: wrote {} (mode 600); give it to world and robot with --secret-file",
+        a.file.display()
+    );
     Ok(())
 }

@@ -82,6 +82,9 @@ enum Cmd {
     Robot(distributed::RobotArgs),
     /// A Zenoh router (what `launch` starts).
     Router(distributed::RouterArgs),
+    /// Write a fresh run secret (owner-only) for `world` and `robot`
+    /// processes started by hand.
+    Secret(distributed::SecretArgs),
     /// Read crowd states as JSON lines on stdin, print ORCA's new velocities
     /// (RVO2's neighbour rule) as JSON lines: for checking against RVO2.
     #[command(hide = true)]
@@ -141,6 +144,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Cmd::World(args) => distributed::world(args),
         Cmd::Robot(args) => distributed::robot(args),
         Cmd::Router(args) => distributed::router(args),
+        Cmd::Secret(args) => distributed::secret(args),
     }
 }
 

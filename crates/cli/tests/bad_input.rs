@@ -383,26 +383,49 @@ fn distributed(args: &[&str]) -> (Option<i32>, String) {
 
 #[test]
 fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
+    let d = dir("secrets");
+    let open = d.join("open");
+    let (code, err) = distributed(&["secret", open.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    // Never written over.
+    let (code, err) = distributed(&["secret", open.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("exists"), "{err}");
+    let good = d.join("good");
+    assert_eq!(distributed(&["secret", good.to_str().unwrap()]).0, Some(0));
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&open, std::fs::Permissions::from_mode(0o644)).unwrap();
+    }
+    let (open, good) = (open.to_str().unwrap(), good.to_str().unwrap());
+    let robot = |run: &'static str, secret: &str| -> Vec<String> {
+        ["robot", "--id", "0", "--run", run, "--secret-file", secret]
+            .map(String::from)
+            .to_vec()
+    };
+    let owned = |v: &[&str]| -> Vec<String> { v.iter().map(|a| a.to_string()).collect() };
     for (args, says) in [
-        (vec!["robot", "--id", "0", "--run", "a/b"], "--run"),
+        (robot("a/b", good), "--run"),
+        (robot("r1", open), "chmod 600"),
+        (robot("r1", "/nonexistent/secret"), "/nonexistent/secret"),
         (
-            vec![
-                "robot",
-                "--id",
-                "0",
-                "--run",
-                "r1",
-                "--connect",
-                "tcp/10.1.2.3:7447",
-            ],
+            owned(&["robot", "--id", "0", "--run", "r1"]),
+            "--secret-file",
+        ),
+        (
+            [
+                robot("r1", good),
+                owned(&["--connect", "tcp/10.1.2.3:7447"]),
+            ]
+            .concat(),
             "not on loopback",
         ),
         (
-            vec!["router", "--listen", "tcp/0.0.0.0:7447"],
+            owned(&["router", "--listen", "tcp/0.0.0.0:7447"]),
             "not on loopback",
         ),
         (
-            vec![
+            owned(&[
                 "world",
                 "PAPER",
                 "--out",
@@ -411,21 +434,24 @@ fn distributed_mode_refuses_bad_flags_before_touching_the_network() {
                 "r1",
                 "--answer-timeout",
                 "0",
-            ],
+                "--secret-file",
+                good,
+            ]),
             "--answer-timeout",
         ),
         (
-            vec![
+            owned(&[
                 "launch",
                 "PAPER",
                 "--out",
                 "/tmp/x",
                 "--set",
                 "robot.nonsense=1",
-            ],
+            ]),
             "unknown field `nonsense`",
         ),
     ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let (code, err) = distributed(&args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
         assert!(err.contains(says), "{args:?}: {err}");

@@ -140,9 +140,13 @@ fn metrics_less_wall(p: &Path) -> serde_json::Value {
     m
 }
 
-/// Sends replayed, foreign and malformed frames on the run's keys while it
-/// runs, as a process nobody trusts would.
+/// Sends forged, replayed and malformed frames on the run's keys while it
+/// runs, as a process on the machine that has no secret would: unsealed
+/// frames (among them the Stop that once ended every robot), frames sealed
+/// with another secret, junk, and genuine frames copied off the wire and
+/// sent again. Returns how many it sent.
 fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
+    use swarmform_net::seal::{Link, Secret};
     let run = run.to_string();
     std::thread::spawn(move || {
         let cfg = swarmform_net::session::client(&format!("tcp/127.0.0.1:{port}")).unwrap();
@@ -155,6 +159,21 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
             }
             std::thread::sleep(Duration::from_millis(100));
         };
+        // Genuine frames to copy: the world's steps to robot 5, robot 3's
+        // answers. (A subscriber that stops reading holds up the
+        // publishers, which block rather than drop: these two are dropped
+        // once copied.)
+        let fifo = || swarmform_net::zenoh::handlers::FifoChannel::new(1 << 14);
+        let wire_steps = s
+            .declare_subscriber(keys::sensors(&run, 5))
+            .with(fifo())
+            .wait()
+            .unwrap();
+        let wire_replies = s
+            .declare_subscriber(keys::cmd(&run, 3))
+            .with(fifo())
+            .wait()
+            .unwrap();
         // Wait until the run is under way: telemetry from t >= 2 s.
         let tel = s
             .declare_subscriber(keys::telemetry_all(&run))
@@ -172,6 +191,21 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
                 break;
             }
         }
+        type Wire = swarmform_net::zenoh::pubsub::Subscriber<
+            swarmform_net::zenoh::handlers::FifoChannelHandler<
+                swarmform_net::zenoh::sample::Sample,
+            >,
+        >;
+        let copied = |sub: &Wire| -> Vec<Vec<u8>> {
+            let mut v = Vec::new();
+            while let Ok(Some(x)) = sub.try_recv() {
+                v.push(x.payload().to_bytes().to_vec());
+            }
+            v
+        };
+        let (steps, replies) = (copied(&wire_steps), copied(&wire_replies));
+        drop((wire_steps, wire_replies, tel));
+        assert!(steps.len() >= 50 && replies.len() >= 50, "frames copied");
         let old_step = Frame::Step {
             step: 0,
             now: 0.0,
@@ -180,36 +214,29 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
             inbox: Vec::new(),
             neighbours: Vec::new(),
         };
-        let old_reply = Frame::Reply {
-            robot: 3,
-            step: 0,
-            outputs: Default::default(),
-            status: swarmform_control::Status {
-                id: 3,
-                phase: swarmform_control::Phase::Done,
-                estimate: Default::default(),
-                target: None,
-                row: None,
-                avoid: Default::default(),
-                terminated: true,
-                known_failed: 0,
-                guard_holds: 0,
-                detours: 0,
-                agreed_loss: None,
-                fail_timeout_s: None,
-            },
+        let stop = Frame::Stop {
+            reason: "forged".into(),
         };
+        let mut stranger = Link::new(&run, Secret::from_bytes([9; 32]));
         let mut sent = 0;
         for i in 0..50u32 {
             let junk: Vec<u8> = (0..64).map(|k| (k * 7 + i) as u8).collect();
+            let (step_key, cmd_key, control) = (
+                keys::sensors(&run, 5),
+                keys::cmd(&run, 3),
+                keys::control(&run),
+            );
             for (key, bytes) in [
-                (keys::sensors(&run, 5), old_step.encode(&run)),
-                (keys::sensors(&run, 5), old_step.encode("another-run")),
-                (keys::sensors(&run, 5), junk.clone()),
-                (keys::cmd(&run, 3), old_reply.encode(&run)),
-                (keys::cmd(&run, 3), old_reply.encode("another-run")),
-                (keys::cmd(&run, 3), junk.clone()),
-                (keys::control(&run), junk),
+                // The 60-byte Stop of issue 15, unsealed.
+                (control.clone(), stop.encode(&run, u64::MAX)),
+                // Sealed, but not with this run's secret.
+                (control.clone(), stranger.seal(&control, &stop)),
+                (step_key.clone(), stranger.seal(&step_key, &old_step)),
+                (step_key.clone(), junk.clone()),
+                // Genuine, sent again.
+                (step_key.clone(), steps[i as usize].clone()),
+                (cmd_key.clone(), replies[i as usize].clone()),
+                (cmd_key.clone(), junk),
             ] {
                 s.put(key, bytes).wait().unwrap();
                 sent += 1;
@@ -256,14 +283,20 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     let local = run_in_process("local", &[]);
     let dist = temp("dist");
     let (run, port) = (format!("same{}", std::process::id()), free_port());
-    let mut child = launch(&dist, &run, port, &[]);
+    // The run's secret made beforehand, so that the robot below may join.
+    let secret = temp("secret");
+    let o = bin().arg("secret").arg(&secret).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let secret_arg = secret.display().to_string();
+    let mut child = launch(&dist, &run, port, &["--secret-file", &secret_arg]);
     let attack = rogue(port, &run);
     // A robot process with an id the run does not have: the world tells it
     // so, whenever it comes, and it takes no part.
     let mut stranger = bin();
     stranger
         .args(["robot", "--id", "36", "--run", &run])
-        .args(["--connect", &format!("tcp/127.0.0.1:{port}")]);
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}")])
+        .args(["--secret-file", &secret_arg]);
     let stranger = std::thread::spawn(move || stranger.output());
     let stderr = await_up(&mut child);
     let status = child.wait().unwrap();
@@ -281,19 +314,23 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
             .unwrap();
     assert_eq!(d["robots"], 36);
     assert_eq!(d["link"]["lost"].as_array().unwrap().len(), 0);
-    assert!(
-        d["link"]["rejected"].as_u64().unwrap() >= 100,
-        "the world dropped the rogue answers: {d}"
-    );
+    // Robot 3's 50 answers sent again, and 50 pieces of junk.
+    assert_eq!(d["link"]["replayed"], 50, "{d}");
+    assert!(d["link"]["forged"].as_u64().unwrap() >= 50, "{d}");
+    assert!(d["link"]["rejected"].as_u64().unwrap() >= 100, "{d}");
+    // Robot 5 dropped 100 forged Stops, 50 foreign steps, 50 pieces of
+    // junk and 50 of its own steps sent again.
     let log = std::fs::read_to_string(dist.join("logs/robot-5.log")).unwrap();
-    let rejected: u64 = log
-        .split(" frames rejected")
-        .next()
-        .and_then(|s| s.rsplit(", ").next())
-        .and_then(|n| n.parse().ok())
+    let summary = log
+        .lines()
+        .find(|l| l.starts_with("robot 5: "))
         .unwrap_or_else(|| panic!("robot 5's summary: {log}"));
-    assert!(rejected >= 100, "robot 5 dropped the rogue steps: {log}");
-    for d in [local, dist] {
+    assert!(
+        summary.contains("(200 forged, 50 replayed)"),
+        "robot 5 dropped the rogue frames: {summary}"
+    );
+    assert!(summary.ends_with("stopped: run over"), "{summary}");
+    for d in [local, dist, secret] {
         let _ = std::fs::remove_dir_all(d);
     }
 }

@@ -2,7 +2,8 @@
 //! codec: versioned JSON (the protocol version of the robots' own messages,
 //! [`PROTOCOL_VERSION`], which the frames embed), decoded strictly: an
 //! unknown field, a wrong version or another run's id is an error, never a
-//! guess. JSON floats are written shortest-exact and parsed exactly
+//! guess. On the wire every frame is sealed ([`crate::seal`]): it carries
+//! its sender's counter `n` and ends with a tag over its key and bytes. JSON floats are written shortest-exact and parsed exactly
 //! (`serde_json`'s `float_roundtrip`), so a frame carries its f64 state bit
 //! for bit.
 
@@ -91,6 +92,7 @@ struct Wire {
     v: u32,
     #[allow(dead_code)]
     run: String,
+    n: u64,
     frame: Frame,
 }
 
@@ -99,6 +101,7 @@ struct Wire {
 struct WireRef<'a> {
     v: u32,
     run: &'a str,
+    n: u64,
     frame: &'a Frame,
 }
 
@@ -120,22 +123,37 @@ pub enum FrameError {
         /// Run id found.
         got: String,
     },
+    /// Its tag is wrong or missing: not sealed with this run's secret for
+    /// the key it came on.
+    #[error("forged frame (its tag does not match this run's secret and key)")]
+    Forged,
+    /// Genuine, but not newer than the last frame taken on its key.
+    #[error("replayed frame (counter {n}, last taken {last})")]
+    Replayed {
+        /// Its counter.
+        n: u64,
+        /// The last counter taken on its key.
+        last: u64,
+    },
 }
 
 impl Frame {
-    /// Encodes for run `run`.
-    pub fn encode(&self, run: &str) -> Vec<u8> {
+    /// Encodes for run `run` with counter `n`, unsealed
+    /// ([`crate::seal::Link::seal`] seals it).
+    pub fn encode(&self, run: &str, n: u64) -> Vec<u8> {
         let w = WireRef {
             v: PROTOCOL_VERSION,
             run,
+            n,
             frame: self,
         };
         // Plain data with string keys only: serialising cannot fail.
         serde_json::to_vec(&w).unwrap_or_default()
     }
 
-    /// Decodes a frame of run `run`, rejecting anything else.
-    pub fn decode(bytes: &[u8], run: &str) -> Result<Frame, FrameError> {
+    /// Decodes an unsealed frame of run `run` (the tag already checked and
+    /// cut off), with its counter; rejects anything else.
+    pub fn decode(bytes: &[u8], run: &str) -> Result<(u64, Frame), FrameError> {
         #[derive(Deserialize)]
         struct Head {
             v: u32,
@@ -150,7 +168,7 @@ impl Frame {
             return Err(FrameError::Foreign { got: head.run });
         }
         let w: Wire = serde_json::from_slice(bytes).map_err(malformed)?;
-        Ok(w.frame)
+        Ok((w.n, w.frame))
     }
 }
 

@@ -2,6 +2,11 @@
 //! all on loopback, and a clean end: on completion, on error and on Ctrl-C
 //! every child is stopped and waited for. Children also die with the
 //! launcher (`PR_SET_PDEATHSIG`), so even `kill -9` of it orphans nothing.
+//!
+//! Each launch makes a fresh secret for its run ([`crate::seal`]) in a
+//! folder of its own that only this user may enter, hands the world and
+//! the robots its path (never the secret: command lines and environments
+//! are visible to every user), and removes it when the run ends.
 
 use std::net::{TcpListener, TcpStream};
 use std::os::unix::process::CommandExt;
@@ -52,6 +57,45 @@ pub struct LaunchOptions {
     pub startup_timeout: f64,
     /// Real time at this speed instead of lockstep (the world's option).
     pub realtime: Option<f64>,
+    /// The run's secret file; none: a fresh one, removed afterwards.
+    pub secret_file: Option<PathBuf>,
+}
+
+/// A fresh secret in a new folder that only this user may enter, under
+/// `$XDG_RUNTIME_DIR` (a per-user tmpfs) if there is one, else the
+/// temporary folder. Removed on drop.
+struct FreshSecret {
+    dir: PathBuf,
+    file: PathBuf,
+}
+
+impl FreshSecret {
+    fn new(run: &str) -> Result<FreshSecret, String> {
+        use std::os::unix::fs::DirBuilderExt;
+        let base = std::env::var_os("XDG_RUNTIME_DIR")
+            .map(PathBuf::from)
+            .filter(|p| p.is_dir())
+            .unwrap_or_else(std::env::temp_dir);
+        let mut tag = [0u8; 8];
+        getrandom::getrandom(&mut tag).map_err(|e| format!("no random source: {e}"))?;
+        let tag: String = tag.iter().map(|b| format!("{b:02x}")).collect();
+        let dir = base.join(format!("swarmform-{run}-{tag}"));
+        // Fails if it exists: nobody can have prepared it for us.
+        std::fs::DirBuilder::new()
+            .mode(0o700)
+            .create(&dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        let file = dir.join("secret");
+        let made = FreshSecret { dir, file };
+        crate::seal::Secret::create(&made.file).map_err(|e| e.to_string())?;
+        Ok(made)
+    }
+}
+
+impl Drop for FreshSecret {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
 }
 
 /// Starts `cmd` so that it dies with this process.
@@ -124,6 +168,17 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
             cmd.arg("--set").arg(s);
         }
     };
+    let fresh;
+    let secret = match &o.secret_file {
+        Some(f) => {
+            crate::seal::Secret::load(f).map_err(|e| e.to_string())?;
+            f.clone()
+        }
+        None => {
+            fresh = FreshSecret::new(&o.run)?;
+            fresh.file.clone()
+        }
+    };
     let mut children: Vec<(String, Child)> = Vec::new();
     let result = (|| {
         eprintln!("launch: router on {endpoint}, run {}", o.run);
@@ -143,7 +198,9 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
             .arg(&o.file)
             .arg("--out")
             .arg(&o.out)
-            .args(["--run", &o.run, "--connect", &endpoint]);
+            .args(["--run", &o.run, "--connect", &endpoint])
+            .arg("--secret-file")
+            .arg(&secret);
         if o.no_viz {
             world.arg("--no-viz");
         }
@@ -166,6 +223,8 @@ pub fn launch(o: &LaunchOptions, stop: &AtomicBool) -> Result<ExitStatus, String
                     "--connect",
                     &endpoint,
                 ])
+                .arg("--secret-file")
+                .arg(&secret)
                 .stdout(log(&format!("robot-{i}.log"))?)
                 .stderr(log(&format!("robot-{i}.log"))?);
             children.push((format!("robot {i}"), spawn(&mut r, &format!("robot {i}"))?));

@@ -8,6 +8,7 @@
 //!
 //! - [`keys`]: every key expression, in one place.
 //! - [`frame`]: the one codec of what the processes send each other.
+//! - [`seal`]: the run's secret, and the tag and counter on every frame.
 //! - [`session`]: loopback-only, client-of-one-router defaults.
 //! - [`remote`]: the world's fleet of robot processes, behind the same
 //!   `Fleet` interface as the in-process one.
@@ -21,6 +22,7 @@ pub mod keys;
 pub mod launch;
 pub mod remote;
 pub mod robot;
+pub mod seal;
 pub use swarmform_ros as ros;
 pub mod session;
 

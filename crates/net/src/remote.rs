@@ -19,6 +19,7 @@
 
 use crate::frame::Frame;
 use crate::keys;
+use crate::seal::Link;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 use swarmform_control::fleet::{crashed, Batch, Fleet};
@@ -58,8 +59,15 @@ pub struct LinkStats {
     pub late_steps: u64,
     /// Steps exchanged.
     pub steps: u64,
-    /// Frames dropped: malformed, foreign, replayed or out of step.
+    /// Frames dropped: malformed, foreign, forged, replayed or out of
+    /// step.
     pub rejected: u64,
+    /// Frames, answers and hellos alike, whose tag was wrong: not sealed
+    /// with the run's secret for their key.
+    pub forged: u64,
+    /// Genuine frames sent again (their counter not above the last taken
+    /// on their key).
+    pub replayed: u64,
     /// Why the first few were dropped.
     pub rejected_why: Vec<String>,
     /// Robots whose process stopped answering, with the step.
@@ -139,7 +147,7 @@ struct Robot {
 /// Every robot process of a run, behind the [`Fleet`] interface.
 pub struct RemoteFleet {
     session: Session,
-    run: String,
+    link: Link,
     replies: Subscriber<FifoChannelHandler<Sample>>,
     /// Hellos go on being read through the run, so that a process with an
     /// id the run does not have is told so whenever it comes.
@@ -167,11 +175,12 @@ impl RemoteFleet {
     /// does not have with a Stop, and hands every robot its spec.
     pub fn connect(
         session: &Session,
-        run: &str,
+        mut link: Link,
         specs: &[RobotSpec],
         opts: FleetOptions,
         up: &mut dyn FnMut(usize, usize),
     ) -> Result<RemoteFleet, NetError> {
+        let run = &link.run().to_string();
         let replies = session
             .declare_subscriber(keys::cmd_all(run))
             .with(zenoh::handlers::FifoChannel::new(1 << 16))
@@ -195,10 +204,10 @@ impl RemoteFleet {
                     missing: (0..n as u32).filter(|i| !up_ids.contains(i)).collect(),
                 });
             };
-            match hello_of(&s, run) {
+            match hello_of(&s, &mut link) {
                 Some(id) if (id as usize) < n && up_ids.insert(id) => up(up_ids.len(), n),
                 Some(id) if (id as usize) < n => {}
-                Some(id) => refuse(session, run, n, id, &mut strangers),
+                Some(id) => refuse(session, &mut link, n, id, &mut strangers),
                 None => {}
             }
         }
@@ -215,7 +224,7 @@ impl RemoteFleet {
                 spec: Box::new(spec.clone()),
             };
             publisher
-                .put(assign.encode(run))
+                .put(link.seal(&key, &assign))
                 .wait()
                 .map_err(zenoh_err(format!("assign robot {i}")))?;
             robots.push(Robot {
@@ -231,7 +240,7 @@ impl RemoteFleet {
         let statuses = specs.iter().map(|s| s.build().status()).collect();
         Ok(RemoteFleet {
             session: session.clone(),
-            run: run.to_string(),
+            link,
             replies,
             hellos,
             strangers,
@@ -263,7 +272,7 @@ impl RemoteFleet {
             return self.reject(format!("{key}: not a robot key of this run"));
         };
         let (current, lockstep) = (self.step, self.timing == Timing::Lockstep);
-        match Frame::decode(&sample.payload().to_bytes(), &self.run) {
+        match self.link.open(&key, &sample.payload().to_bytes()) {
             Ok(Frame::Reply {
                 robot,
                 step,
@@ -297,7 +306,7 @@ impl RemoteFleet {
                 "{key}: answer of robot {robot} to step {step} during step {current}"
             )),
             Ok(other) => self.reject(format!("{key}: unexpected {other:?}")),
-            // Malformed, another version, another run.
+            // Forged, replayed, malformed, another version, another run.
             Err(e) => self.reject(format!("{key}: {e}")),
         }
     }
@@ -412,7 +421,9 @@ impl RemoteFleet {
         if self.taken > 0 {
             self.stats.mean_lag_steps = self.lag_sum / self.taken as f64;
         }
-        stop_run(&self.session, &self.run, reason);
+        stop_run(&self.session, &mut self.link, reason);
+        self.stats.forged = self.link.dropped.forged;
+        self.stats.replayed = self.link.dropped.replayed;
     }
 }
 
@@ -423,10 +434,12 @@ impl Fleet for RemoteFleet {
 
     fn step_all(&mut self, batch: &Batch<'_>, outputs: &mut [Outputs]) {
         while let Ok(Some(s)) = self.hellos.try_recv() {
-            if let Some(id) = hello_of(&s, &self.run).filter(|&i| i as usize >= self.robots.len()) {
+            if let Some(id) =
+                hello_of(&s, &mut self.link).filter(|&i| i as usize >= self.robots.len())
+            {
                 refuse(
                     &self.session,
-                    &self.run,
+                    &mut self.link,
                     self.robots.len(),
                     id,
                     &mut self.strangers,
@@ -448,12 +461,10 @@ impl Fleet for RemoteFleet {
                 inbox: inputs.inbox.to_vec(),
                 neighbours: inputs.neighbours.to_vec(),
             };
-            if self.robots[i]
-                .publisher
-                .put(frame.encode(&self.run))
-                .wait()
-                .is_err()
-            {
+            let bytes = self
+                .link
+                .seal(&keys::sensors(self.link.run(), i as u32), &frame);
+            if self.robots[i].publisher.put(bytes).wait().is_err() {
                 self.lose(i);
             }
         }
@@ -486,35 +497,39 @@ impl Fleet for RemoteFleet {
             let stop = Frame::Stop {
                 reason: "crashed".into(),
             };
-            let _ = r.publisher.put(stop.encode(&self.run)).wait();
+            let key = keys::sensors(self.link.run(), id as u32);
+            let _ = r.publisher.put(self.link.seal(&key, &stop)).wait();
         }
     }
 }
 
-/// Tells every robot process of run `run` that the run is over (also when
-/// the fleet never came up).
-pub fn stop_run(session: &Session, run: &str, reason: &str) {
+/// Tells every robot process of the link's run that the run is over (also
+/// when the fleet never came up).
+pub fn stop_run(session: &Session, link: &mut Link, reason: &str) {
     let f = Frame::Stop {
         reason: reason.to_string(),
     };
+    let key = keys::control(link.run());
     let _ = session
-        .put(keys::control(run), f.encode(run))
+        .put(&key, link.seal(&key, &f))
         .congestion_control(CongestionControl::Block)
         .wait();
 }
 
-/// The id of a well-formed hello of run `run` whose key names the same id.
-fn hello_of(sample: &Sample, run: &str) -> Option<u32> {
-    let key = keys::robot_of(sample.key_expr().as_str())?;
-    match Frame::decode(&sample.payload().to_bytes(), run) {
-        Ok(Frame::Hello { robot }) if robot == key => Some(robot),
+/// The id of a genuine, new hello of the link's run whose key names the
+/// same id.
+fn hello_of(sample: &Sample, link: &mut Link) -> Option<u32> {
+    let key = sample.key_expr().as_str();
+    let id = keys::robot_of(key)?;
+    match link.open(key, &sample.payload().to_bytes()) {
+        Ok(Frame::Hello { robot }) if robot == id => Some(robot),
         _ => None,
     }
 }
 
 /// Tells the process of robot `id`, which a run of `n` robots does not
 /// have, to stop, once.
-fn refuse(session: &Session, run: &str, n: usize, id: u32, told: &mut BTreeSet<u32>) {
+fn refuse(session: &Session, link: &mut Link, n: usize, id: u32, told: &mut BTreeSet<u32>) {
     if !told.insert(id) {
         return;
     }
@@ -524,5 +539,6 @@ fn refuse(session: &Session, run: &str, n: usize, id: u32, told: &mut BTreeSet<u
             n.saturating_sub(1)
         ),
     };
-    let _ = session.put(keys::sensors(run, id), stop.encode(run)).wait();
+    let key = keys::sensors(link.run(), id);
+    let _ = session.put(&key, link.seal(&key, &stop)).wait();
 }

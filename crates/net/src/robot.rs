@@ -9,6 +9,7 @@
 use crate::frame::{Frame, Telemetry};
 use crate::keys;
 use crate::ros::{self, TwistKind};
+use crate::seal::{Dropped, Link};
 use std::time::{Duration, Instant};
 use swarmform_control::{Controller, Inputs};
 use swarmform_core::PROTOCOL_VERSION;
@@ -29,8 +30,10 @@ pub struct RosBridge {
 pub struct RobotSummary {
     /// Steps answered.
     pub steps: u64,
-    /// Frames dropped: malformed, foreign, replayed.
+    /// Frames dropped: malformed, foreign, forged, replayed, out of step.
     pub rejected: u64,
+    /// Of those, the forged and the replayed ones.
+    pub dropped: Dropped,
     /// Odometry messages read from ROS 2 (with a bridge).
     pub odometry: u64,
     /// Why it stopped.
@@ -60,26 +63,29 @@ pub enum RobotError {
     Idle(u64),
 }
 
-/// Runs robot `id` of run `run` until the world stops it.
+/// Runs robot `id` of the link's run until the world stops it.
 pub fn run_robot(
     id: u32,
-    run: &str,
+    link: &mut Link,
     session: &Session,
     ros_bridge: Option<RosBridge>,
 ) -> Result<RobotSummary, RobotError> {
     let z = |what: &str, e: zenoh::Error| RobotError::Zenoh(format!("{what}: {e}"));
+    let run = &link.run().to_string();
+    let (sensors_key, control_key) = (keys::sensors(run, id), keys::control(run));
     let mut ctrl: Option<Box<dyn Controller>> = None;
     let steps = session
-        .declare_subscriber(keys::sensors(run, id))
+        .declare_subscriber(&sensors_key)
         .with(zenoh::handlers::FifoChannel::new(1 << 12))
         .wait()
         .map_err(|e| z("subscribe sensors", e))?;
     let control = session
-        .declare_subscriber(keys::control(run))
+        .declare_subscriber(&control_key)
         .wait()
         .map_err(|e| z("subscribe control", e))?;
+    let cmd_key = keys::cmd(run, id);
     let cmd = session
-        .declare_publisher(keys::cmd(run, id))
+        .declare_publisher(&cmd_key)
         .congestion_control(CongestionControl::Block)
         .wait()
         .map_err(|e| z("publish cmd", e))?;
@@ -106,18 +112,21 @@ pub fn run_robot(
     let mut started = false;
     let mut last_frame = Instant::now();
     let mut next_hello = Instant::now();
-    let hello = Frame::Hello { robot: id }.encode(run);
+    let hello_key = keys::hello(run, id);
     loop {
         if !started && Instant::now() >= next_hello {
             // Until the world's first step: it may have subscribed after
-            // the first hello went out.
-            let _ = session.put(keys::hello(run, id), hello.clone()).wait();
+            // the first hello went out. Each is sealed anew, with a higher
+            // counter.
+            let hello = link.seal(&hello_key, &Frame::Hello { robot: id });
+            let _ = session.put(&hello_key, hello).wait();
             next_hello = Instant::now() + Duration::from_millis(100);
         }
         if let Ok(Some(s)) = control.try_recv() {
-            match Frame::decode(&s.payload().to_bytes(), run) {
+            match link.open(&control_key, &s.payload().to_bytes()) {
                 Ok(Frame::Stop { reason }) => {
                     summary.reason = reason;
+                    summary.dropped = link.dropped;
                     return Ok(summary);
                 }
                 _ => summary.rejected += 1,
@@ -148,7 +157,7 @@ pub fn run_robot(
         };
         last_frame = Instant::now();
         let (step, now, dt, sensors, inbox, neighbours) =
-            match Frame::decode(&sample.payload().to_bytes(), run) {
+            match link.open(&sensors_key, &sample.payload().to_bytes()) {
                 Ok(Frame::Assign { robot, spec })
                     if robot == id && spec.config.id == id && ctrl.is_none() =>
                 {
@@ -168,9 +177,11 @@ pub fn run_robot(
                 }
                 Ok(Frame::Stop { reason }) => {
                     summary.reason = reason;
+                    summary.dropped = link.dropped;
                     return Ok(summary);
                 }
-                // Replayed, out of order, foreign, malformed: dropped.
+                // Forged, replayed, out of order, foreign, malformed:
+                // dropped.
                 _ => {
                     summary.rejected += 1;
                     continue;
@@ -197,7 +208,7 @@ pub fn run_robot(
             outputs,
             status,
         };
-        cmd.put(reply.encode(run))
+        cmd.put(link.seal(&cmd_key, &reply))
             .wait()
             .map_err(|e| z("answer", e))?;
         let per_second = (1.0 / dt).round().max(1.0) as u64;

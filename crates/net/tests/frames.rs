@@ -82,8 +82,8 @@ fn a_robot_built_from_its_assign_frame_is_the_planned_one() {
         robot: 7,
         spec: Box::new(spec.clone()),
     }
-    .encode("r");
-    let Ok(Frame::Assign { spec: got, .. }) = Frame::decode(&bytes, "r") else {
+    .encode("r", 1);
+    let Ok((1, Frame::Assign { spec: got, .. })) = Frame::decode(&bytes, "r") else {
         panic!("the assign frame decodes");
     };
     assert_eq!(*got, spec);
@@ -93,7 +93,7 @@ fn a_robot_built_from_its_assign_frame_is_the_planned_one() {
 #[test]
 fn frames_round_trip_bit_for_bit() {
     for f in samples() {
-        let back = Frame::decode(&f.encode("r1"), "r1").unwrap();
+        let (_, back) = Frame::decode(&f.encode("r1", 9), "r1").unwrap();
         assert_eq!(back, f);
         // f64s come back exactly, not to the nearest print.
         if let (Frame::Step { sensors: a, .. }, Frame::Step { sensors: b, .. }) = (&f, &back) {
@@ -108,7 +108,7 @@ fn frames_round_trip_bit_for_bit() {
 fn foreign_versioned_and_unknown_frames_are_rejected() {
     let f = Frame::Hello { robot: 1 };
     assert!(matches!(
-        Frame::decode(&f.encode("other"), "r1"),
+        Frame::decode(&f.encode("other", 1), "r1"),
         Err(FrameError::Foreign { .. })
     ));
     let old = br#"{"v":1,"run":"r1","frame":{"type":"hello","robot":1}}"#;
@@ -117,18 +117,21 @@ fn foreign_versioned_and_unknown_frames_are_rejected() {
         Err(FrameError::Version { got: 1 })
     ));
     let v = swarmform_core::PROTOCOL_VERSION;
-    let extra = format!(r#"{{"v":{v},"run":"r1","frame":{{"type":"hello","robot":1,"x":2}}}}"#);
+    let extra =
+        format!(r#"{{"v":{v},"run":"r1","n":1,"frame":{{"type":"hello","robot":1,"x":2}}}}"#);
     assert!(Frame::decode(extra.as_bytes(), "r1").is_err());
-    let unknown = format!(r#"{{"v":{v},"run":"r1","frame":{{"type":"reboot"}}}}"#);
+    let unknown = format!(r#"{{"v":{v},"run":"r1","n":1,"frame":{{"type":"reboot"}}}}"#);
     assert!(Frame::decode(unknown.as_bytes(), "r1").is_err());
-    let ok = format!(r#"{{"v":{v},"run":"r1","frame":{{"type":"hello","robot":1}}}}"#);
-    assert_eq!(Frame::decode(ok.as_bytes(), "r1").unwrap(), f);
+    let no_counter = format!(r#"{{"v":{v},"run":"r1","frame":{{"type":"hello","robot":1}}}}"#);
+    assert!(Frame::decode(no_counter.as_bytes(), "r1").is_err());
+    let ok = format!(r#"{{"v":{v},"run":"r1","n":3,"frame":{{"type":"hello","robot":1}}}}"#);
+    assert_eq!(Frame::decode(ok.as_bytes(), "r1").unwrap(), (3, f));
 }
 
 #[test]
 fn mutated_frames_never_panic_the_decoder() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let valid: Vec<Vec<u8>> = samples().iter().map(|f| f.encode("r1")).collect();
+    let valid: Vec<Vec<u8>> = samples().iter().map(|f| f.encode("r1", 1)).collect();
     let (mut rejected, mut accepted) = (0u32, 0u32);
     for _ in 0..20_000 {
         let mut b = valid[rng.gen_range(0..valid.len())].clone();
@@ -149,10 +152,10 @@ fn mutated_frames_never_panic_the_decoder() {
             _ => b = (0..rng.gen_range(0..200)).map(|_| rng.gen()).collect(),
         }
         match Frame::decode(&b, "r1") {
-            Ok(f) => {
+            Ok((n, f)) => {
                 accepted += 1;
                 // Whatever decodes re-encodes to a frame that decodes alike.
-                assert_eq!(Frame::decode(&f.encode("r1"), "r1").unwrap(), f);
+                assert_eq!(Frame::decode(&f.encode("r1", n), "r1").unwrap(), (n, f));
             }
             Err(_) => rejected += 1,
         }
@@ -161,4 +164,33 @@ fn mutated_frames_never_panic_the_decoder() {
         rejected > 15_000,
         "{rejected} rejected, {accepted} accepted"
     );
+}
+
+/// Sealed frames, mutated: the receiving link takes none of them, and
+/// counts every one as forged; the genuine frame still opens afterwards.
+#[test]
+fn mutated_sealed_frames_are_all_forged() {
+    use swarmform_net::seal::{Link, Secret};
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let secret = Secret::from_bytes([42; 32]);
+    let (mut tx, mut rx) = (Link::new("r1", secret.clone()), Link::new("r1", secret));
+    let key = "swarm/r1/robot/0/sensors";
+    for f in samples() {
+        let sealed = tx.seal(key, &f);
+        for _ in 0..1_000 {
+            let mut b = sealed.clone();
+            match rng.gen_range(0..3) {
+                0 => {
+                    let i = rng.gen_range(0..b.len());
+                    b[i] ^= 1 << rng.gen_range(0..8);
+                }
+                1 => b.truncate(rng.gen_range(0..b.len())),
+                _ => b.push(rng.gen()),
+            }
+            assert_eq!(rx.open(key, &b), Err(FrameError::Forged));
+        }
+        assert_eq!(rx.open(key, &sealed), Ok(f));
+    }
+    assert_eq!(rx.dropped.forged, 1_000 * samples().len() as u64);
+    assert_eq!(rx.dropped.replayed, 0);
 }

@@ -113,8 +113,8 @@ proptest! {
 
     #[test]
     fn step_frames_come_back_bit_for_bit(f in step()) {
-        let bytes = f.encode("r1");
-        prop_assert_eq!(Frame::decode(&bytes, "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, f);
+        let bytes = f.encode("r1", 1);
+        prop_assert_eq!(Frame::decode(&bytes, "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, (1, f));
     }
 
     #[test]
@@ -123,21 +123,28 @@ proptest! {
         which in any::<prop::sample::Index>(),
         with in 0..HOSTILE.len(),
     ) {
-        let text = String::from_utf8(f.encode("r1")).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let text = String::from_utf8(f.encode("r1", 1)).map_err(|e| TestCaseError::fail(e.to_string()))?;
         let spots = scalars(&text);
         prop_assume!(!spots.is_empty());
         let (a, b) = spots[which.index(spots.len())];
         let bad = format!("{}{}{}", &text[..a], HOSTILE[with], &text[b..]);
-        if let Ok(g) = Frame::decode(bad.as_bytes(), "r1") {
+        if let Ok((n, g)) = Frame::decode(bad.as_bytes(), "r1") {
             // What decodes is a frame: it re-encodes to itself.
-            prop_assert_eq!(Frame::decode(&g.encode("r1"), "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, g);
+            prop_assert_eq!(Frame::decode(&g.encode("r1", n), "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, (n, g));
         }
+    }
+
+    #[test]
+    fn arbitrary_bytes_never_open_a_link(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+        let mut link = swarmform_net::seal::Link::new("r1", swarmform_net::seal::Secret::from_bytes([5; 32]));
+        prop_assert!(link.open("swarm/r1/control", &bytes).is_err());
+        prop_assert_eq!(link.dropped.forged, 1);
     }
 
     #[test]
     fn stop_and_hello_carry_any_text_and_id(reason in "\\PC{0,64}", robot in any::<u32>()) {
         for f in [Frame::Stop { reason: reason.clone() }, Frame::Hello { robot }] {
-            prop_assert_eq!(Frame::decode(&f.encode("r1"), "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, f);
+            prop_assert_eq!(Frame::decode(&f.encode("r1", 2), "r1").map_err(|e| TestCaseError::fail(e.to_string()))?, (2, f));
         }
     }
 }
