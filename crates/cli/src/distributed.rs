@@ -163,9 +163,15 @@ pub(crate) fn launch(a: LaunchArgs) -> anyhow::Result<()> {
         realtime: a.world.realtime.then_some(a.world.speed),
         secret_file: a.secret_file,
     };
+    // The old run goes before the robots' logs of this one are written;
+    // once this run is whole its logs join its manifest.
+    crate::staging::prepare(&o.out)?;
+    crate::staging::clear(&o.out)
+        .with_context(|| format!("cannot clear the old run in {}", o.out.display()))?;
     let stop = stop_on_signals();
     match start(&o, stop) {
-        Ok(st) if st.success() => Ok(()),
+        Ok(st) if st.success() => crate::staging::adopt_logs(&o.out)
+            .with_context(|| format!("cannot list logs/ in {}", o.out.display())),
         Ok(st) => anyhow::bail!(
             "the world exited with {st}; robot logs are in {}",
             swarmform_net::launch::logs_dir(&o.out).display()

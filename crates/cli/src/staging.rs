@@ -4,7 +4,10 @@
 //! files of the run that was there before are removed first, so a folder
 //! never holds files of two runs side by side. A run that fails leaves no
 //! run there at all; one stopped by SIGINT or SIGTERM is moved into place
-//! with `metrics.json` saying `"outcome": "interrupted"`.
+//! with `metrics.json` saying `"outcome": "interrupted"`. `launch`'s
+//! `logs/` folder joins its run's manifest once the run is whole, and a
+//! staging folder left by a process that was killed goes with the next
+//! run.
 
 use anyhow::Context;
 use std::fs;
@@ -36,6 +39,9 @@ fn known_outputs() -> Vec<String> {
     names
 }
 
+/// The line of a manifest that names `launch`'s folder of process logs.
+pub const LOGS: &str = "logs/";
+
 /// A plain file name: no folder, no `..`, not hidden.
 fn plain(name: &str) -> bool {
     !name.is_empty()
@@ -59,16 +65,19 @@ pub fn prepare(out: &Path) -> anyhow::Result<()> {
 }
 
 /// Removes the files of the run in `out`, if there is one (what its
-/// manifest lists, or every name a run writes).
+/// manifest lists, or every name a run writes), and staging folders of
+/// processes no longer running.
 pub fn clear(out: &Path) -> io::Result<()> {
     let manifest = out.join(MANIFEST);
-    let names = match fs::read_to_string(&manifest) {
-        Ok(text) => text
-            .lines()
-            .filter(|n| plain(n))
-            .map(str::to_string)
-            .collect(),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => known_outputs(),
+    let (names, logs) = match fs::read_to_string(&manifest) {
+        Ok(text) => (
+            text.lines()
+                .filter(|n| plain(n))
+                .map(str::to_string)
+                .collect(),
+            text.lines().any(|n| n == LOGS),
+        ),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => (known_outputs(), false),
         Err(e) => return Err(e),
     };
     for n in names.iter().map(String::as_str).chain([MANIFEST]) {
@@ -76,6 +85,47 @@ pub fn clear(out: &Path) -> io::Result<()> {
             Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
             _ => {}
         }
+    }
+    if logs {
+        remove_folder(&out.join(LOGS.trim_end_matches('/')))?;
+    }
+    for entry in fs::read_dir(out)? {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        let pid = name.strip_prefix(".partial-").and_then(|p| p.parse::<i32>().ok());
+        if pid.is_some_and(|p| p > 0 && !running(p)) {
+            remove_folder(&out.join(&name))?;
+        }
+    }
+    Ok(())
+}
+
+/// Removes a folder and what it holds; a symbolic link in its place is
+/// removed, never followed.
+fn remove_folder(p: &Path) -> io::Result<()> {
+    match fs::symlink_metadata(p) {
+        Ok(m) if m.is_dir() => fs::remove_dir_all(p),
+        Ok(_) => fs::remove_file(p),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
+/// Whether process `pid` is running (or exists under another user).
+fn running(pid: i32) -> bool {
+    // SAFETY: signal 0 only checks that the process exists.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+/// Adds `launch`'s `logs/` to the manifest of the run in `out`, so that
+/// the next run removes them with the rest.
+pub fn adopt_logs(out: &Path) -> io::Result<()> {
+    let manifest = out.join(MANIFEST);
+    let mut text = fs::read_to_string(&manifest)?;
+    if !text.lines().any(|n| n == LOGS) {
+        text.push_str(LOGS);
+        text.push('\n');
+        fs::write(&manifest, text)?;
     }
     Ok(())
 }

@@ -212,3 +212,56 @@ fn sigterm_stops_the_run_at_a_step_with_its_files_whole() {
     assert_whole_and_interrupted(&out, libc::SIGTERM);
     let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }
+
+/// A process id that no process has now.
+fn dead_pid() -> i32 {
+    (1_000_000..4_000_000)
+        .rev()
+        // SAFETY: signal 0 only checks whether the process exists.
+        .find(|&p| unsafe { libc::kill(p, 0) } != 0)
+        .unwrap()
+}
+
+/// `launch`'s logs belong to its run: the next run into the folder takes
+/// them away with the rest, and with them any staging folder a killed
+/// process left (never one of a live process).
+#[test]
+fn a_launch_leaves_its_logs_in_its_run_and_a_killed_one_nothing_behind() {
+    let d = dir("launch");
+    let out = d.to_str().unwrap();
+    let o = Command::new(BIN)
+        .arg("launch")
+        .arg(scenario("lattice.toml"))
+        .args(["--out", out, "--no-viz"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("logs/robot-35.log").is_file());
+    let manifest = std::fs::read_to_string(d.join(".swarmform-run")).unwrap();
+    assert!(manifest.lines().any(|l| l == "logs/"), "{manifest}");
+    let dead = d.join(format!(".partial-{}", dead_pid()));
+    let live = d.join(format!(".partial-{}", std::process::id()));
+    for p in [&dead, &live] {
+        std::fs::create_dir(p).unwrap();
+        std::fs::write(p.join("trajectories.csv"), "t,robot\n").unwrap();
+    }
+    let o = run(&[
+        scenario("lattice.toml").to_str().unwrap(),
+        "--out",
+        out,
+        "--no-viz",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let live_name = live.file_name().unwrap().to_string_lossy().into_owned();
+    let mut want = vec![
+        ".swarmform-run",
+        &live_name,
+        "events.jsonl",
+        "metrics.json",
+        "scene.json",
+        "trajectories.csv",
+    ];
+    want.sort();
+    assert_eq!(names(&d), want);
+    let _ = std::fs::remove_dir_all(&d);
+}
