@@ -91,7 +91,9 @@ pub fn clear(out: &Path) -> io::Result<()> {
     }
     for entry in fs::read_dir(out)? {
         let name = entry?.file_name().to_string_lossy().into_owned();
-        let pid = name.strip_prefix(".partial-").and_then(|p| p.parse::<i32>().ok());
+        let pid = name
+            .strip_prefix(".partial-")
+            .and_then(|p| p.parse::<i32>().ok());
         if pid.is_some_and(|p| p > 0 && !running(p)) {
             remove_folder(&out.join(&name))?;
         }

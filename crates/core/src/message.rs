@@ -105,7 +105,7 @@ pub enum Message {
     /// A robot's whole protocol state, sent periodically (ours): it repeats
     /// everything the robot's event messages said, so a lost message is
     /// healed by the next heartbeat, and it feeds the failure detector.
-    Heartbeat(Box<Heartbeat>),
+    Heartbeat(std::sync::Arc<Heartbeat>),
     /// The lattice planner's one message (ours): `robot` has reached cell
     /// `index` of its path, so it has left every cell before it. Sent when
     /// it happens and repeated while the robot lives; newer facts about a
@@ -312,7 +312,7 @@ mod tests {
             },
             Message::AtStart { row: 2, robot: 5 },
             Message::Staged { robot: 5, step: 1 },
-            Message::Heartbeat(Box::new(Heartbeat {
+            Message::Heartbeat(std::sync::Arc::new(Heartbeat {
                 robot: 3,
                 seq: 17,
                 progress: Progress::ToTarget,

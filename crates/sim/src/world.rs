@@ -98,7 +98,7 @@ impl World {
         }
         stage::faults::faults(state, fleet, &mut scratch.events);
         timed!(sense, stage::sense::sense(s, state, scratch));
-        timed!(deliver, stage::deliver::deliver(state, scratch));
+        timed!(deliver, stage::deliver::deliver(s, state, scratch));
         timed!(control, stage::control::control(state, fleet, scratch));
         timed!(
             transmit,

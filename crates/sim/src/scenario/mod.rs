@@ -269,6 +269,10 @@ pub struct OutputConfig {
     pub trajectory_dt: f64,
     /// Whether the run is also written as a rosbag2 MCAP file, `run.mcap`.
     pub mcap: bool,
+    /// Whether events.jsonl lists the receivers of every delivery
+    /// (`delivered` events). Every `sent` event has its receiver count
+    /// either way, and `dropped` events are always written.
+    pub deliveries: bool,
 }
 
 /// A validated scenario, ready to simulate.
@@ -451,6 +455,7 @@ struct RawOutput {
     trajectory_dt: Option<f64>,
     hz: Option<f64>,
     mcap: Option<bool>,
+    deliveries: Option<bool>,
 }
 
 /// Where the raw text came from, to put lines on errors.

@@ -170,3 +170,26 @@ fn output_hz_is_the_trajectory_rate() {
         assert_eq!(e.key.as_deref(), Some("output.hz"), "{bad}: {e}");
     }
 }
+
+#[test]
+fn deliveries_are_listed_up_to_256_robots_unless_told() {
+    let base = include_str!("../../../../scenarios/paper.toml");
+    let of = |set: &[&str]| -> bool {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml("t.toml", base, &set)
+            .unwrap()
+            .output
+            .deliveries
+    };
+    assert!(of(&[]));
+    assert!(!of(&["output.deliveries=false"]));
+    let big = [
+        "start.width=20",
+        "start.height=13",
+        "target.shape=\"rectangle\"",
+        "target.width=20",
+        "target.height=13",
+    ];
+    assert!(!of(&big));
+    assert!(of(&[&big[..], &["output.deliveries=true"]].concat()));
+}

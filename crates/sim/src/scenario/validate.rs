@@ -25,6 +25,12 @@ pub const MAX_STEPS: f64 = 1e9;
 /// The largest coordinate or offset accepted, m.
 pub const MAX_COORD_M: f64 = 1e6;
 
+/// Swarms up to this size list every delivery's receivers in events.jsonl
+/// unless `output.deliveries` says otherwise; larger ones do not (with a
+/// global channel, one list per message is one entry per robot, and at
+/// 1,024 robots they were 542 of a run's 680 MB).
+pub const DELIVERIES_UP_TO: usize = 256;
+
 /// The most trajectory samples per second, `output.hz`.
 pub const MAX_RECORD_HZ: f64 = 10_000.0;
 
@@ -323,6 +329,10 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
     let output = OutputConfig {
         trajectory_dt,
         mcap: raw.output.mcap.unwrap_or(false),
+        deliveries: raw
+            .output
+            .deliveries
+            .unwrap_or(start.len() <= DELIVERIES_UP_TO),
     };
     let av = &raw.avoidance;
     let neighbor_dist = positive(

@@ -42,7 +42,7 @@ impl RowRobot {
             .collect();
         out.push((
             Channel::Global,
-            Message::Heartbeat(Box::new(Heartbeat {
+            Message::Heartbeat(std::sync::Arc::new(Heartbeat {
                 robot: self.cfg.id,
                 seq: self.beat.seq,
                 progress,
