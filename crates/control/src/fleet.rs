@@ -62,7 +62,12 @@ pub fn crashed(mut last: Status) -> Status {
     last
 }
 
-/// Every controller in this process, stepped in id order.
+/// Robots per chunk when a large in-process fleet is stepped on several
+/// threads (only from two chunks up).
+pub const PARALLEL_CHUNK: usize = 2048;
+
+/// Every controller in this process, stepped in id order (large fleets in
+/// chunks of [`PARALLEL_CHUNK`] across threads, with the same results).
 pub struct InProcess {
     controllers: Vec<Option<Box<dyn Controller>>>,
     statuses: Vec<Status>,
@@ -85,16 +90,43 @@ impl Fleet for InProcess {
     }
 
     fn step_all(&mut self, batch: &Batch<'_>, outputs: &mut [Outputs]) {
-        for (i, slot) in self.controllers.iter_mut().enumerate() {
-            outputs[i] = match slot {
-                Some(c) => {
-                    let out = c.step(&batch.inputs(i));
-                    self.statuses[i] = c.status();
-                    out
-                }
-                None => Outputs::default(),
-            };
+        use rayon::prelude::*;
+        let one = |i: usize, slot: &mut Option<Box<dyn Controller>>, status: &mut Status| match slot
+        {
+            Some(c) => {
+                let out = c.step(&batch.inputs(i));
+                *status = c.status();
+                out
+            }
+            None => Outputs::default(),
+        };
+        let n = self.controllers.len();
+        if n < 2 * PARALLEL_CHUNK {
+            for (i, (slot, status)) in self
+                .controllers
+                .iter_mut()
+                .zip(self.statuses.iter_mut())
+                .enumerate()
+            {
+                outputs[i] = one(i, slot, status);
+            }
+            return;
         }
+        // Each robot's step reads only its own inputs and state: chunks of
+        // robots run on the threads of the current rayon pool, with the
+        // same results as one after another.
+        self.controllers
+            .par_chunks_mut(PARALLEL_CHUNK)
+            .zip(self.statuses.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(outputs.par_chunks_mut(PARALLEL_CHUNK))
+            .enumerate()
+            .for_each(|(c, ((slots, statuses), outs))| {
+                for (k, ((slot, status), out)) in
+                    slots.iter_mut().zip(statuses).zip(outs).enumerate()
+                {
+                    *out = one(c * PARALLEL_CHUNK + k, slot, status);
+                }
+            });
     }
 
     fn statuses(&self) -> &[Status] {

@@ -5,14 +5,17 @@
 //! visits the 3 x 3 cells around a point.
 //!
 //! The buckets form [`COLUMNS`]-wide rows: a cell's column is its x index
-//! modulo [`COLUMNS`], its row a hash of its y index. Three cells side by
-//! side are then three adjacent buckets, one contiguous run of points, so
-//! a query reads three runs, as it would in a dense grid.
+//! modulo [`COLUMNS`], its row a hash of its y index and of which block of
+//! [`COLUMNS`] x indices it falls in (so that a swarm wider than a row
+//! does not pile cells [`COLUMNS`] apart into one bucket). Three cells side
+//! by side in one block are then three adjacent buckets, one contiguous
+//! run of points, so a query reads three runs, as it would in a dense
+//! grid.
 //!
 //! Two cells may share a bucket, so a query also meets points of other
 //! cells; callers filter by distance, as they must anyway. Results never
-//! depend on the hash: each bucket lists its points in index order, and a
-//! query visits every bucket once.
+//! depend on the hash: each bucket lists its points in index order, a
+//! query visits every bucket once, and every caller sorts what it finds.
 
 use swarmform_core::Vec2;
 
@@ -65,40 +68,58 @@ impl CellHash {
     /// other point that shares their buckets), each once.
     pub fn around(&self, p: Vec2, mut f: impl FnMut(u32)) {
         let (cx, cy) = cell_of(p, self.cell);
-        let cols = [col(cx - 1), col(cx), col(cx + 1)];
-        let mut rows_seen = [usize::MAX; 3];
-        for (k, gy) in (cy - 1..=cy + 1).enumerate() {
-            let base = self.row(gy);
-            if rows_seen[..k].contains(&base) {
-                continue;
-            }
-            rows_seen[k] = base;
-            let mut run = |lo: usize, hi: usize| {
-                let (a, b) = (self.start[base + lo], self.start[base + hi]);
-                for &j in &self.order[a as usize..b as usize] {
-                    f(j);
-                }
-            };
-            if cols[0] + 2 == cols[2] {
-                run(cols[0], cols[0] + 3);
+        // Runs of buckets [lo, hi): one per row of cells when its three
+        // columns lie in one block, else one per cell.
+        let mut runs = [(0usize, 0usize); 9];
+        let mut n = 0;
+        let one_block = block(cx - 1) == block(cx + 1);
+        for gy in cy - 1..=cy + 1 {
+            if one_block {
+                let b = self.row(gy, block(cx)) + col(cx - 1);
+                runs[n] = (b, b + 3);
+                n += 1;
             } else {
-                // The three columns wrap around the row's end.
-                for c in cols {
-                    run(c, c + 1);
+                for gx in cx - 1..=cx + 1 {
+                    let b = self.bucket((gx, gy)) as usize;
+                    runs[n] = (b, b + 1);
+                    n += 1;
                 }
             }
         }
+        // Two rows of cells may hash to one row of buckets: visit each
+        // bucket once.
+        let runs = &mut runs[..n];
+        runs.sort_unstable();
+        let mut done = 0usize;
+        for &(lo, hi) in runs.iter() {
+            let lo = lo.max(done);
+            if lo >= hi {
+                continue;
+            }
+            let (a, b) = (self.start[lo], self.start[hi]);
+            for &j in &self.order[a as usize..b as usize] {
+                f(j);
+            }
+            done = done.max(hi);
+        }
     }
 
-    /// First bucket of the row of cells with y index `cy`.
-    fn row(&self, cy: i64) -> usize {
-        let h = (cy as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    /// First bucket of the row of cells with y index `cy` in x block `bx`.
+    fn row(&self, cy: i64, bx: i64) -> usize {
+        let h = (cy as u64)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add((bx as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F));
         ((h >> 32) & self.row_mask) as usize * COLUMNS
     }
 
     fn bucket(&self, (cx, cy): (i64, i64)) -> u32 {
-        (self.row(cy) + col(cx)) as u32
+        (self.row(cy, block(cx)) + col(cx)) as u32
     }
+}
+
+/// The block of [`COLUMNS`] x indices that `cx` falls in.
+fn block(cx: i64) -> i64 {
+    cx.div_euclid(COLUMNS as i64)
 }
 
 /// Buckets per row (a power of two, at least 3).
