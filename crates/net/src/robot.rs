@@ -122,7 +122,9 @@ pub fn run_robot(
             let _ = session.put(&hello_key, hello).wait();
             next_hello = Instant::now() + Duration::from_millis(100);
         }
-        if let Ok(Some(s)) = control.try_recv() {
+        // Everything on the control key at once: a flood of forged frames
+        // must not pile up behind a robot that reads one a step.
+        while let Ok(Some(s)) = control.try_recv() {
             match link.open(&control_key, &s.payload().to_bytes()) {
                 Ok(Frame::Stop { reason }) => {
                     summary.reason = reason;
