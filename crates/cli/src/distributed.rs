@@ -37,14 +37,8 @@ impl Connect {
         };
         // A router busy accepting hundreds of robots turns some away for a
         // moment: try again for up to a minute.
-        let deadline = std::time::Instant::now() + Duration::from_secs(60);
-        loop {
-            match session::open(cfg.clone()) {
-                Ok(s) => return Ok(s),
-                Err(e) if std::time::Instant::now() >= deadline => return Err(e.into()),
-                Err(_) => std::thread::sleep(Duration::from_millis(250)),
-            }
-        }
+        let s = session::open_retrying(cfg, Duration::from_secs(60), Duration::from_millis(250))?;
+        Ok(s)
     }
 }
 

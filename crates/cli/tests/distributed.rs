@@ -151,14 +151,12 @@ fn rogue(port: u16, run: &str) -> std::thread::JoinHandle<u64> {
     std::thread::spawn(move || {
         let cfg = swarmform_net::session::client(&format!("tcp/127.0.0.1:{port}")).unwrap();
         // The router may not be listening yet.
-        let deadline = Instant::now() + Duration::from_secs(60);
-        let s = loop {
-            match swarmform_net::session::open(cfg.clone()) {
-                Ok(s) => break s,
-                Err(e) => assert!(Instant::now() < deadline, "{e}"),
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        };
+        let s = swarmform_net::session::open_retrying(
+            cfg,
+            Duration::from_secs(60),
+            Duration::from_millis(100),
+        )
+        .expect("the rogue connects");
         // Genuine frames to copy: the world's steps to robot 5, robot 3's
         // answers. (A subscriber that stops reading holds up the
         // publishers, which block rather than drop: these two are dropped

@@ -105,14 +105,12 @@ fn a_run_over_quic_with_access_control_keeps_visitors_off_its_keys() {
         );
     std::fs::write(d.join("visitor.json5"), visitor).unwrap();
     let cfg = swarmform_net::session::from_file(&d.join("visitor.json5")).unwrap();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let visitor = loop {
-        match swarmform_net::session::open(cfg.clone()) {
-            Ok(s) => break s,
-            Err(e) => assert!(Instant::now() < deadline, "visitor: {e}"),
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let visitor = swarmform_net::session::open_retrying(
+        cfg,
+        Duration::from_secs(30),
+        Duration::from_millis(100),
+    )
+    .expect("the visitor connects");
     let run = "tls1";
     // (Its own puts would come back to it through its own session: not
     // those.)

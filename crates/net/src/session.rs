@@ -69,6 +69,24 @@ pub fn open(config: Config) -> Result<zenoh::Session, SessionError> {
         .map_err(|e| SessionError(e.to_string()))
 }
 
+/// Opens a session, trying again every `every` until `within` has passed:
+/// a router that is not listening yet, or is busy accepting hundreds of
+/// robots, turns clients away for a moment. The last error if none took.
+pub fn open_retrying(
+    config: Config,
+    within: std::time::Duration,
+    every: std::time::Duration,
+) -> Result<zenoh::Session, SessionError> {
+    let deadline = std::time::Instant::now() + within;
+    loop {
+        match open(config.clone()) {
+            Ok(s) => return Ok(s),
+            Err(e) if std::time::Instant::now() >= deadline => return Err(e),
+            Err(_) => std::thread::sleep(every),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
