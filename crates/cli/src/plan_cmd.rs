@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use swarmform_sim::plan::Plan;
-use swarmform_sim::scenario::Moves;
+use swarmform_sim::scenario::{Moves, Paths};
 use swarmform_sim::Scenario;
 
 /// Arguments of `swarmform plan`.
@@ -24,6 +24,10 @@ pub struct PlanArgs {
     /// Also print this robot's path and, per cell, whom it waits for.
     #[arg(long)]
     robot: Option<u32>,
+    /// Compute the makespan-optimal reference even where the plan swapped
+    /// targets because the flow's graph is large (minutes at 4,096 robots).
+    #[arg(long)]
+    reference: bool,
 }
 
 /// What `swarmform plan` reports.
@@ -55,6 +59,8 @@ struct LatticeSummary {
     lattice_lower_bound_moves: u32,
     /// Which moves a step allows ("alternating" or "following").
     moves: String,
+    /// How the paths were found ("flow" or "swap").
+    paths: String,
     /// The makespan-optimal plan's makespan with following allowed
     /// (max-flow, Yu and LaValle), moves: the reference no plan beats.
     optimal_moves: Option<u32>,
@@ -98,9 +104,13 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
     }
     let plan = plan.map_err(|e| BadInput(format!("{}: {e}", args.file.display())))?;
     let t1 = Instant::now();
-    let reference = plan
-        .lattice()
-        .map(|_| swarmform_sim::plan::lattice_plan(&scenario, Moves::Following));
+    let reference = plan.lattice().map(|p| {
+        if p.paths == Paths::Swap && !args.reference {
+            return Err("skipped with paths by swap (--reference computes it)".to_string());
+        }
+        swarmform_sim::plan::lattice_plan(&scenario, Moves::Following, Paths::Flow)
+            .map_err(|e| e.to_string())
+    });
     let reference_compute_s = t1.elapsed().as_secs_f64();
     let lattice = plan.lattice().map(|p| LatticeSummary {
         grid: [p.grid.0, p.grid.1],
@@ -110,14 +120,12 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
             / scenario.robot.v_max,
         lattice_lower_bound_moves: p.lower_bound,
         moves: format!("{:?}", scenario.planner.moves).to_lowercase(),
+        paths: format!("{:?}", p.paths).to_lowercase(),
         optimal_moves: reference
             .as_ref()
             .and_then(|r| r.as_ref().ok())
             .map(|r| r.makespan),
-        optimal_error: reference
-            .as_ref()
-            .and_then(|r| r.as_ref().err())
-            .map(|e| e.to_string()),
+        optimal_error: reference.as_ref().and_then(|r| r.as_ref().err()).cloned(),
         ratio_to_lower_bound: p.makespan as f64 / p.lower_bound.max(1) as f64,
         ratio_to_optimal: reference
             .as_ref()
@@ -143,7 +151,7 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         );
         if let Some(l) = &summary.lattice {
             println!(
-                "lattice {} x {}, shift ({:.3}, {:.3}) m; {} steps: makespan {} moves \
+                "lattice {} x {}, shift ({:.3}, {:.3}) m; {} steps, paths by {}: makespan {} moves \
                  ({:.1} s at v_max), sum of costs {}; lattice lower bound {} moves (ratio {:.2}); \
                  makespan-optimal with following {} (ratio {}), in {:.3} s",
                 l.grid[0],
@@ -151,6 +159,7 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
                 l.shift_m[0],
                 l.shift_m[1],
                 l.moves,
+                l.paths,
                 l.makespan_moves,
                 l.makespan_at_v_max_s,
                 l.sum_of_costs,

@@ -476,6 +476,12 @@ fn the_lattice_planner_names_what_it_cannot_plan() {
         &["--set", "planner.moves=diagonal"],
         &["planner.moves", "alternating, following"],
     );
+    expect_bad(
+        "paths",
+        Some(&lattice),
+        &["--set", "planner.paths=astar"],
+        &["planner.paths", "flow, swap"],
+    );
     // Cells too small for two Burgers turning side by side.
     expect_bad(
         "small-cells",

@@ -25,7 +25,7 @@ use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use swarmform_control::behavior::lattice::hold::Holding;
 use swarmform_core::{Footprint, LatticeAssignment, Stage, Vec2};
 use swarmform_plan::lattice::flow::Moves;
-use swarmform_plan::lattice::{plan_lattice, LatticeInput, ARC_BUDGET};
+use swarmform_plan::lattice::{plan_lattice, LatticeInput, Paths, ARC_BUDGET};
 
 const CELL: f64 = 0.25;
 
@@ -73,6 +73,7 @@ impl Instance {
             obstacles: &[],
             arc_budget: ARC_BUDGET,
             moves,
+            paths: Paths::Flow,
             follow: true,
         })
         .expect("plans");

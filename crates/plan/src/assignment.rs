@@ -212,6 +212,129 @@ pub fn hopcroft_karp(
         .collect()
 }
 
+/// A perfect matching of the `n` left nodes into the `m >= n` right ones
+/// whose largest cost `cost(i, j)` is smallest, and that cost; `None` if
+/// no perfect matching exists below `unreachable`.
+///
+/// Built for large dense instances (10,000 robots by 10,000 targets): the
+/// edges are never stored, only `cost` is asked, and the threshold only
+/// grows. It starts at the largest of the nearest costs (no matching does
+/// better) with a greedy matching, grows the matching by Hopcroft-Karp
+/// phases over the edges under the threshold, and when no augmenting path
+/// is left raises the threshold to the cheapest edge leaving what the
+/// free left nodes reach, keeping the matching it has. Memory is `O(n + m)`.
+pub fn bottleneck_matching(
+    n: usize,
+    m: usize,
+    unreachable: u32,
+    cost: impl Fn(usize, usize) -> u32,
+) -> Option<(u32, Vec<usize>)> {
+    const FREE: usize = usize::MAX;
+    if n == 0 {
+        return Some((0, Vec::new()));
+    }
+    if n > m {
+        return None;
+    }
+    let mut t = 0u32;
+    for i in 0..n {
+        let near = (0..m).map(|j| cost(i, j)).min().unwrap_or(unreachable);
+        if near >= unreachable {
+            return None;
+        }
+        t = t.max(near);
+    }
+    let mut match_l = vec![FREE; n];
+    let mut match_r = vec![FREE; m];
+    // Greedy: each left node, in order, takes its cheapest free right node
+    // under the threshold.
+    for (i, l) in match_l.iter_mut().enumerate() {
+        let best = (0..m)
+            .filter(|&j| match_r[j] == FREE)
+            .map(|j| (cost(i, j), j))
+            .filter(|&(c, _)| c <= t)
+            .min();
+        if let Some((_, j)) = best {
+            *l = j;
+            match_r[j] = i;
+        }
+    }
+    let mut dist = vec![usize::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    let mut cursor = vec![0usize; n];
+    loop {
+        if match_l.iter().all(|&j| j != FREE) {
+            return Some((t, match_l));
+        }
+        // BFS layering from the free left nodes; meanwhile the cheapest
+        // edge above the threshold out of every left node reached.
+        queue.clear();
+        for i in 0..n {
+            dist[i] = if match_l[i] == FREE { 0 } else { usize::MAX };
+            if dist[i] == 0 {
+                queue.push_back(i);
+            }
+        }
+        let mut found = false;
+        let mut above = unreachable;
+        while let Some(i) = queue.pop_front() {
+            for (j, &k) in match_r.iter().enumerate() {
+                let c = cost(i, j);
+                if c > t {
+                    above = above.min(c);
+                    continue;
+                }
+                if k == FREE {
+                    found = true;
+                } else if dist[k] == usize::MAX {
+                    dist[k] = dist[i] + 1;
+                    queue.push_back(k);
+                }
+            }
+        }
+        if !found {
+            if above >= unreachable {
+                return None;
+            }
+            t = above;
+            continue;
+        }
+        // Depth-first augmentations along the layers.
+        cursor.fill(0);
+        for s in 0..n {
+            if match_l[s] != FREE {
+                continue;
+            }
+            let mut stack = vec![s];
+            while let Some(&i) = stack.last() {
+                if cursor[i] == m {
+                    dist[i] = usize::MAX;
+                    stack.pop();
+                    continue;
+                }
+                let j = cursor[i];
+                cursor[i] += 1;
+                if cost(i, j) > t {
+                    continue;
+                }
+                let k = match_r[j];
+                if k == FREE {
+                    let mut jj = j;
+                    while let Some(ii) = stack.pop() {
+                        let prev = match_l[ii];
+                        match_l[ii] = jj;
+                        match_r[jj] = ii;
+                        jj = prev;
+                    }
+                    break;
+                } else if dist[k] == dist[i] + 1 {
+                    stack.push(k);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,6 +413,41 @@ mod tests {
                 t.sort();
                 t.dedup();
                 assert_eq!(t.len(), n, "targets not distinct");
+            }
+        }
+    }
+
+    #[test]
+    fn bottleneck_matching_agrees_with_the_threshold_search() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for case in 0..300 {
+            let n = rng.gen_range(0..8);
+            let m = n + rng.gen_range(0..3);
+            const FAR: u32 = 1000;
+            let cost: Vec<u32> = (0..n * m)
+                .map(|_| {
+                    if rng.gen_bool(0.15) {
+                        FAR
+                    } else {
+                        rng.gen_range(0..20)
+                    }
+                })
+                .collect();
+            let c = |i: usize, j: usize| cost[i * m + j];
+            // The smallest threshold with a perfect matching, by trying each.
+            let want = (0..FAR).find(|&t| {
+                hopcroft_karp(n, m, |i, j| c(i, j) <= t)
+                    .iter()
+                    .all(Option::is_some)
+            });
+            let got = bottleneck_matching(n, m, FAR, c);
+            assert_eq!(got.as_ref().map(|g| g.0), want, "case {case}");
+            if let Some((t, matched)) = got {
+                let mut used = vec![false; m];
+                for (i, &j) in matched.iter().enumerate() {
+                    assert!(c(i, j) <= t && !used[j], "case {case}");
+                    used[j] = true;
+                }
             }
         }
     }

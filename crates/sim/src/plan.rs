@@ -7,7 +7,7 @@
 //! distributed world (which sends every robot process its [`RobotSpec`])
 //! and the scene all read the same [`Plan`].
 
-use crate::scenario::{Moves, PlannerKind, Scenario};
+use crate::scenario::{Moves, Paths, PlannerKind, Scenario};
 use swarmform_control::behavior::RobotConfig;
 use swarmform_control::estimation::EkfNoise;
 use swarmform_control::spec::{Behavior, RobotSpec};
@@ -78,7 +78,9 @@ impl Plan {
                     message: format!("rows cannot plan this scenario: {e}"),
                 })?,
             ),
-            PlannerKind::Lattice => Planned::Lattice(lattice_plan(s, s.planner.moves)?),
+            PlannerKind::Lattice => {
+                Planned::Lattice(lattice_plan(s, s.planner.moves, s.planner.paths)?)
+            }
         };
         let lower_bound_s = bottleneck_assignment(&starts, &targets).max / s.robot.v_max;
         Ok(Plan {
@@ -168,9 +170,10 @@ impl Plan {
     }
 }
 
-/// The lattice plan of `s` with steps that allow `moves` (the scenario's
-/// own, or `Following` for the makespan-optimal reference).
-pub fn lattice_plan(s: &Scenario, moves: Moves) -> Result<LatticePlan, PlanError> {
+/// The lattice plan of `s` with steps that allow `moves`, its paths found
+/// by `paths` (the scenario's own, or `Following` and `Flow` for the
+/// makespan-optimal reference).
+pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticePlan, PlanError> {
     let (starts, _) = positions(s);
     let headings: Vec<f64> = s.start.iter().map(|p| p.theta).collect();
     plan_lattice(&LatticeInput {
@@ -185,6 +188,7 @@ pub fn lattice_plan(s: &Scenario, moves: Moves) -> Result<LatticePlan, PlanError
         obstacles: &[],
         arc_budget: ARC_BUDGET,
         moves,
+        paths,
         // Following needs the robot behind to hear the one ahead leave;
         // on a local radio the one ahead may be out of range by then (the
         // back of paper.toml's column fell out of reach at 0.6 m).

@@ -9,7 +9,9 @@
 //! 2. **Lower bound.** The bottleneck assignment on lattice distances:
 //!    no plan finishes in fewer moves than its longest trip.
 //! 3. **Paths.** [`flow`]: makespan-optimal, by maximum flow on the
-//!    time-expanded lattice from the lower bound up.
+//!    time-expanded lattice from the lower bound up; or [`swap`]: target
+//!    swapping (TSWAP) from the bottleneck assignment, fast but far from
+//!    the bound, as a baseline.
 //! 4. **Order.** [`schedule`]: rings cancelled, then for every cell the
 //!    order in which robots pass it; each robot's [`LatticeAssignment`]
 //!    lists, per cell of its path, whom it waits for.
@@ -21,11 +23,12 @@ pub mod onto;
 mod prune;
 pub mod region;
 pub mod schedule;
+pub mod swap;
 #[cfg(test)]
 mod tests;
 mod turns;
 
-use crate::assignment::hopcroft_karp;
+use crate::assignment::bottleneck_matching;
 use grid::{Cell, Grid, FAR};
 use onto::Onto;
 use region::Body;
@@ -35,6 +38,18 @@ use turns::Turns;
 
 /// Default arc budget of the time-expanded graph (about 1.5 GB at most).
 pub const ARC_BUDGET: usize = 120_000_000;
+
+/// How the paths are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Paths {
+    /// Maximum flow on the time-expanded lattice ([`flow`]):
+    /// makespan-optimal within its steps.
+    Flow,
+    /// Target swapping ([`swap`], TSWAP): milliseconds where the flow
+    /// takes seconds, but 2.5 to 5 times the lower bound on the
+    /// square-to-chevron swarms; the baseline of the related work.
+    Swap,
+}
 
 /// What the lattice planner plans from.
 #[derive(Debug, Clone, Copy)]
@@ -62,6 +77,8 @@ pub struct LatticeInput<'a> {
     pub arc_budget: usize,
     /// Which moves a step of the plan allows.
     pub moves: flow::Moves,
+    /// How the paths are found.
+    pub paths: Paths,
     /// Whether a robot behind another on a line of cells, driving the
     /// same way, drives in as that one drives out (rule H5), rather than
     /// once it has reached its next cell.
@@ -140,6 +157,8 @@ pub struct LatticePlan {
     pub sum_of_costs: u64,
     /// Columns and rows of the lattice searched.
     pub grid: (u32, u32),
+    /// How the paths were found.
+    pub paths: Paths,
 }
 
 /// Plans `input`.
@@ -169,7 +188,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     if let Some(robot) = starts.iter().position(|&s| grid.blocked(s)) {
         return Err(LatticeError::Unreachable { robot });
     }
-    let lower_bound = bottleneck(&grid, &starts, &targets)?;
+    let (lower_bound, goal) = bottleneck(&grid, &starts, &targets)?;
     let body = Body::of(input.footprint);
     let onto = Onto::new(
         input.starts,
@@ -184,28 +203,38 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         flow::Moves::Alternating => onto.release(),
     };
     let upper = 2 * lower_bound + 16 + release.iter().copied().max().unwrap_or(0);
-    let (makespan, mut steps) = flow::optimal(
-        &grid,
-        &starts,
-        &release,
-        &targets,
-        lower_bound,
-        upper,
-        input.moves,
-        input.arc_budget,
-    )
-    .map_err(|e| match e {
-        flow::FlowLimit::Unreachable => LatticeError::Unreachable { robot: 0 },
-        flow::FlowLimit::TooLarge => LatticeError::TooLarge {
-            budget: input.arc_budget,
-        },
-        flow::FlowLimit::Horizon => LatticeError::Horizon { moves: upper },
-    })?;
+    let paths = input.paths;
+    let mut steps = if paths == Paths::Swap {
+        // Target swapping may take longer than the flow's horizons.
+        let most = 4 * upper + 64;
+        swap::plan(&grid, &starts, &release, &targets, goal, most)
+            .ok_or(LatticeError::Horizon { moves: most })?
+    } else {
+        flow::optimal(
+            &grid,
+            &starts,
+            &release,
+            &targets,
+            lower_bound,
+            upper,
+            input.moves,
+            input.arc_budget,
+        )
+        .map_err(|e| match e {
+            flow::FlowLimit::Unreachable => LatticeError::Unreachable { robot: 0 },
+            flow::FlowLimit::TooLarge => LatticeError::TooLarge {
+                budget: input.arc_budget,
+            },
+            flow::FlowLimit::Horizon => LatticeError::Horizon { moves: upper },
+        })?
+        .1
+    };
+    let makespan = steps.len().saturating_sub(1) as u32;
     schedule::uncycle(&mut steps, grid.len());
     schedule::undetour(&mut steps, &grid);
     schedule::straighten(&mut steps, &grid);
     schedule::check(&steps, &grid).map_err(LatticeError::Internal)?;
-    if input.moves == flow::Moves::Alternating {
+    if input.moves == flow::Moves::Alternating && paths == Paths::Flow {
         schedule::check_no_following(&steps, grid.len()).map_err(LatticeError::Internal)?;
     }
     let routes = schedule::routes(&steps);
@@ -237,7 +266,9 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         out.sort_unstable();
         out
     };
-    let lattice_turns = Turns::of(&routes, &grid, shift, input.moves == flow::Moves::Following);
+    // Target swapping's steps follow (a robot may enter as another leaves).
+    let following = input.moves == flow::Moves::Following || paths == Paths::Swap;
+    let lattice_turns = Turns::of(&routes, &grid, shift, following);
     let mut robots = Vec::with_capacity(n);
     for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
         let p = input.starts[i];
@@ -291,6 +322,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         lower_bound,
         sum_of_costs,
         grid: (grid.w, grid.h),
+        paths,
     })
 }
 
@@ -352,52 +384,27 @@ fn snap(input: &LatticeInput<'_>) -> Result<(Vec<(i32, i32)>, Vec2), LatticeErro
 }
 
 /// The smallest number of moves within which every robot can reach a
-/// distinct target: the bottleneck assignment on lattice distances.
-fn bottleneck(grid: &Grid, starts: &[Cell], targets: &[Cell]) -> Result<u32, LatticeError> {
+/// distinct target, the bottleneck of lattice distances, and an
+/// assignment that achieves it (robot `i` to `targets[goal[i]]`).
+fn bottleneck(
+    grid: &Grid,
+    starts: &[Cell],
+    targets: &[Cell],
+) -> Result<(u32, Vec<usize>), LatticeError> {
     let m = targets.len();
-    // Lattice distances, robot by target: Manhattan on an open grid,
-    // breadth-first search from every target otherwise.
-    let cost: Vec<u32> = if grid.open() {
-        starts
-            .iter()
-            .flat_map(|&s| targets.iter().map(move |&g| grid.manhattan(s, g)))
-            .collect()
+    // Lattice distances: Manhattan on an open grid, breadth-first search
+    // from every target otherwise.
+    let tables: Vec<Vec<u32>> = if grid.open() {
+        Vec::new()
     } else {
-        let from: Vec<Vec<u32>> = targets.iter().map(|&g| grid.distances(&[g])).collect();
-        starts
-            .iter()
-            .flat_map(|&s| from.iter().map(move |d| d[s as usize]))
-            .collect()
+        targets.iter().map(|&g| grid.distances(&[g])).collect()
     };
-    let d = |i: usize, j: usize| cost[i * m + j];
-    let n = starts.len();
-    if n == 0 {
-        return Ok(0);
-    }
-    if let Some(robot) = (0..n).find(|&i| (0..m).all(|j| d(i, j) == FAR)) {
+    let d = |i: usize, j: usize| match tables.get(j) {
+        Some(t) => t[starts[i] as usize],
+        None => grid.manhattan(starts[i], targets[j]),
+    };
+    if let Some(robot) = (0..starts.len()).find(|&i| (0..m).all(|j| d(i, j) == FAR)) {
         return Err(LatticeError::Unreachable { robot });
     }
-    let reachable = cost
-        .iter()
-        .copied()
-        .filter(|&x| x != FAR)
-        .max()
-        .unwrap_or(0);
-    let (mut lo, mut hi) = (0u32, reachable);
-    if !perfect(n, m, |i, j| d(i, j) <= hi) {
-        return Err(LatticeError::Unreachable { robot: 0 });
-    }
-    while lo < hi {
-        let mid = lo + (hi - lo) / 2;
-        if perfect(n, m, |i, j| d(i, j) <= mid) {
-            hi = mid;
-        } else {
-            lo = mid + 1;
-        }
-    }
-    Ok(lo)
-}
-
-fn perfect(n: usize, m: usize, edge: impl Fn(usize, usize) -> bool) -> bool {
-    hopcroft_karp(n, m, edge).iter().all(Option::is_some)
+    bottleneck_matching(starts.len(), m, FAR, d).ok_or(LatticeError::Unreachable { robot: 0 })
 }

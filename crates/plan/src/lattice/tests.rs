@@ -28,6 +28,7 @@ fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> 
         obstacles: &[],
         arc_budget: ARC_BUDGET,
         moves: flow::Moves::Following,
+        paths: Paths::Flow,
         follow: true,
     }
 }
@@ -403,6 +404,65 @@ fn random_instances_execute_in_any_order_without_sharing_a_cell() {
             0,
             true,
         );
+    }
+}
+
+#[test]
+fn target_swapping_fills_every_target_and_executes_in_any_order() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
+    for trial in 0..40 {
+        // Obstacles in half the trials (breadth-first distances), kept
+        // off the cells the robots use.
+        let mut pool = cells.clone();
+        let mut take =
+            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let n = rng.gen_range(2..14);
+        let starts: Vec<Vec2> = (0..n)
+            .map(|_| {
+                let (c, r) = take(&mut rng);
+                Vec2::new(c as f64 * 0.25, r as f64 * 0.25)
+            })
+            .collect();
+        let targets: Vec<(i32, i32)> = (0..n).map(|_| take(&mut rng)).collect();
+        let obstacles: Vec<(i32, i32)> = if trial % 2 == 0 {
+            Vec::new()
+        } else {
+            (0..3).map(|_| take(&mut rng)).collect()
+        };
+        for moves in [flow::Moves::Following, flow::Moves::Alternating] {
+            let swap = LatticeInput {
+                paths: Paths::Swap,
+                obstacles: &obstacles,
+                moves,
+                ..input(&starts, &targets)
+            };
+            let plan = plan_lattice(&swap).unwrap();
+            let flow = plan_lattice(&LatticeInput {
+                paths: Paths::Flow,
+                ..swap
+            })
+            .unwrap();
+            assert_eq!(plan.paths, Paths::Swap);
+            assert!(plan.makespan >= plan.lower_bound, "trial {trial}");
+            // The flow is optimal within its steps; swapping cannot beat
+            // the following flow.
+            if moves == flow::Moves::Following {
+                assert!(plan.makespan >= flow.makespan, "trial {trial}");
+            }
+            let end: BTreeSet<(i32, i32)> = plan
+                .robots
+                .iter()
+                .map(|r| {
+                    let p = r.path[r.path.len() - 1];
+                    ((p.x / 0.25).round() as i32, (p.y / 0.25).round() as i32)
+                })
+                .collect();
+            assert_eq!(end, targets.iter().copied().collect(), "trial {trial}");
+            for seed in 0..5 {
+                assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
+            }
+        }
     }
 }
 

@@ -14,6 +14,7 @@ use swarmform_control::drive::PdGains;
 use swarmform_control::estimation::EstimatorKind;
 use swarmform_core::{paper, Pose, RobotParams, Shape, Vec2};
 pub use swarmform_plan::lattice::flow::Moves;
+pub use swarmform_plan::lattice::Paths;
 
 mod faults;
 mod shapes;
@@ -91,6 +92,8 @@ pub struct PlannerConfig {
     pub margin: u32,
     /// Lattice planner: which moves a step of the plan allows.
     pub moves: Moves,
+    /// Lattice planner: how the paths are found.
+    pub paths: Paths,
     /// What a robot acts on (ours, `docs/protocol.md`).
     pub settle: Settling,
     /// With settling: over how many GPS fixes the estimator's corrections
@@ -409,6 +412,7 @@ struct RawPlanner {
     row_size: Option<usize>,
     margin: Option<u32>,
     moves: Option<String>,
+    paths: Option<String>,
     settle: Option<String>,
     settle_fixes: Option<usize>,
 }

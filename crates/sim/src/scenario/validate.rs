@@ -232,6 +232,16 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             ))
         }
     };
+    let paths = match p.paths.as_deref().unwrap_or("flow") {
+        "flow" => Paths::Flow,
+        "swap" => Paths::Swap,
+        other => {
+            return Err(src.err(
+                "planner.paths",
+                format!("unknown paths {other:?}; known: flow, swap"),
+            ))
+        }
+    };
     let settle = match p.settle.as_deref().unwrap_or("auto") {
         "auto" => Settling::Auto,
         "average" => Settling::Average,
@@ -256,6 +266,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         row_size,
         margin,
         moves,
+        paths,
         settle,
         settle_fixes,
     };
