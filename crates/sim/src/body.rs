@@ -2,7 +2,7 @@
 //! wheel slip, integrated exactly over each step.
 
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::StandardNormal;
 use swarmform_control::Twist;
 use swarmform_core::{Pose, RobotParams};
 
@@ -68,16 +68,18 @@ impl Body {
         let half = 0.5 * p.wheelbase * dtheta;
         self.wheel[0] += (ds - half) / p.wheel_radius;
         self.wheel[1] += (ds + half) / p.wheel_radius;
-        let noisy = |rng: &mut dyn rand::RngCore, x: f64, k: f64| {
+        // Zero-mean normal slip of variance k |x|: the standard normal
+        // scaled, as `Normal::new(0, sigma)` draws it, bit for bit.
+        let mut noisy = |x: f64, k: f64| {
             if k > 0.0 && x != 0.0 {
-                // sqrt of a positive finite number: Normal::new cannot fail.
-                x + Normal::new(0.0, (k * x.abs()).sqrt()).map_or(0.0, |n| n.sample(rng))
+                let z: f64 = rng.sample(StandardNormal);
+                x + (0.0 + (k * x.abs()).sqrt() * z)
             } else {
                 x
             }
         };
-        let ds_true = noisy(rng, ds, slip.k1);
-        let dtheta_true = noisy(rng, dtheta, slip.k2);
+        let ds_true = noisy(ds, slip.k1);
+        let dtheta_true = noisy(dtheta, slip.k2);
         self.pose = self.pose.advanced(ds_true, dtheta_true);
     }
 

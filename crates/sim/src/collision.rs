@@ -40,9 +40,9 @@ pub fn near_pairs(positions: &[Vec2], reach: f64, cells: &mut CellHash, out: &mu
     cells.build(positions, reach);
     let reach_sq = reach * reach;
     for (i, &p) in positions.iter().enumerate() {
-        cells.around(p, |j| {
-            if (j as usize) > i && (positions[j as usize] - p).norm_sq() <= reach_sq {
-                out.push((i as u32, j));
+        cells.forward(i, |j, q| {
+            if (q - p).norm_sq() <= reach_sq {
+                out.push(((i as u32).min(j), (i as u32).max(j)));
             }
         });
     }

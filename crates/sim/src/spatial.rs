@@ -28,6 +28,12 @@ pub struct CellHash {
     /// `start[b]..start[b + 1]` indexes `order` for bucket `b`.
     start: Vec<u32>,
     order: Vec<u32>,
+    /// The cell and the position of the point in each slot of `order`
+    /// (read in runs, as a query reads `order`).
+    cell_at: Vec<(i32, i32)>,
+    pos_at: Vec<Vec2>,
+    /// The cell of every point, by index.
+    cell_of: Vec<(i32, i32)>,
     bucket_of: Vec<u32>,
 }
 
@@ -43,6 +49,11 @@ impl CellHash {
         let this = &*self;
         let b: Vec<u32> = pos.iter().map(|&p| this.bucket(cell_of(p, c))).collect();
         self.bucket_of = b;
+        self.cell_of.clear();
+        self.cell_of.extend(pos.iter().map(|&p| {
+            let (x, y) = cell_of(p, c);
+            (x as i32, y as i32)
+        }));
         self.start.clear();
         self.start.resize(buckets + 1, 0);
         for &b in &self.bucket_of {
@@ -62,6 +73,75 @@ impl CellHash {
         // `start[b + 1]` now holds bucket b's first slot; shift back.
         self.start.remove(0);
         self.start.push(pos.len() as u32);
+        self.cell_at.clear();
+        let cells = &self.cell_of;
+        self.cell_at
+            .extend(self.order.iter().map(|&i| cells[i as usize]));
+        self.pos_at.clear();
+        self.pos_at
+            .extend(self.order.iter().map(|&i| pos[i as usize]));
+    }
+
+    /// Calls `f` with every point `j` (and its position) of point `i`'s own cell with
+    /// `j > i`, and every point of the four cells after it (the next cell
+    /// in x, and the three cells of the next row), each once: over all `i`,
+    /// every pair of points in one cell or in two touching cells is met
+    /// exactly once, half the visits of [`CellHash::around`]. Needs the
+    /// points [`CellHash::build`] was given.
+    pub fn forward(&self, i: usize, mut f: impl FnMut(u32, Vec2)) {
+        let (cx, cy) = self.cell_of[i];
+        let (cx, cy) = (i64::from(cx), i64::from(cy));
+        let mut runs = [(0usize, 0usize); 5];
+        let mut n = 0;
+        if block(cx) == block(cx + 1) {
+            let b = self.bucket((cx, cy)) as usize;
+            runs[n] = (b, b + 2);
+            n += 1;
+        } else {
+            for gx in cx..=cx + 1 {
+                let b = self.bucket((gx, cy)) as usize;
+                runs[n] = (b, b + 1);
+                n += 1;
+            }
+        }
+        if block(cx - 1) == block(cx + 1) {
+            let b = self.bucket((cx - 1, cy + 1)) as usize;
+            runs[n] = (b, b + 3);
+            n += 1;
+        } else {
+            for gx in cx - 1..=cx + 1 {
+                let b = self.bucket((gx, cy + 1)) as usize;
+                runs[n] = (b, b + 1);
+                n += 1;
+            }
+        }
+        let runs = &mut runs[..n];
+        runs.sort_unstable();
+        let (cx, cy) = (cx as i32, cy as i32);
+        let mut done = 0usize;
+        for &(lo, hi) in runs.iter() {
+            let lo = lo.max(done);
+            if lo >= hi {
+                continue;
+            }
+            let (a, b) = (self.start[lo] as usize, self.start[hi] as usize);
+            let slots = self.order[a..b]
+                .iter()
+                .zip(&self.cell_at[a..b])
+                .zip(&self.pos_at[a..b]);
+            for ((&j, &(jx, jy)), &q) in slots {
+                // Only the five cells, whatever else shares their buckets.
+                let ahead = if jy == cy {
+                    jx == cx + 1 || (jx == cx && j as usize > i)
+                } else {
+                    jy == cy + 1 && (jx - cx).abs() <= 1
+                };
+                if ahead {
+                    f(j, q);
+                }
+            }
+            done = done.max(hi);
+        }
     }
 
     /// Calls `f` with every point in the 3 x 3 cells around `p` (and any
@@ -137,6 +217,42 @@ fn cell_of(p: Vec2, cell: f64) -> (i64, i64) {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn forward_meets_every_near_pair_exactly_once() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut h = CellHash::default();
+        for n in [1usize, 2, 7, 100, 1000, 3000] {
+            let pos: Vec<Vec2> = (0..n)
+                .map(|i| {
+                    if i % 3 == 0 {
+                        Vec2::from_angle(i as f64) * 300.0
+                    } else {
+                        Vec2::new(rng.gen_range(-9.0..9.0), rng.gen_range(-4.0..4.0))
+                    }
+                })
+                .collect();
+            h.build(&pos, 1.5);
+            let mut met = Vec::new();
+            for i in 0..n {
+                h.forward(i, |j, q| {
+                    assert_eq!(q, pos[j as usize]);
+                    met.push((i.min(j as usize), i.max(j as usize)));
+                });
+            }
+            let count = met.len();
+            met.sort_unstable();
+            met.dedup();
+            assert_eq!(met.len(), count, "a pair met twice among {n}");
+            for (i, &p) in pos.iter().enumerate() {
+                for (j, &q) in pos.iter().enumerate().skip(i + 1) {
+                    if p.dist(q) < 1.5 {
+                        assert!(met.binary_search(&(i, j)).is_ok(), "{i} and {j} of {n}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_point_within_a_cell_is_visited_once() {

@@ -40,24 +40,22 @@ pub fn collide(s: &Scenario, state: &State, scratch: &mut Scratch, tally: &mut T
     scratch.cells.build(pos, reach);
     let cells = &scratch.cells;
     // The closest approach and the touching pairs of the robots in `range`
-    // with any robot of higher index.
+    // with the robots of their own cell of higher index and of the cells
+    // after theirs (every near pair once).
     let scan = |range: std::ops::Range<usize>| {
         let mut closest_sq = f64::INFINITY;
         let mut touch = Vec::new();
         for i in range {
             let p = pos[i];
-            cells.around(p, |j| {
+            cells.forward(i, |j, q| {
                 let j = j as usize;
-                if j <= i {
-                    return;
-                }
-                let d_sq = (pos[j] - p).norm_sq();
+                let d_sq = (q - p).norm_sq();
                 if d_sq > reach_sq {
                     return;
                 }
                 closest_sq = closest_sq.min(d_sq);
-                if d_sq <= touch_sq && rectangles_touch(p, heads[i], pos[j], heads[j], f) {
-                    touch.push((i as u32, j as u32));
+                if d_sq <= touch_sq && rectangles_touch(p, heads[i], q, heads[j], f) {
+                    touch.push((i.min(j) as u32, i.max(j) as u32));
                 }
             });
         }
