@@ -2,8 +2,8 @@
 """Regenerates the planner comparison of docs/results.md (issue 18).
 
 Every scenario in scenarios/ over SEEDS seeds with each planner: `direct`
-(no coordination), `direct` with ORCA, the paper's `rows` and the
-`lattice` planner, all with the EKF, through `swarmform sweep`; the
+(no coordination), `direct` with ORCA, the paper's `rows`, the `lattice`
+planner and the lattice planner with TSWAP's paths, all with the EKF, through `swarmform sweep`; the
 lattice planner under the faults of the robustness table and with the
 paper's complementary filter; and square-to-chevron swarms of 144, 400 and
 1,024 robots written by scripts/swarm.py (fewer seeds: a 1,024-robot run
@@ -33,6 +33,7 @@ PLANNERS = [
     ("direct + ORCA", ["planner.kind=direct", "avoidance.kind=orca"]),
     ("rows", ["planner.kind=rows"]),
     ("lattice", ["planner.kind=lattice"]),
+    ("lattice + TSWAP", ["planner.kind=lattice", "planner.paths=swap"]),
 ]
 LATTICE_FAULTS = [
     ("radio loss 30 %", ["radio.loss=0.3"]),
@@ -97,15 +98,18 @@ with tempfile.TemporaryDirectory() as tmp:
 
     print("\nSquare-to-chevron swarms (scripts/swarm.py N), EKF:\n")
     print(HEAD)
-    for n, seeds, planners in [(144, 5, ["lattice", "rows", "direct"]), (400, 3, ["lattice", "direct"]),
-                               (1024, 1, ["lattice", "direct"])]:
+    swap = ("lattice + TSWAP", "lattice", ["planner.paths=swap"])
+    for n, seeds, planners in [(144, 5, ["lattice", swap, "rows", "direct"]),
+                               (400, 3, ["lattice", swap, "direct"]),
+                               (1024, 1, ["lattice", swap, "direct"])]:
         for planner in planners:
-            if ONLY and planner != ONLY:
+            label, kind, sets = planner if isinstance(planner, tuple) else (planner, planner, [])
+            if ONLY and label != ONLY:
                 continue
-            path = os.path.join(tmp, f"swarm-{n}-{planner}.toml")
+            path = os.path.join(tmp, f"swarm-{n}-{kind}.toml")
             with open(path, "w") as f:
                 subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n),
-                                "--planner", planner], check=True, stdout=f)
-            rows, wall = sweep(path, [], os.path.join(tmp, f"sw-{n}-{planner}"), 1 if planner == "rows" else seeds)
-            print(row(f"{n} robots, {planner}", rows, wall))
+                                "--planner", kind], check=True, stdout=f)
+            rows, wall = sweep(path, sets, os.path.join(tmp, f"sw-{n}-{label}"), 1 if kind == "rows" else seeds)
+            print(row(f"{n} robots, {label}", rows, wall))
             sys.stdout.flush()
