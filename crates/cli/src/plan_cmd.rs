@@ -24,8 +24,8 @@ pub struct PlanArgs {
     /// Also print this robot's path and, per cell, whom it waits for.
     #[arg(long)]
     robot: Option<u32>,
-    /// Compute the makespan-optimal reference even where the plan swapped
-    /// targets because the flow's graph is large (minutes at 4,096 robots).
+    /// Compute the makespan-optimal reference for a plan by target
+    /// swapping too (`planner.paths=swap`; minutes at 4,096 robots).
     #[arg(long)]
     reference: bool,
 }

@@ -46,8 +46,8 @@ pub enum Paths {
     /// makespan-optimal within its steps.
     Flow,
     /// Target swapping ([`swap`], TSWAP): milliseconds where the flow
-    /// takes seconds, but 2.5 to 5 times the lower bound on the
-    /// square-to-chevron swarms; the baseline of the related work.
+    /// takes seconds, but 1.7 to 5.1 times the lower bound on the paper's
+    /// and the square-to-chevron instances; the related work's baseline.
     Swap,
 }
 
