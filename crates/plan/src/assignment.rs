@@ -191,14 +191,7 @@ pub fn hopcroft_karp(
                 cursor[i] += 1;
                 let k = match_r[j];
                 if k == FREE {
-                    // Augment along the stack.
-                    let mut jj = j;
-                    while let Some(ii) = stack.pop() {
-                        let prev = match_l[ii];
-                        match_l[ii] = jj;
-                        match_r[jj] = ii;
-                        jj = prev;
-                    }
+                    augment(&mut stack, j, &mut match_l, &mut match_r);
                     break;
                 } else if dist[k] == dist[i] + 1 {
                     stack.push(k);
@@ -210,6 +203,19 @@ pub fn hopcroft_karp(
         .into_iter()
         .map(|j| (j != FREE).then_some(j))
         .collect()
+}
+
+/// Flips the alternating path on `stack` (left nodes, the last one
+/// reaching the free right node `j`): every left node on it takes the
+/// right node after it.
+fn augment(stack: &mut Vec<usize>, j: usize, match_l: &mut [usize], match_r: &mut [usize]) {
+    let mut jj = j;
+    while let Some(ii) = stack.pop() {
+        let prev = match_l[ii];
+        match_l[ii] = jj;
+        match_r[jj] = ii;
+        jj = prev;
+    }
 }
 
 /// A perfect matching of the `n` left nodes into the `m >= n` right ones
@@ -319,13 +325,7 @@ pub fn bottleneck_matching(
                 }
                 let k = match_r[j];
                 if k == FREE {
-                    let mut jj = j;
-                    while let Some(ii) = stack.pop() {
-                        let prev = match_l[ii];
-                        match_l[ii] = jj;
-                        match_r[jj] = ii;
-                        jj = prev;
-                    }
+                    augment(&mut stack, j, &mut match_l, &mut match_r);
                     break;
                 } else if dist[k] == dist[i] + 1 {
                     stack.push(k);
