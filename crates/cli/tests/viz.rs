@@ -247,3 +247,54 @@ fn issue_16_sharded_in_three_and_merged_equals_unsharded() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn a_compressed_run_is_replayed_and_drawn_as_a_plain_one() {
+    let mut pages = Vec::new();
+    for compress in ["false", "true"] {
+        let out = temp(&format!("zst-{compress}"));
+        let o = bin()
+            .arg("run")
+            .arg(scenario("direct.toml"))
+            .arg("--out")
+            .arg(&out)
+            .args(["--set", &format!("output.compress={compress}")])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let png = out.join("end.png");
+        let o = bin()
+            .arg("render")
+            .arg(&out)
+            .arg("--png")
+            .arg(&png)
+            .args(["--size", "120"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        pages.push((
+            without_wall_time(&std::fs::read_to_string(out.join("replay.html")).unwrap()),
+            std::fs::read(&png).unwrap(),
+        ));
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(pages[0].0 == pages[1].0, "the replay pages differ but for the wall time");
+    assert!(pages[0].1 == pages[1].1, "the pictures differ");
+}
+
+/// The page with the run's wall times (its numbers that differ between
+/// identical runs) left out.
+fn without_wall_time(page: &str) -> String {
+    let key = "\"wall_s\":";
+    let mut out = String::new();
+    let mut rest = page;
+    while let Some(at) = rest.find(key) {
+        out.push_str(&rest[..at]);
+        rest = &rest[at + key.len()..];
+        let end = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+            .unwrap_or(rest.len());
+        rest = &rest[end..];
+    }
+    out + rest
+}

@@ -188,7 +188,7 @@ enum Variant {
 
 struct Explorer {
     variant: Variant,
-    roster: Vec<Member>,
+    roster: rules::Rows,
     seen: HashSet<State>,
     queue: VecDeque<State>,
     finals: usize,
@@ -199,7 +199,7 @@ impl Explorer {
     fn new(variant: Variant) -> Self {
         Explorer {
             variant,
-            roster: roster(),
+            roster: rules::Rows::new(&roster()),
             seen: HashSet::new(),
             queue: VecDeque::new(),
             finals: 0,

@@ -188,10 +188,17 @@ pub struct Heartbeat {
     pub settled: bool,
     /// Robots it has declared failed, ascending.
     pub failed: Vec<RobotId>,
-    /// For every robot, by id, the newest heartbeat number it has of it,
-    /// plus one (0: none yet): gossip for the failure detector, so that a
-    /// robot is suspected only when nobody has heard from it.
+    /// Gossip for the failure detector, so that a robot is suspected only
+    /// when nobody has heard from it: for robots `heard_from`,
+    /// `heard_from + 1`, ... (by id, modulo the roster's size), the newest
+    /// heartbeat number it has of each, plus one (0: none yet). A small
+    /// swarm's heartbeat carries every robot; a large one's a window of
+    /// them that moves on with every heartbeat, so that a heartbeat's size
+    /// does not grow with the swarm.
     pub heard: Vec<u32>,
+    /// The id of the robot `heard[0]` is about.
+    #[serde(default)]
+    pub heard_from: u32,
     /// Its value of the swarm's agreed heartbeat-loss rate, in [0, 1]: the
     /// paper's consensus variable, from which the failure timeout is sized.
     pub loss: f64,
@@ -323,6 +330,7 @@ mod tests {
                 settled: false,
                 failed: vec![1, 8],
                 heard: vec![0, 4, 18],
+                heard_from: 2,
                 loss: 0.125,
             })),
             Message::Relay {

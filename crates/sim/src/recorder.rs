@@ -1,5 +1,6 @@
-//! Writes `trajectories.csv` and `events.jsonl` as the run goes, and
-//! `run.mcap` when asked ([`crate::bag`]).
+//! Writes `trajectories.csv` (or, compressed, `trajectories.csv.zst`) and
+//! `events.jsonl` as the run goes, and `run.mcap` when asked
+//! ([`crate::bag`]).
 
 use crate::bag::Bag;
 use crate::event::Event;
@@ -11,9 +12,63 @@ use swarmform_control::{Outputs, Status};
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w,phase";
 
+/// Level of the trajectories' zstd stream: zstd's default, fast enough to
+/// keep up with the simulation at 1,024 robots and 10 samples a second.
+pub const ZSTD_LEVEL: i32 = 3;
+
+/// Where the trajectory rows go: as they are, or through a zstd stream.
+pub enum Sink {
+    /// Rows as text.
+    Plain(Box<dyn Write + Send>),
+    /// Rows compressed as one zstd frame.
+    Zstd(zstd::stream::write::Encoder<'static, Box<dyn Write + Send>>),
+}
+
+impl Sink {
+    /// Rows into `w`, compressed if `compress`.
+    pub fn new(w: Box<dyn Write + Send>, compress: bool) -> io::Result<Sink> {
+        Ok(if compress {
+            Sink::Zstd(zstd::stream::write::Encoder::new(w, ZSTD_LEVEL)?)
+        } else {
+            Sink::Plain(w)
+        })
+    }
+
+    /// Ends the stream (the zstd frame's end) and flushes it.
+    fn finish(self) -> io::Result<()> {
+        match self {
+            Sink::Plain(mut w) => w.flush(),
+            Sink::Zstd(e) => e.finish()?.flush(),
+        }
+    }
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self {
+            Sink::Plain(w) => w.write(buf),
+            Sink::Zstd(e) => e.write(buf),
+        }
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        match self {
+            Sink::Plain(w) => w.write_all(buf),
+            Sink::Zstd(e) => e.write_all(buf),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Sink::Plain(w) => w.flush(),
+            Sink::Zstd(e) => e.flush(),
+        }
+    }
+}
+
 /// Streams records to two writers, and to a bag if it has one.
 pub struct Recorder {
-    traj: Box<dyn Write + Send>,
+    traj: Sink,
     events: Box<dyn Write + Send>,
     bag: Option<Bag>,
     every: u64,
@@ -23,7 +78,7 @@ pub struct Recorder {
 impl Recorder {
     /// A recorder writing a trajectory row for every robot each `every`
     /// steps (and at the first step), and every event.
-    pub fn new(mut traj: Box<dyn Write + Send>, events: Box<dyn Write + Send>, every: u64) -> Self {
+    pub fn new(mut traj: Sink, events: Box<dyn Write + Send>, every: u64) -> Self {
         let error = writeln!(traj, "{TRAJECTORY_HEADER}").err();
         Recorder {
             traj,
@@ -91,7 +146,7 @@ impl Recorder {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        self.traj.flush()?;
+        self.traj.finish()?;
         self.events.flush()?;
         match self.bag.take() {
             Some(bag) => bag.finish(),

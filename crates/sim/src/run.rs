@@ -2,7 +2,7 @@
 
 use crate::bag::Bag;
 use crate::plan::{Plan, PlanError};
-use crate::recorder::Recorder;
+use crate::recorder::{Recorder, Sink};
 use crate::scenario::Scenario;
 use crate::world::{Progress, World};
 use crate::Metrics;
@@ -74,9 +74,20 @@ pub fn run_fleet_to_dir(
     let scene_path = out.join("scene.json");
     let scene = serde_json::to_string(&plan.scene(&scenario)).unwrap_or_default();
     std::fs::write(&scene_path, scene).map_err(io(&scene_path))?;
-    let traj_path = out.join("trajectories.csv");
+    let compress = scenario.output.compress;
+    let (name, other) = if compress {
+        (TRAJECTORIES_ZST, TRAJECTORIES_CSV)
+    } else {
+        (TRAJECTORIES_CSV, TRAJECTORIES_ZST)
+    };
+    let traj_path = out.join(name);
+    // The other form, left by an earlier run in this folder, is not this
+    // run's.
+    remove_if_there(&out.join(other))?;
     let events_path = out.join("events.jsonl");
     let traj = File::create(&traj_path).map_err(io(&traj_path))?;
+    let traj: Box<dyn Write + Send> = Box::new(BufWriter::new(traj));
+    let traj = Sink::new(traj, compress).map_err(io(&traj_path))?;
     let events = File::create(&events_path).map_err(io(&events_path))?;
     let bag_path = out.join("run.mcap");
     let bag = if scenario.output.mcap {
@@ -84,16 +95,14 @@ pub fn run_fleet_to_dir(
         Some(Bag::create(file, &scenario).map_err(io(&bag_path))?)
     } else {
         // A bag left by an earlier run in this folder is not this run's.
-        match std::fs::remove_file(&bag_path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&bag_path)(e)),
-            _ => None,
-        }
+        remove_if_there(&bag_path)?;
+        None
     };
     let metrics = simulate(
         scenario,
         plan,
         fleet,
-        Box::new(BufWriter::new(traj)),
+        traj,
         Box::new(BufWriter::new(events)),
         bag,
         progress,
@@ -101,6 +110,21 @@ pub fn run_fleet_to_dir(
     .map_err(io(out))?;
     std::fs::write(&metrics_path, metrics_json(&metrics)).map_err(io(&metrics_path))?;
     Ok(metrics)
+}
+
+/// The trajectory file's name.
+pub const TRAJECTORIES_CSV: &str = "trajectories.csv";
+
+/// Its name when compressed (`output.compress`): the same text, one zstd
+/// frame.
+pub const TRAJECTORIES_ZST: &str = "trajectories.csv.zst";
+
+/// Removes `path` if it is there.
+fn remove_if_there(path: &Path) -> Result<(), RunError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(path)(e)),
+        _ => Ok(()),
+    }
 }
 
 /// `metrics.json`'s text.
@@ -113,7 +137,7 @@ fn simulate(
     scenario: Scenario,
     plan: &Plan,
     fleet: &mut dyn Fleet,
-    traj: Box<dyn Write + Send>,
+    traj: Sink,
     events: Box<dyn Write + Send>,
     bag: Option<Bag>,
     progress: &mut dyn FnMut(&Progress),
@@ -202,7 +226,7 @@ pub fn run_recorded(
         scenario,
         &plan,
         &mut fleet,
-        Box::new(BufWriter::new(traj.clone())),
+        Sink::Plain(Box::new(BufWriter::new(traj.clone()))),
         Box::new(BufWriter::new(events.clone())),
         None,
         progress,

@@ -170,3 +170,26 @@ fn a_large_swarm_steps_alike_on_one_thread_and_on_two() {
     assert!(one.2 != f64::INFINITY.to_bits());
     assert_eq!(one, run(2));
 }
+
+#[test]
+fn compressed_trajectories_hold_the_same_rows_and_replace_the_plain_file() {
+    let plain = common::temp_dir("det-zst-plain");
+    let packed = common::temp_dir("det-zst-packed");
+    let name = "paper";
+    let quick = ["max_time=20"];
+    run_to_dir(common::load(name, &quick), name, &plain, &mut |_| {}).expect("run");
+    // A plain run first, then a compressed one into the same folder: only
+    // the compressed file is left, and it unpacks to the same rows.
+    run_to_dir(common::load(name, &quick), name, &packed, &mut |_| {}).expect("run");
+    let set = ["max_time=20", "output.compress=true"];
+    run_to_dir(common::load(name, &set), name, &packed, &mut |_| {}).expect("run");
+    assert!(!packed.join("trajectories.csv").exists(), "the plain file of the run before is left");
+    let zst = std::fs::read(packed.join("trajectories.csv.zst")).expect("trajectories.csv.zst");
+    let rows = zstd::stream::decode_all(&zst[..]).expect("one whole zstd frame");
+    let want = std::fs::read(plain.join("trajectories.csv")).unwrap();
+    assert!(zst.len() * 2 < want.len(), "{} bytes packed of {}", zst.len(), want.len());
+    assert!(rows == want, "the compressed rows differ from the plain ones");
+    for d in [plain, packed] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -87,6 +87,30 @@ fn read(path: &Path) -> Result<String, VizError> {
     })
 }
 
+/// The trajectory rows of the folder `dir`: `trajectories.csv`, or, where
+/// the run wrote them compressed, `trajectories.csv.zst` unpacked. Returns
+/// the file read and its text.
+fn read_trajectories(dir: &Path) -> Result<(PathBuf, String), VizError> {
+    let plain = dir.join("trajectories.csv");
+    let packed = dir.join("trajectories.csv.zst");
+    if plain.exists() || !packed.exists() {
+        let text = read(&plain)?;
+        return Ok((plain, text));
+    }
+    let bad = |err| VizError::Read {
+        path: packed.clone(),
+        err,
+    };
+    let file = std::fs::File::open(&packed).map_err(bad)?;
+    let bytes = zstd::stream::decode_all(std::io::BufReader::new(file)).map_err(bad)?;
+    let text = String::from_utf8(bytes).map_err(|e| VizError::Parse {
+        path: packed.clone(),
+        line: 0,
+        message: format!("not UTF-8 text: {e}"),
+    })?;
+    Ok((packed, text))
+}
+
 impl RunData {
     /// Reads the output folder `dir`.
     pub fn load(dir: &Path) -> Result<RunData, VizError> {
@@ -100,8 +124,7 @@ impl RunData {
         let metrics = std::fs::read_to_string(dir.join("metrics.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok());
-        let traj_path = dir.join("trajectories.csv");
-        let text = read(&traj_path)?;
+        let (traj_path, text) = read_trajectories(dir)?;
         let n = scene.robots.len();
         let mut times = Vec::new();
         let mut frames: Vec<Vec<Sample>> = Vec::new();

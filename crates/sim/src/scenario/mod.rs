@@ -272,6 +272,9 @@ pub struct OutputConfig {
     pub trajectory_dt: f64,
     /// Whether the run is also written as a rosbag2 MCAP file, `run.mcap`.
     pub mcap: bool,
+    /// Whether the trajectory rows are written compressed, as one zstd
+    /// frame in `trajectories.csv.zst`, instead of `trajectories.csv`.
+    pub compress: bool,
     /// Whether events.jsonl lists the receivers of every delivery
     /// (`delivered` events). Every `sent` event has its receiver count
     /// either way, and `dropped` events are always written.
@@ -460,6 +463,7 @@ struct RawOutput {
     hz: Option<f64>,
     mcap: Option<bool>,
     deliveries: Option<bool>,
+    compress: Option<bool>,
 }
 
 /// Where the raw text came from, to put lines on errors.

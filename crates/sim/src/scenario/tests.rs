@@ -172,6 +172,29 @@ fn output_hz_is_the_trajectory_rate() {
 }
 
 #[test]
+fn trajectories_are_compressed_past_256_robots_unless_told() {
+    let base = include_str!("../../../../scenarios/paper.toml");
+    let of = |set: &[&str]| -> bool {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml("t.toml", base, &set)
+            .unwrap()
+            .output
+            .compress
+    };
+    assert!(!of(&[]));
+    assert!(of(&["output.compress=true"]));
+    let big = [
+        "start.width=20",
+        "start.height=13",
+        "target.shape=\"rectangle\"",
+        "target.width=20",
+        "target.height=13",
+    ];
+    assert!(of(&big));
+    assert!(!of(&[&big[..], &["output.compress=false"]].concat()));
+}
+
+#[test]
 fn deliveries_are_listed_up_to_256_robots_unless_told() {
     let base = include_str!("../../../../scenarios/paper.toml");
     let of = |set: &[&str]| -> bool {

@@ -28,7 +28,8 @@ pub const MAX_COORD_M: f64 = 1e6;
 /// Swarms up to this size list every delivery's receivers in events.jsonl
 /// unless `output.deliveries` says otherwise; larger ones do not (with a
 /// global channel, one list per message is one entry per robot, and at
-/// 1,024 robots they were 542 of a run's 680 MB).
+/// 1,024 robots they were 542 of a run's 680 MB). Larger ones also write
+/// their trajectories compressed unless `output.compress` says otherwise.
 pub const DELIVERIES_UP_TO: usize = 256;
 
 /// The most trajectory samples per second, `output.hz`.
@@ -344,6 +345,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             .output
             .deliveries
             .unwrap_or(start.len() <= DELIVERIES_UP_TO),
+        compress: raw.output.compress.unwrap_or(start.len() > DELIVERIES_UP_TO),
     };
     let av = &raw.avoidance;
     let neighbor_dist = positive(

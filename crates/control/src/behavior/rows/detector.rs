@@ -5,8 +5,27 @@
 
 use super::*;
 
-/// Seconds between heartbeats (ours).
+/// Seconds between heartbeats (ours), in a swarm of up to 64 robots.
 pub const HEARTBEAT_PERIOD_S: f64 = 0.5;
+
+/// The most heartbeats a second the whole swarm sends (ours): a swarm of
+/// more than 64 robots stretches the heartbeat period so that the channel
+/// carries, and each robot listens to, no more than this whatever the
+/// swarm's size. Every duration counted in heartbeats (the warm-up, the
+/// failure timeout, the local evidence window) stretches with it.
+pub const SWARM_HEARTBEATS_PER_S: f64 = 128.0;
+
+/// A heartbeat's gossip covers at most this many robots (ours): all of a
+/// swarm of up to 64, a window that moves on at each heartbeat in a larger
+/// one.
+pub const GOSSIP_WINDOW: usize = 64;
+
+/// The heartbeat period of a roster of `n` robots, s:
+/// [`HEARTBEAT_PERIOD_S`], or `n / SWARM_HEARTBEATS_PER_S` where that is
+/// longer.
+pub fn heartbeat_period(n: usize) -> f64 {
+    HEARTBEAT_PERIOD_S.max(n as f64 / SWARM_HEARTBEATS_PER_S)
+}
 
 /// No robot is declared failed before this time, s (ours): the detector
 /// needs the others' first heartbeats and a settled loss estimate.
@@ -65,17 +84,18 @@ impl RowRobot {
     /// instead ([`GUARD_GIVE_UP_S`]), and a row it leaves unfinished by
     /// quiescence ([`STRANDED_TIMEOUT_S`]).
     pub(super) fn detect_failures(&mut self, now: f64) {
-        if now < DETECTOR_WARMUP_S {
+        if now < DETECTOR_WARMUP_S * self.stretch {
             return;
         }
         let timeout = self.fail_timeout();
+        if now - self.oldest_heard <= timeout {
+            // Nobody live has been silent for the timeout.
+            return;
+        }
         let me = self.cfg.id as usize;
         let range = self.cfg.radio_range;
-        let recent = if range.is_some() {
-            LOCAL_EVIDENCE_S
-        } else {
-            timeout
-        };
+        let evidence = LOCAL_EVIDENCE_S * self.stretch;
+        let recent = if range.is_some() { evidence } else { timeout };
         let pos = |j: usize, p: &Peer| p.pos.unwrap_or(self.plan.roster[j].start);
         let lively: Vec<Vec2> = self
             .peers
@@ -98,7 +118,7 @@ impl RowRobot {
                     let still = matches!(p.progress, Some(Progress::Done | Progress::Blocked));
                     // A robot heard lately may have driven on since its
                     // last heartbeat: its reach is cut by how far it can go.
-                    let reach = r - self.cfg.params.v_max * LOCAL_EVIDENCE_S;
+                    let reach = r - self.cfg.params.v_max * evidence;
                     let at = pos(j, p);
                     still
                         && (mine.dist(at) <= 0.9 * r || lively.iter().any(|&q| q.dist(at) <= reach))
@@ -107,9 +127,13 @@ impl RowRobot {
             .map(|(j, _)| j)
             .collect();
         for j in silent {
-            self.peers[j].failed = true;
+            self.declare_failed(j);
             self.last_news = now;
         }
+        self.oldest_heard = (self.peers.iter().enumerate())
+            .filter(|&(j, p)| j != me && !p.failed)
+            .map(|(_, p)| p.last_heard)
+            .fold(f64::INFINITY, f64::min);
     }
 
     /// Nothing left to do, by what this robot knows.
@@ -136,21 +160,33 @@ impl RowRobot {
         if self.state == State::Evicted {
             return true;
         }
+        if !self.settled() {
+            return false;
+        }
         let timeout = self.fail_timeout();
-        self.settled()
-            && self.peers.iter().enumerate().all(|(j, p)| {
-                j == self.cfg.id as usize
-                    || p.failed
-                    || p.settled
-                    || self.now - p.last_heard > timeout
-            })
+        let clear = |j: usize, p: &Peer| {
+            j == self.cfg.id as usize || p.failed || p.settled || self.now - p.last_heard > timeout
+        };
+        // The robot that kept it from terminating last time most likely
+        // still does; only once it is clear are the others looked at.
+        let last = self.blocker.get();
+        if self.peers.get(last).is_some_and(|p| !clear(last, p)) {
+            return false;
+        }
+        match (self.peers.iter().enumerate()).position(|(j, p)| !clear(j, p)) {
+            Some(j) => {
+                self.blocker.set(j);
+                false
+            }
+            None => true,
+        }
     }
 
     /// The failure timeout: at the swarm's agreed loss rate, or at the
     /// loss this robot measures itself where that is higher (a robot in a
     /// bad spell of its own waits longer).
     pub(super) fn fail_timeout(&self) -> f64 {
-        self.loss.timeout()
+        self.loss.timeout() * self.stretch
     }
 
     /// Step size of the loss consensus: the roster has `n` robots, so a

@@ -82,14 +82,15 @@ impl RowRobot {
         for &f in &hb.failed {
             if f == me {
                 self.state = State::Evicted;
-            } else if let Some(p) = self.peers.get_mut(f as usize) {
-                news |= !p.failed;
-                p.failed = true;
+            } else {
+                news |= self.declare_failed(f as usize);
             }
         }
         // Gossip: a heartbeat number newer than any known proves its robot
         // alive since this robot last had news of it.
-        for (j, &g) in hb.heard.iter().enumerate() {
+        let n = self.peers.len();
+        for (k, &g) in hb.heard.iter().enumerate() {
+            let j = (hb.heard_from as usize + k) % n.max(1);
             if j == me as usize {
                 continue;
             }
@@ -117,7 +118,7 @@ impl RowRobot {
         // does not bias the estimate, and counting it would stretch the
         // timeout without end.
         let skipped = p.seq.map_or(0, |s| hb.seq - s - 1);
-        let absence = f64::from(skipped) * HEARTBEAT_PERIOD_S > timeout;
+        let absence = f64::from(skipped) * self.beat.period() > timeout;
         self.loss.heard(skipped, absence);
         if hb.loss.is_finite() {
             p.loss = Some(hb.loss.clamp(0.0, 1.0));
@@ -126,12 +127,17 @@ impl RowRobot {
         news |= p.progress != Some(hb.progress) || p.target != hb.target;
         p.seq = Some(hb.seq);
         p.gossip = p.gossip.max(hb.seq + 1);
+        let was = p.stopped();
         p.progress = Some(hb.progress);
+        let stopped = p.stopped();
         p.target = hb.target;
         p.pos = Some(hb.pos);
         p.settled = hb.settled;
+        self.stopped_count = self.stopped_count + u32::from(stopped) - u32::from(was);
         if let Some(s) = hb.staged {
-            for step in 0..=s {
+            // No honest robot stages past the plan's last step.
+            let last = self.plan.staging.len().saturating_sub(1) as u32;
+            for step in 0..=s.min(last) {
                 self.staged.entry(step).or_default().insert(hb.robot);
             }
         }

@@ -1,6 +1,7 @@
 //! The heartbeat (ours): every robot repeats its whole state every
-//! [`HEARTBEAT_PERIOD_S`], and at once when its phase changes, so that a
-//! lost event message is healed.
+//! heartbeat period ([`heartbeat_period`]: [`HEARTBEAT_PERIOD_S`] in a swarm
+//! of up to 64), and at once when its phase changes, so that a lost event
+//! message is healed.
 
 use super::*;
 
@@ -34,11 +35,24 @@ impl RowRobot {
             .map(|(j, _)| j as RobotId)
             .collect();
         let me = self.cfg.id as usize;
-        let heard = self
-            .peers
-            .iter()
-            .enumerate()
-            .map(|(j, p)| if j == me { self.beat.seq + 1 } else { p.gossip })
+        let n = self.peers.len();
+        // A window of the roster, a different one for each robot and each
+        // heartbeat, so every robot's news goes round in every period.
+        let window = n.min(GOSSIP_WINDOW);
+        let heard_from = if window < n {
+            (me + self.beat.seq as usize) % n.div_ceil(window) * window
+        } else {
+            0
+        };
+        let heard = (heard_from..heard_from + window)
+            .map(|j| j % n)
+            .map(|j| {
+                if j == me {
+                    self.beat.seq + 1
+                } else {
+                    self.peers[j].gossip
+                }
+            })
             .collect();
         out.push((
             Channel::Global,
@@ -53,6 +67,7 @@ impl RowRobot {
                 settled: self.settled(),
                 failed,
                 heard,
+                heard_from: heard_from as u32,
                 loss: self.loss.agreed,
             })),
         ));
@@ -61,7 +76,7 @@ impl RowRobot {
 }
 
 /// When the next heartbeat is due, and its number.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Beat {
     /// Number of the next heartbeat.
     pub seq: u32,
@@ -69,9 +84,26 @@ pub(super) struct Beat {
     next: f64,
     /// The phase the last one carried.
     last: Option<Progress>,
+    /// Seconds between periodic ones ([`heartbeat_period`]).
+    period: f64,
 }
 
 impl Beat {
+    /// The first heartbeat due at once, then one every `period`.
+    pub fn new(period: f64) -> Beat {
+        Beat {
+            seq: 0,
+            next: 0.0,
+            last: None,
+            period,
+        }
+    }
+
+    /// Seconds between periodic heartbeats.
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
     /// Whether a heartbeat carrying `progress` goes out now: `None` if
     /// not, `Some(true)` when the period is up, `Some(false)` when only the
     /// phase changed. Either way the next one is due a period from now.
@@ -80,7 +112,7 @@ impl Beat {
         if !period && self.last == Some(progress) {
             return None;
         }
-        self.next = now + HEARTBEAT_PERIOD_S;
+        self.next = now + self.period;
         self.last = Some(progress);
         Some(period)
     }

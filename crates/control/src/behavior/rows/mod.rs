@@ -32,8 +32,9 @@ pub mod rules;
 mod tests;
 
 pub use detector::{
-    fail_timeout, DETECTOR_WARMUP_S, FAIL_TIMEOUT_MIN_S, FALSE_SUSPICION_P, HEARTBEAT_PERIOD_S,
-    LOCAL_EVIDENCE_S, LOSS_MEMORY, PRIOR_LOSS, STRANDED_TIMEOUT_S,
+    fail_timeout, heartbeat_period, DETECTOR_WARMUP_S, FAIL_TIMEOUT_MIN_S, FALSE_SUSPICION_P,
+    GOSSIP_WINDOW, HEARTBEAT_PERIOD_S, LOCAL_EVIDENCE_S, LOSS_MEMORY, PRIOR_LOSS,
+    STRANDED_TIMEOUT_S, SWARM_HEARTBEATS_PER_S,
 };
 pub use protocol::{
     ALIGN_ALLOWANCE_S, DEPART_SLACK_S, DEPART_STAGGER_S, ROUTE_TOLERANCE_FACTOR,
@@ -46,6 +47,7 @@ use crate::drive::guard::{guard, GUARD_AHEAD_M, GUARD_AHEAD_ROUTE_M};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Outputs, Phase, Status, Twist};
 use rules::Knows;
+use std::cell::Cell;
 use std::collections::{BTreeMap, BTreeSet};
 use swarmform_core::paper::{COMPLETION_CHECK_PERIOD_S, DELAY_BASE_S, DELAY_STEP_S};
 use swarmform_core::{
@@ -121,6 +123,13 @@ struct Peer {
     loss_fresh: bool,
 }
 
+impl Peer {
+    /// It will not move again: failed, or blocked by its newest heartbeat.
+    fn stopped(&self) -> bool {
+        self.failed || self.progress == Some(Progress::Blocked)
+    }
+}
+
 /// One robot running the row protocol.
 #[derive(Debug, Clone)]
 pub struct RowRobot {
@@ -150,6 +159,28 @@ pub struct RowRobot {
     target_pos: Vec2,
     /// Every robot of the roster, by id (this one's own entry unused).
     peers: Vec<Peer>,
+    /// How many of `peers` are declared failed.
+    failed_count: u32,
+    /// How many of `peers` will not move again: failed, or blocked by
+    /// their newest heartbeat.
+    stopped_count: u32,
+    /// No live peer was last heard before this, s: until the failure
+    /// timeout has passed since, nobody can be silent for that long.
+    oldest_heard: f64,
+    /// The peer that last kept this robot from terminating, looked at
+    /// first next time.
+    blocker: Cell<usize>,
+    /// The roster by row, for the coordination rules.
+    rows: rules::Rows,
+    /// The robots that take part in staging, by id.
+    stagers: Vec<RobotId>,
+    /// How many of `stagers`, in order, are known to have staged (or to
+    /// never stage) the step in `.0`.
+    staged_upto: (u32, usize),
+    /// Every duration counted in heartbeats is this many times its
+    /// nominal length: the heartbeat period over [`HEARTBEAT_PERIOD_S`]
+    /// (1 in a swarm of up to 64).
+    stretch: f64,
     /// Planned holder of each target.
     planned_holder: Vec<Option<RobotId>>,
     /// When the next heartbeat is due.
@@ -181,6 +212,7 @@ impl RowRobot {
                 *h = Some(id as RobotId);
             }
         }
+        let period = heartbeat_period(plan.roster.len());
         let peers = plan
             .roster
             .iter()
@@ -225,8 +257,19 @@ impl RowRobot {
             target: plan.target,
             target_pos: plan.target_pos,
             peers,
+            failed_count: 0,
+            stopped_count: 0,
+            oldest_heard: 0.0,
+            blocker: Cell::new(0),
+            rows: rules::Rows::new(&plan.roster),
+            stagers: (plan.roster.iter().enumerate())
+                .filter(|(_, m)| m.stages)
+                .map(|(j, _)| j as RobotId)
+                .collect(),
+            staged_upto: (0, 0),
+            stretch: period / HEARTBEAT_PERIOD_S,
             planned_holder,
-            beat: heartbeat::Beat::default(),
+            beat: heartbeat::Beat::new(period),
             watchdog: recovery::Watchdog::default(),
             departed_seen: vec![None; plan.roster.len()],
             last_news: 0.0,
@@ -242,6 +285,20 @@ impl RowRobot {
 
     fn row_of(&self, id: RobotId) -> Option<u32> {
         self.plan.roster.get(id as usize).map(|m| m.row)
+    }
+
+    /// Declares robot `j` failed (final); returns whether that is news.
+    fn declare_failed(&mut self, j: usize) -> bool {
+        match self.peers.get_mut(j) {
+            Some(p) if !p.failed => {
+                let was = p.stopped();
+                p.failed = true;
+                self.failed_count += 1;
+                self.stopped_count += u32::from(!was);
+                true
+            }
+            _ => false,
+        }
     }
 
     fn arrived(&self) -> bool {
@@ -299,7 +356,8 @@ impl Controller for RowRobot {
                 self.finish(&mut out);
             }
         }
-        if !self.can_my_row_move && self.row_before_finished_silently() {
+        // Row n - 2 can finish silently only with a failed robot.
+        if !self.can_my_row_move && self.failed_count > 0 && self.row_before_finished_silently() {
             self.can_my_row_move = true;
         }
         self.recover(now);
@@ -333,7 +391,7 @@ impl Controller for RowRobot {
             row: Some(self.plan.row),
             avoid: Default::default(),
             terminated: self.terminated(),
-            known_failed: self.peers.iter().filter(|p| p.failed).count() as u32,
+            known_failed: self.failed_count,
             guard_holds: self.watchdog.guard_holds,
             detours: self.detours,
             agreed_loss: Some(self.loss.agreed),

@@ -78,7 +78,7 @@ impl RowRobot {
         }
         self.next_check = now + COMPLETION_CHECK_PERIOD_S;
         let row = self.plan.row;
-        if rules::row_complete(self, &self.plan.roster, row, self.plan.row_size) {
+        if rules::row_complete(self, &self.rows, row, self.plan.row_size) {
             out.push((Channel::Global, Message::RowMoving { row }));
             self.row_start_broadcast = true;
         }
@@ -87,7 +87,7 @@ impl RowRobot {
     /// (ours) Row n - 2 finished without its last robot to say so: every
     /// robot of it is accounted for and the last one has failed.
     pub(super) fn row_before_finished_silently(&self) -> bool {
-        rules::row_before_finished_silently(self, &self.plan.roster, self.plan.row)
+        rules::row_before_finished_silently(self, &self.rows, self.plan.row)
     }
 
     /// (ours) The robot of the slot before in this row has been heard to
@@ -96,7 +96,7 @@ impl RowRobot {
     pub(super) fn predecessor_clear(&self, now: f64) -> bool {
         rules::predecessor_clear(
             self,
-            &self.plan.roster,
+            &self.rows,
             self.plan.row,
             self.plan.slot,
             |j| {
@@ -130,13 +130,22 @@ impl RowRobot {
         }
     }
 
-    /// Everyone who stages has staged `step`, or failed or gave up.
-    pub(super) fn all_staged(&self, step: u32) -> bool {
+    /// Everyone who stages has staged `step`, or failed or gave up. Each
+    /// of these is final, so the robots found so are counted once, not
+    /// looked at again.
+    pub(super) fn all_staged(&mut self, step: u32) -> bool {
+        if self.staged_upto.0 != step {
+            self.staged_upto = (step, 0);
+        }
         let heard = self.staged.get(&step);
-        self.plan.roster.iter().enumerate().all(|(j, m)| {
-            let j = j as RobotId;
-            !m.stages || heard.is_some_and(|s| s.contains(&j)) || self.failed(j) || self.blocked(j)
-        })
+        let done = self.stagers[self.staged_upto.1..]
+            .iter()
+            .take_while(|&&j| {
+                heard.is_some_and(|s| s.contains(&j)) || self.failed(j) || self.blocked(j)
+            })
+            .count();
+        self.staged_upto.1 += done;
+        self.staged_upto.1 == self.stagers.len()
     }
 
     /// The paper's state machine, with our staging and departure rules:

@@ -53,11 +53,7 @@ impl RowRobot {
 
     /// Whether a failed or blocked robot stands on what is left of the way.
     pub(super) fn way_blocked(&self) -> bool {
-        if !self
-            .peers
-            .iter()
-            .any(|p| p.failed || p.progress == Some(Progress::Blocked))
-        {
+        if self.stopped_count == 0 {
             return false;
         }
         let way = self.remaining_way();
@@ -145,7 +141,7 @@ impl RowRobot {
     /// Recovery: the target next inward on this robot's line, if a failed
     /// robot left it and it belongs to the same side, with the way clear.
     pub(super) fn hole_inward(&self) -> Option<u32> {
-        if !self.peers.iter().any(|p| p.failed) {
+        if self.failed_count == 0 {
             return None;
         }
         let side = Side::of_row(self.plan.row);

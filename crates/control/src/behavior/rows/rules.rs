@@ -5,7 +5,34 @@
 //! exhaustive model check (`control/tests/protocol_model.rs`) explores
 //! them over every interleaving, so what is checked is what the robots run.
 
+use std::collections::BTreeMap;
 use swarmform_core::{Member, RobotId};
+
+/// The plan's roster indexed by row, built once: a rule looks at one row's
+/// robots, never walks the whole swarm.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Rows {
+    /// Each row's robots, by ascending id: (id, departure slot, is last).
+    by_row: BTreeMap<u32, Vec<(RobotId, usize, bool)>>,
+}
+
+impl Rows {
+    /// The index of `roster` (robot `i` is `roster[i]`).
+    pub fn new(roster: &[Member]) -> Rows {
+        let mut by_row: BTreeMap<u32, Vec<(RobotId, usize, bool)>> = BTreeMap::new();
+        for (i, m) in roster.iter().enumerate() {
+            by_row
+                .entry(m.row)
+                .or_default()
+                .push((i as RobotId, m.slot, m.is_last));
+        }
+        Rows { by_row }
+    }
+
+    fn row(&self, row: u32) -> &[(RobotId, usize, bool)] {
+        self.by_row.get(&row).map_or(&[], Vec::as_slice)
+    }
+}
 
 /// What a robot knows of the others (and of itself).
 pub trait Knows {
@@ -25,19 +52,15 @@ pub fn accounted(k: &impl Knows, j: RobotId, row: u32) -> bool {
 }
 
 /// The robots of row `row`, by id.
-pub fn members(roster: &[Member], row: u32) -> impl Iterator<Item = RobotId> + '_ {
-    roster
-        .iter()
-        .enumerate()
-        .filter(move |(_, m)| m.row == row)
-        .map(|(i, _)| i as RobotId)
+pub fn members(rows: &Rows, row: u32) -> impl Iterator<Item = RobotId> + '_ {
+    rows.row(row).iter().map(|&(j, _, _)| j)
 }
 
 /// The last robot's check (the paper, with failed and blocked robots
 /// counted as finished, ours): every one of the `row_size` robots of row
 /// `row` is accounted for.
-pub fn row_complete(k: &impl Knows, roster: &[Member], row: u32, row_size: usize) -> bool {
-    members(roster, row)
+pub fn row_complete(k: &impl Knows, rows: &Rows, row: u32, row_size: usize) -> bool {
+    members(rows, row)
         .filter(|&j| accounted(k, j, row))
         .count()
         >= row_size
@@ -46,28 +69,25 @@ pub fn row_complete(k: &impl Knows, roster: &[Member], row: u32, row_size: usize
 /// (ours) Row `row - 2` finished without its last robot to say so: every
 /// robot of it is accounted for and its last robot has failed. Row `row`
 /// may then move without ROW_MOVING.
-pub fn row_before_finished_silently(k: &impl Knows, roster: &[Member], row: u32) -> bool {
+pub fn row_before_finished_silently(k: &impl Knows, rows: &Rows, row: u32) -> bool {
     let Some(r) = row.checked_sub(2).filter(|&r| r >= 1) else {
         return false;
     };
-    if members(roster, r).next().is_none() {
-        return false;
-    }
-    let last_failed = roster
+    let row_r = rows.row(r);
+    let last_failed = row_r
         .iter()
-        .enumerate()
-        .any(|(j, m)| m.row == r && m.is_last && k.failed(j as RobotId));
-    last_failed && members(roster, r).all(|j| accounted(k, j, r))
+        .any(|&(j, _, last)| last && k.failed(j));
+    last_failed && row_r.iter().all(|&(j, _, _)| accounted(k, j, r))
 }
 
 /// (ours) The robot of slot `slot - 1` in row `row`, which must have left
 /// (or never will) before the robot of slot `slot` leaves.
-pub fn predecessor(roster: &[Member], row: u32, slot: usize) -> Option<RobotId> {
+pub fn predecessor(rows: &Rows, row: u32, slot: usize) -> Option<RobotId> {
     let slot = slot.checked_sub(1)?;
-    roster
+    rows.row(row)
         .iter()
-        .position(|m| m.row == row && m.slot == slot)
-        .map(|j| j as RobotId)
+        .find(|&&(_, s, _)| s == slot)
+        .map(|&(j, _, _)| j)
 }
 
 /// (ours) The robot of slot `slot` of row `row` may leave: it has no
@@ -75,12 +95,12 @@ pub fn predecessor(roster: &[Member], row: u32, slot: usize) -> Option<RobotId> 
 /// (heard to leave, long enough ago).
 pub fn predecessor_clear(
     k: &impl Knows,
-    roster: &[Member],
+    rows: &Rows,
     row: u32,
     slot: usize,
     departed: impl Fn(RobotId) -> bool,
 ) -> bool {
-    match predecessor(roster, row, slot) {
+    match predecessor(rows, row, slot) {
         None => true,
         Some(j) => accounted(k, j, row) || departed(j),
     }

@@ -206,3 +206,100 @@ fn arrival_order_sets_the_staggered_delay() {
     assert!((c - a - 7.0).abs() < 0.03, "delay {}", c - a);
     assert_eq!(r.status().phase, Phase::ToTarget);
 }
+
+/// A plan for robot `me` of a one-row roster of `n`, far from its target.
+fn swarm_plan(n: usize) -> RowAssignment {
+    let mut p = plan(3, Vec2::new(5.0, 0.0), vec![Vec2::new(2.0, 0.0)], false, n);
+    p.roster = roster(&vec![3; n]);
+    p
+}
+
+fn heartbeats(o: &Outputs) -> Vec<std::sync::Arc<Heartbeat>> {
+    (o.outbox.iter())
+        .filter_map(|(_, m)| match m {
+            Message::Heartbeat(hb) => Some(hb.clone()),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_large_swarm_stretches_its_heartbeat_and_gossips_in_a_moving_window() {
+    assert_eq!(heartbeat_period(1), HEARTBEAT_PERIOD_S);
+    assert_eq!(heartbeat_period(64), HEARTBEAT_PERIOD_S);
+    let n = 300;
+    let period = heartbeat_period(n);
+    assert_eq!(period, 300.0 / SWARM_HEARTBEATS_PER_S);
+    let mut r = RowRobot::new(cfg(5, Vec2::new(0.0, 0.0)), swarm_plan(n));
+    let mut sent = Vec::new();
+    for k in 0..2000 {
+        let now = k as f64 * 0.02;
+        sent.extend(heartbeats(&step(&mut r, now, &[])).into_iter().map(|hb| (now, hb)));
+    }
+    // It waits all along, so only periodic heartbeats go out.
+    assert!(sent.len() >= 10, "{} heartbeats", sent.len());
+    for w in sent.windows(2) {
+        let gap = w[1].0 - w[0].0;
+        assert!((gap - period).abs() < 0.021, "{gap} s between heartbeats");
+    }
+    // Each names a window of GOSSIP_WINDOW robots; five in a row name all.
+    let windows = n.div_ceil(GOSSIP_WINDOW);
+    for run in sent.windows(windows) {
+        let mut named = vec![false; n];
+        for (_, hb) in run {
+            assert_eq!(hb.heard.len(), GOSSIP_WINDOW);
+            for (k, &g) in hb.heard.iter().enumerate() {
+                let j = (hb.heard_from as usize + k) % n;
+                named[j] = true;
+                if j == 5 {
+                    assert_eq!(g, hb.seq + 1, "its own entry is its newest number");
+                }
+            }
+        }
+        assert!(named.iter().all(|&b| b), "a robot left out of {windows} heartbeats");
+    }
+}
+
+#[test]
+fn gossip_in_a_window_vouches_for_the_robots_it_names_only() {
+    // Robot 0 of 300 hears only robot 7, whose heartbeats carry news of
+    // robots 128 to 191 alone: after the stretched warm-up and timeout,
+    // every other robot is declared failed, and nobody before the warm-up.
+    let n = 300;
+    let mut r = RowRobot::new(cfg(0, Vec2::new(0.0, 0.0)), swarm_plan(n));
+    let stretch = heartbeat_period(n) / HEARTBEAT_PERIOD_S;
+    let mut seq = 0u32;
+    let mut next = 0.0;
+    for k in 0..15000 {
+        let now = k as f64 * 0.02;
+        let mut inbox = Vec::new();
+        if now >= next {
+            next += heartbeat_period(n);
+            seq += 1;
+            inbox.push(Envelope {
+                from: 7,
+                channel: Channel::Global,
+                msg: Message::Heartbeat(std::sync::Arc::new(Heartbeat {
+                    robot: 7,
+                    seq,
+                    progress: Progress::Waiting,
+                    target: Some(0),
+                    pos: Vec2::new(0.0, 1.0),
+                    staged: None,
+                    row_moving: false,
+                    settled: false,
+                    failed: Vec::new(),
+                    heard: vec![seq + 1; GOSSIP_WINDOW],
+                    heard_from: 128,
+                    loss: 0.0,
+                })),
+            });
+        }
+        step(&mut r, now, &inbox);
+        if now < DETECTOR_WARMUP_S * stretch {
+            assert_eq!(r.status().known_failed, 0, "declared at {now} s");
+        }
+    }
+    // All but itself, robot 7 and the window.
+    assert_eq!(r.status().known_failed, (n - 2 - GOSSIP_WINDOW) as u32);
+}
