@@ -13,7 +13,10 @@ Prints Markdown tables. Wall times are the sweep's, on all cores.
 Usage: cargo build --release && python3 scripts/planners.py [SEEDS] [--only PLANNER]
 
 `--only lattice` (or another planner's label) runs that planner's rows
-alone, for regenerating them after a change that touches no other planner.
+alone, for regenerating them after a change that touches no other planner;
+`--swarms` runs the swarm table alone. The row protocol's swarm runs go to
+their end (ROWS_MAX_TIME): at 1,024 robots that is about 5,000 s of
+simulated time and ten minutes of wall time.
 """
 import csv, os, statistics, subprocess, sys, tempfile, time
 
@@ -23,7 +26,11 @@ if "--only" in ARGS:
     i = ARGS.index("--only")
     ONLY = ARGS[i + 1]
     del ARGS[i:i + 2]
+SWARMS = "--swarms" in ARGS
+if SWARMS:
+    ARGS.remove("--swarms")
 SEEDS = int(ARGS[0]) if ARGS else 100
+ROWS_MAX_TIME = 8000.0
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.environ.get("SWARMFORM_BIN", os.path.join(ROOT, "target", "release", "swarmform"))
 SCENARIOS = ["paper", "paper-33", "paper-l", "paper-t", "paper-ring", "paper-inplace",
@@ -79,7 +86,7 @@ HEAD = ("| scenario, planner | runs | completed | runs with contact | contacts |
 with tempfile.TemporaryDirectory() as tmp:
     print(f"Every scenario, {SEEDS} seeds, EKF:\n")
     print(HEAD)
-    for sc in SCENARIOS:
+    for sc in ([] if SWARMS else SCENARIOS):
         path = os.path.join(ROOT, "scenarios", f"{sc}.toml")
         for name, sets in PLANNERS:
             if ONLY and name != ONLY:
@@ -91,7 +98,7 @@ with tempfile.TemporaryDirectory() as tmp:
     print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
     print(HEAD)
     path = os.path.join(ROOT, "scenarios", "lattice.toml")
-    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if ONLY in (None, "lattice") else []:
+    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if ONLY in (None, "lattice") and not SWARMS else []:
         rows, wall = sweep(path, sets, os.path.join(tmp, f"lf-{name}"), SEEDS)
         print(row(f"lattice, {name}", rows, wall))
         sys.stdout.flush()
@@ -100,16 +107,17 @@ with tempfile.TemporaryDirectory() as tmp:
     print(HEAD)
     swap = ("lattice + TSWAP", "lattice", ["planner.paths=swap"])
     for n, seeds, planners in [(144, 5, ["lattice", swap, "rows", "direct"]),
-                               (400, 3, ["lattice", swap, "direct"]),
-                               (1024, 1, ["lattice", swap, "direct"])]:
+                               (400, 3, ["lattice", swap, "rows", "direct"]),
+                               (1024, 1, ["lattice", swap, "rows", "direct"])]:
         for planner in planners:
             label, kind, sets = planner if isinstance(planner, tuple) else (planner, planner, [])
             if ONLY and label != ONLY:
                 continue
             path = os.path.join(tmp, f"swarm-{n}-{kind}.toml")
             with open(path, "w") as f:
+                longer = ["--max-time", str(ROWS_MAX_TIME)] if kind == "rows" else []
                 subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n),
-                                "--planner", kind], check=True, stdout=f)
+                                "--planner", kind] + longer, check=True, stdout=f)
             rows, wall = sweep(path, sets, os.path.join(tmp, f"sw-{n}-{label}"), 1 if kind == "rows" else seeds)
             print(row(f"{n} robots, {label}", rows, wall))
             sys.stdout.flush()

@@ -9,11 +9,10 @@
    protocol at 36 robots (scenarios/paper.toml) and 144 / 400 / 1,024
    (scripts/swarm.py: a square into a chevron): makespan, wall time, wall
    time per robot-step, the size of the run's files (`--no-viz`, 10
-   trajectory samples a second) and peak memory. The row protocol's
-   144-robot run gets 1,500 s of simulated time (it needs about 700 s);
-   past 144 robots its runs stop at ROWS_CAP simulated seconds (they are
-   hours of wall time) and report the wall time per robot-step of that
-   stretch.
+   trajectory samples a second; past 256 robots the trajectories are
+   compressed, trajectories.csv.zst) and peak memory. Every run goes to
+   its end (the row protocol's 1,024-robot run takes about 5,000 s of
+   simulated time; ROWS_MAX_TIME is its cap).
 
 Usage: cargo build --release && python3 scripts/scale.py [--quick]
 (`--quick`: 1,000 and 10,000 robots and swarms up to 400, for a check.)
@@ -24,7 +23,7 @@ import json, os, subprocess, sys, tempfile, time
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.environ.get("SWARMFORM_BIN", os.path.join(ROOT, "target", "release", "swarmform"))
 QUICK = "--quick" in sys.argv
-ROWS_CAP = 120.0
+ROWS_MAX_TIME = 8000.0
 
 
 def measured(cmd, **kw):
@@ -56,8 +55,8 @@ def size_of(d):
 
 
 def formation(tmp):
-    print("| planner | robots | outcome | makespan (s) | simulated (s) | simulation wall time (s) | wall per robot-step (us) | outputs (MB) | peak memory (MiB) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| planner | robots | outcome | contacts | makespan (s) | simulated (s) | simulation wall time (s) | process wall time (s) | wall per robot-step (us) | outputs (MB) | peak memory (MiB) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     sizes = [36, 144, 400] + ([] if QUICK else [1024])
     for planner in ("lattice", "rows"):
         for n in sizes:
@@ -70,7 +69,7 @@ def formation(tmp):
                 path = os.path.join(tmp, f"swarm-{planner}-{n}.toml")
                 args = [sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n), "--planner", planner]
                 if planner == "rows":
-                    args += ["--max-time", str(1500.0 if n == 144 else ROWS_CAP)]
+                    args += ["--max-time", str(ROWS_MAX_TIME)]
                 with open(path, "w") as f:
                     subprocess.run(args, check=True, stdout=f)
             _, wall, rss = measured([BIN, "run", path, "--out", out, "--no-viz"] + sets)
@@ -78,7 +77,7 @@ def formation(tmp):
                 m = json.load(f)
             steps = m["sim_steps"]
             mk = f"{m['makespan_s']:.1f}" if m["makespan_s"] is not None else "not done"
-            print(f"| {planner} | {m['robots']:,} | {m['outcome']} | {mk} | {m['end_time_s']:.1f} | {m['wall_s']:.1f} "
+            print(f"| {planner} | {m['robots']:,} | {m['outcome']} | {m['collisions']} | {mk} | {m['end_time_s']:.1f} | {m['wall_s']:.1f} | {wall:.1f} "
                   f"| {m['wall_s'] / max(1, steps * m['robots']) * 1e6:.2f} | {size_of(out) / 1e6:.1f} | {rss:.0f} |",
                   flush=True)
 

@@ -97,20 +97,16 @@ impl RowRobot {
         let evidence = LOCAL_EVIDENCE_S * self.stretch;
         let recent = if range.is_some() { evidence } else { timeout };
         let pos = |j: usize, p: &Peer| p.pos.unwrap_or(self.plan.roster[j].start);
-        let lively: Vec<Vec2> = self
-            .peers
-            .iter()
+        let lively: Vec<Vec2> = (self.peers.iter().zip(&self.live))
             .enumerate()
-            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard <= recent)
-            .map(|(j, p)| pos(j, p))
+            .filter(|&(j, (_, l))| j != me && !l.failed && now - l.last_heard <= recent)
+            .map(|(j, (p, _))| pos(j, p))
             .collect();
         let mine = self.estimate.p;
-        let silent: Vec<usize> = self
-            .peers
-            .iter()
+        let silent: Vec<usize> = (self.peers.iter().zip(&self.live))
             .enumerate()
-            .filter(|&(j, p)| j != me && !p.failed && now - p.last_heard > timeout)
-            .filter(|&(j, p)| match range {
+            .filter(|&(j, (_, l))| j != me && !l.failed && now - l.last_heard > timeout)
+            .filter(|&(j, (p, _))| match range {
                 None => !lively.is_empty(),
                 Some(r) => {
                     // Only a parked or blocked robot cannot have moved on
@@ -130,9 +126,9 @@ impl RowRobot {
             self.declare_failed(j);
             self.last_news = now;
         }
-        self.oldest_heard = (self.peers.iter().enumerate())
-            .filter(|&(j, p)| j != me && !p.failed)
-            .map(|(_, p)| p.last_heard)
+        self.oldest_heard = (self.live.iter().enumerate())
+            .filter(|&(j, l)| j != me && !l.failed)
+            .map(|(_, l)| l.last_heard)
             .fold(f64::INFINITY, f64::min);
     }
 
@@ -164,16 +160,17 @@ impl RowRobot {
             return false;
         }
         let timeout = self.fail_timeout();
-        let clear = |j: usize, p: &Peer| {
-            j == self.cfg.id as usize || p.failed || p.settled || self.now - p.last_heard > timeout
+        let clear = |j: usize, (p, l): (&Peer, &Liveness)| {
+            j == self.cfg.id as usize || l.failed || p.settled || self.now - l.last_heard > timeout
         };
         // The robot that kept it from terminating last time most likely
         // still does; only once it is clear are the others looked at.
         let last = self.blocker.get();
-        if self.peers.get(last).is_some_and(|p| !clear(last, p)) {
+        let both = |j: usize| self.peers.get(j).zip(self.live.get(j));
+        if both(last).is_some_and(|pl| !clear(last, pl)) {
             return false;
         }
-        match (self.peers.iter().enumerate()).position(|(j, p)| !clear(j, p)) {
+        match (self.peers.iter().zip(&self.live).enumerate()).position(|(j, pl)| !clear(j, pl)) {
             Some(j) => {
                 self.blocker.set(j);
                 false

@@ -8,12 +8,12 @@ impl RowRobot {
     pub(super) fn hear(&mut self, inputs: &Inputs<'_>) {
         let now = inputs.now;
         for env in inputs.inbox {
-            if let Some(p) = self.peers.get_mut(env.from as usize) {
-                if p.failed {
+            if let Some(l) = self.live.get_mut(env.from as usize) {
+                if l.failed {
                     // Failure is final: a robot declared failed is ignored.
                     continue;
                 }
-                p.last_heard = now;
+                l.last_heard = now;
             }
             let left = match &env.msg {
                 Message::AtStart { robot, .. } | Message::Claim { robot, .. } => Some(*robot),
@@ -88,23 +88,27 @@ impl RowRobot {
         }
         // Gossip: a heartbeat number newer than any known proves its robot
         // alive since this robot last had news of it.
-        let n = self.peers.len();
-        for (k, &g) in hb.heard.iter().enumerate() {
-            let j = (hb.heard_from as usize + k) % n.max(1);
-            if j == me as usize {
-                continue;
-            }
-            if let Some(p) = self.peers.get_mut(j) {
-                if !p.failed && g > p.gossip {
-                    p.gossip = g;
-                    p.last_heard = self.now;
+        // The window runs from `heard_from` to the roster's end, then on
+        // from its start.
+        let n = self.live.len();
+        let from = (hb.heard_from as usize).min(n);
+        let (tail, head) = hb.heard.split_at(hb.heard.len().min(n - from));
+        let now = self.now;
+        for (start, window) in [(from, tail), (0, head)] {
+            let end = (start + window.len()).min(n);
+            for (j, (l, &g)) in (start..).zip(self.live[start..end].iter_mut().zip(window)) {
+                if g > l.gossip && !l.failed && j != me as usize {
+                    l.gossip = g;
+                    l.last_heard = now;
                 }
             }
         }
         let Some(row) = self.row_of(hb.robot) else {
             return news;
         };
-        let Some(p) = self.peers.get_mut(hb.robot as usize) else {
+        let j = hb.robot as usize;
+        let was = self.stopped(j);
+        let Some(p) = self.peers.get_mut(j) else {
             return news;
         };
         if p.seq.is_some_and(|s| s >= hb.seq) {
@@ -126,14 +130,21 @@ impl RowRobot {
         }
         news |= p.progress != Some(hb.progress) || p.target != hb.target;
         p.seq = Some(hb.seq);
-        p.gossip = p.gossip.max(hb.seq + 1);
-        let was = p.stopped();
         p.progress = Some(hb.progress);
-        let stopped = p.stopped();
         p.target = hb.target;
         p.pos = Some(hb.pos);
         p.settled = hb.settled;
+        let facts = (hb.progress, hb.target, hb.staged, hb.row_moving);
+        let same_facts = p.facts == Some(facts);
+        p.facts = Some(facts);
+        let l = &mut self.live[j];
+        l.gossip = l.gossip.max(hb.seq + 1);
+        let stopped = l.failed || hb.progress == Progress::Blocked;
         self.stopped_count = self.stopped_count + u32::from(stopped) - u32::from(was);
+        if same_facts {
+            // Everything below only adds to sets it was added to before.
+            return news;
+        }
         if let Some(s) = hb.staged {
             // No honest robot stages past the plan's last step.
             let last = self.plan.staging.len().saturating_sub(1) as u32;

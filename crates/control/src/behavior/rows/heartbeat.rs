@@ -27,11 +27,8 @@ impl RowRobot {
             _ if self.plan.staging.is_empty() => None,
             _ => Some(self.plan.staging.len() as u32 - 1),
         };
-        let failed = self
-            .peers
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.failed)
+        let failed = (self.live.iter().enumerate())
+            .filter(|(_, l)| l.failed)
             .map(|(j, _)| j as RobotId)
             .collect();
         let me = self.cfg.id as usize;
@@ -50,7 +47,7 @@ impl RowRobot {
                 if j == me {
                     self.beat.seq + 1
                 } else {
-                    self.peers[j].gossip
+                    self.live[j].gossip
                 }
             })
             .collect();

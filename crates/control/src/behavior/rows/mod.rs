@@ -97,16 +97,33 @@ impl State {
     }
 }
 
-/// What a robot knows of another.
+/// What the failure detector knows of another robot, kept apart from the
+/// rest of [`Peer`]: a heartbeat's gossip window reads and writes 16 bytes
+/// a robot, not all that is known of it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Peer {
+struct Liveness {
     /// When it was last heard from, s.
     last_heard: f64,
-    /// Newest heartbeat number seen from it directly.
-    seq: Option<u32>,
     /// Newest heartbeat number of it known to anyone this robot heard, plus
     /// one (0: none): it goes up only when it has sent something new.
     gossip: u32,
+    /// Declared failed (by this robot or by anyone it heard).
+    failed: bool,
+}
+
+/// The facts a heartbeat carries that fill the robot's sets (claimed,
+/// occupied, completed, staged, arrived; ROW_MOVING): phase, target,
+/// staged step, row_moving. The sets only grow, so a heartbeat carrying
+/// the same facts as the last one folded in adds nothing.
+type Facts = (Progress, Option<u32>, Option<u32>, bool);
+
+/// What a robot knows of another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Peer {
+    /// Newest heartbeat number seen from it directly.
+    seq: Option<u32>,
+    /// The facts of the last heartbeat of it folded in.
+    facts: Option<Facts>,
     /// Phase from its newest heartbeat.
     progress: Option<Progress>,
     /// Target from its newest heartbeat (its planned one until then).
@@ -115,20 +132,12 @@ struct Peer {
     pos: Option<Vec2>,
     /// Its newest heartbeat said it has nothing left to do.
     settled: bool,
-    /// Declared failed (by this robot or by anyone it heard).
-    failed: bool,
     /// Its consensus value of the loss rate, from its newest heartbeat.
     loss: Option<f64>,
     /// A heartbeat of it came since the last consensus update.
     loss_fresh: bool,
 }
 
-impl Peer {
-    /// It will not move again: failed, or blocked by its newest heartbeat.
-    fn stopped(&self) -> bool {
-        self.failed || self.progress == Some(Progress::Blocked)
-    }
-}
 
 /// One robot running the row protocol.
 #[derive(Debug, Clone)]
@@ -159,6 +168,8 @@ pub struct RowRobot {
     target_pos: Vec2,
     /// Every robot of the roster, by id (this one's own entry unused).
     peers: Vec<Peer>,
+    /// The failure detector's part of the same, by id.
+    live: Vec<Liveness>,
     /// How many of `peers` are declared failed.
     failed_count: u32,
     /// How many of `peers` will not move again: failed, or blocked by
@@ -217,18 +228,24 @@ impl RowRobot {
             .roster
             .iter()
             .map(|m| Peer {
-                last_heard: 0.0,
                 seq: None,
-                gossip: 0,
+                facts: None,
                 progress: None,
                 target: Some(m.target),
                 pos: None,
                 settled: false,
-                failed: false,
                 loss: None,
                 loss_fresh: false,
             })
             .collect();
+        let live = vec![
+            Liveness {
+                last_heard: 0.0,
+                gossip: 0,
+                failed: false,
+            };
+            plan.roster.len()
+        ];
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: axis_within(&cfg, 1.0),
@@ -257,6 +274,7 @@ impl RowRobot {
             target: plan.target,
             target_pos: plan.target_pos,
             peers,
+            live,
             failed_count: 0,
             stopped_count: 0,
             oldest_heard: 0.0,
@@ -289,16 +307,24 @@ impl RowRobot {
 
     /// Declares robot `j` failed (final); returns whether that is news.
     fn declare_failed(&mut self, j: usize) -> bool {
-        match self.peers.get_mut(j) {
-            Some(p) if !p.failed => {
-                let was = p.stopped();
-                p.failed = true;
-                self.failed_count += 1;
-                self.stopped_count += u32::from(!was);
-                true
-            }
-            _ => false,
+        if self.live.get(j).is_none_or(|l| l.failed) {
+            return false;
         }
+        let was = self.stopped(j);
+        self.live[j].failed = true;
+        self.failed_count += 1;
+        self.stopped_count += u32::from(!was);
+        true
+    }
+
+    /// Robot `j` will not move again: failed, or blocked by its newest
+    /// heartbeat.
+    fn stopped(&self, j: usize) -> bool {
+        self.live.get(j).is_some_and(|l| l.failed)
+            || self
+                .peers
+                .get(j)
+                .is_some_and(|p| p.progress == Some(Progress::Blocked))
     }
 
     fn arrived(&self) -> bool {
@@ -317,7 +343,7 @@ impl rules::Knows for RowRobot {
     }
 
     fn failed(&self, id: RobotId) -> bool {
-        self.peers.get(id as usize).is_some_and(|p| p.failed)
+        self.live.get(id as usize).is_some_and(|l| l.failed)
     }
 
     fn blocked(&self, id: RobotId) -> bool {

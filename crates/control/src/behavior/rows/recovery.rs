@@ -30,9 +30,7 @@ impl RowRobot {
         self.peers
             .iter()
             .enumerate()
-            .filter(|&(j, p)| {
-                j != self.cfg.id as usize && (p.failed || p.progress == Some(Progress::Blocked))
-            })
+            .filter(|&(j, _)| j != self.cfg.id as usize && self.stopped(j))
             .filter_map(|(_, p)| p.pos)
             .collect()
     }
