@@ -278,7 +278,10 @@ fn a_compressed_run_is_replayed_and_drawn_as_a_plain_one() {
         ));
         let _ = std::fs::remove_dir_all(&out);
     }
-    assert!(pages[0].0 == pages[1].0, "the replay pages differ but for the wall time");
+    assert!(
+        pages[0].0 == pages[1].0,
+        "the replay pages differ but for the wall time"
+    );
     assert!(pages[0].1 == pages[1].1, "the pictures differ");
 }
 

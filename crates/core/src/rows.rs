@@ -45,7 +45,7 @@ pub struct RowAssignment {
     /// id (ours): what the protocol needs to know of the others (who
     /// completes a row, who stages, whose target a failed robot leaves).
     /// Always complete: every robot of the plan, this one included.
-    pub roster: Vec<Member>,
+    pub roster: std::sync::Arc<[Member]>,
 }
 
 /// One robot's place in the plan, as every robot knows it.

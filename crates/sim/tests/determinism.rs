@@ -183,12 +183,23 @@ fn compressed_trajectories_hold_the_same_rows_and_replace_the_plain_file() {
     run_to_dir(common::load(name, &quick), name, &packed, &mut |_| {}).expect("run");
     let set = ["max_time=20", "output.compress=true"];
     run_to_dir(common::load(name, &set), name, &packed, &mut |_| {}).expect("run");
-    assert!(!packed.join("trajectories.csv").exists(), "the plain file of the run before is left");
+    assert!(
+        !packed.join("trajectories.csv").exists(),
+        "the plain file of the run before is left"
+    );
     let zst = std::fs::read(packed.join("trajectories.csv.zst")).expect("trajectories.csv.zst");
     let rows = zstd::stream::decode_all(&zst[..]).expect("one whole zstd frame");
     let want = std::fs::read(plain.join("trajectories.csv")).unwrap();
-    assert!(zst.len() * 2 < want.len(), "{} bytes packed of {}", zst.len(), want.len());
-    assert!(rows == want, "the compressed rows differ from the plain ones");
+    assert!(
+        zst.len() * 2 < want.len(),
+        "{} bytes packed of {}",
+        zst.len(),
+        want.len()
+    );
+    assert!(
+        rows == want,
+        "the compressed rows differ from the plain ones"
+    );
     for d in [plain, packed] {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -154,7 +154,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
                 leader_target: None,
                 staging: Vec::new(),
                 staging_delays: Vec::new(),
-                roster: Vec::new(),
+                roster: Vec::new().into(),
             });
         }
     }
@@ -162,7 +162,7 @@ pub fn plan_rows(inp: &RowsInput<'_>) -> Result<RowsPlan, RowsError> {
         .into_iter()
         .map(|r| r.expect("every robot planned"))
         .collect();
-    let roster: Vec<Member> = robots
+    let roster: std::sync::Arc<[Member]> = robots
         .iter()
         .zip(&st.staged)
         .map(|(a, &start)| Member {

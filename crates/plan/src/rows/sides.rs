@@ -171,7 +171,7 @@ impl Sides {
                             // Staging and the roster are filled in by the caller.
                             staging: Vec::new(),
                             staging_delays: Vec::new(),
-                            roster: Vec::new(),
+                            roster: Vec::new().into(),
                         },
                     });
                 }

@@ -345,7 +345,10 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
             .output
             .deliveries
             .unwrap_or(start.len() <= DELIVERIES_UP_TO),
-        compress: raw.output.compress.unwrap_or(start.len() > DELIVERIES_UP_TO),
+        compress: raw
+            .output
+            .compress
+            .unwrap_or(start.len() > DELIVERIES_UP_TO),
     };
     let av = &raw.avoidance;
     let neighbor_dist = positive(

@@ -138,7 +138,6 @@ struct Peer {
     loss_fresh: bool,
 }
 
-
 /// One robot running the row protocol.
 #[derive(Debug, Clone)]
 pub struct RowRobot {

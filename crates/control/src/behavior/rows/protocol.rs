@@ -94,17 +94,11 @@ impl RowRobot {
     /// leave long enough ago (or never will), so leaving now keeps the
     /// stagger however late the news of the row's release came.
     pub(super) fn predecessor_clear(&self, now: f64) -> bool {
-        rules::predecessor_clear(
-            self,
-            &self.rows,
-            self.plan.row,
-            self.plan.slot,
-            |j| {
-                self.departed_seen[j as usize].is_some_and(|t| {
-                    now + 1e-9 >= t + DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S
-                })
-            },
-        )
+        rules::predecessor_clear(self, &self.rows, self.plan.row, self.plan.slot, |j| {
+            self.departed_seen[j as usize].is_some_and(|t| {
+                now + 1e-9 >= t + DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S
+            })
+        })
     }
 
     /// (ours, settling) A correction smaller than

@@ -60,10 +60,7 @@ pub fn members(rows: &Rows, row: u32) -> impl Iterator<Item = RobotId> + '_ {
 /// counted as finished, ours): every one of the `row_size` robots of row
 /// `row` is accounted for.
 pub fn row_complete(k: &impl Knows, rows: &Rows, row: u32, row_size: usize) -> bool {
-    members(rows, row)
-        .filter(|&j| accounted(k, j, row))
-        .count()
-        >= row_size
+    members(rows, row).filter(|&j| accounted(k, j, row)).count() >= row_size
 }
 
 /// (ours) Row `row - 2` finished without its last robot to say so: every
@@ -74,9 +71,7 @@ pub fn row_before_finished_silently(k: &impl Knows, rows: &Rows, row: u32) -> bo
         return false;
     };
     let row_r = rows.row(r);
-    let last_failed = row_r
-        .iter()
-        .any(|&(j, _, last)| last && k.failed(j));
+    let last_failed = row_r.iter().any(|&(j, _, last)| last && k.failed(j));
     last_failed && row_r.iter().all(|&(j, _, _)| accounted(k, j, r))
 }
 

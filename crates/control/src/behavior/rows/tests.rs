@@ -42,7 +42,7 @@ fn plan(row: u32, target: Vec2, route: Vec<Vec2>, is_last: bool, row_size: usize
         leader_target: None,
         staging: Vec::new(),
         staging_delays: Vec::new(),
-        roster: roster(&[row; 16]),
+        roster: roster(&[row; 16]).into(),
     }
 }
 
@@ -117,7 +117,8 @@ fn loss_consensus_step_meets_the_papers_condition() {
                 start: Vec2::new(0.0, 0.0),
             };
             n
-        ];
+        ]
+        .into();
         let r = RowRobot::new(cfg(0, Vec2::new(0.0, 0.0)), p);
         assert!(crate::consensus::step_size_is_stable(r.consensus_eps(), n));
     }
@@ -210,7 +211,7 @@ fn arrival_order_sets_the_staggered_delay() {
 /// A plan for robot `me` of a one-row roster of `n`, far from its target.
 fn swarm_plan(n: usize) -> RowAssignment {
     let mut p = plan(3, Vec2::new(5.0, 0.0), vec![Vec2::new(2.0, 0.0)], false, n);
-    p.roster = roster(&vec![3; n]);
+    p.roster = roster(&vec![3; n]).into();
     p
 }
 
@@ -234,7 +235,11 @@ fn a_large_swarm_stretches_its_heartbeat_and_gossips_in_a_moving_window() {
     let mut sent = Vec::new();
     for k in 0..2000 {
         let now = k as f64 * 0.02;
-        sent.extend(heartbeats(&step(&mut r, now, &[])).into_iter().map(|hb| (now, hb)));
+        sent.extend(
+            heartbeats(&step(&mut r, now, &[]))
+                .into_iter()
+                .map(|hb| (now, hb)),
+        );
     }
     // It waits all along, so only periodic heartbeats go out.
     assert!(sent.len() >= 10, "{} heartbeats", sent.len());
@@ -256,7 +261,10 @@ fn a_large_swarm_stretches_its_heartbeat_and_gossips_in_a_moving_window() {
                 }
             }
         }
-        assert!(named.iter().all(|&b| b), "a robot left out of {windows} heartbeats");
+        assert!(
+            named.iter().all(|&b| b),
+            "a robot left out of {windows} heartbeats"
+        );
     }
 }
 
