@@ -116,7 +116,9 @@ impl CellHash {
             }
         }
         let runs = &mut runs[..n];
-        runs.sort_unstable();
+        if !runs.is_sorted() {
+            runs.sort_unstable();
+        }
         let (cx, cy) = (cx as i32, cy as i32);
         let mut done = 0usize;
         for &(lo, hi) in runs.iter() {
@@ -169,7 +171,9 @@ impl CellHash {
         // Two rows of cells may hash to one row of buckets: visit each
         // bucket once.
         let runs = &mut runs[..n];
-        runs.sort_unstable();
+        if !runs.is_sorted() {
+            runs.sort_unstable();
+        }
         let mut done = 0usize;
         for &(lo, hi) in runs.iter() {
             let lo = lo.max(done);

@@ -5,15 +5,16 @@
 
 use super::*;
 
-/// Seconds between heartbeats (ours), in a swarm of up to 64 robots.
+/// Seconds between heartbeats (ours), in a swarm of up to 36 robots.
 pub const HEARTBEAT_PERIOD_S: f64 = 0.5;
 
-/// The most heartbeats a second the whole swarm sends (ours): a swarm of
-/// more than 64 robots stretches the heartbeat period so that the channel
-/// carries, and each robot listens to, no more than this whatever the
-/// swarm's size. Every duration counted in heartbeats (the warm-up, the
-/// failure timeout, the local evidence window) stretches with it.
-pub const SWARM_HEARTBEATS_PER_S: f64 = 128.0;
+/// The most heartbeats a second the whole swarm sends (ours): those of the
+/// paper's 36 robots at 2 Hz. A larger swarm stretches the heartbeat
+/// period so that the channel carries, and each robot listens to, no more
+/// than that whatever the swarm's size. Every duration counted in
+/// heartbeats (the warm-up, the failure timeout, the local evidence
+/// window) stretches with it.
+pub const SWARM_HEARTBEATS_PER_S: f64 = 72.0;
 
 /// A heartbeat's gossip covers at most this many robots (ours): all of a
 /// swarm of up to 64, a window that moves on at each heartbeat in a larger

@@ -1,6 +1,6 @@
 //! The heartbeat (ours): every robot repeats its whole state every
 //! heartbeat period ([`heartbeat_period`]: [`HEARTBEAT_PERIOD_S`] in a swarm
-//! of up to 64), and at once when its phase changes, so that a lost event
+//! of up to 36), and at once when its phase changes, so that a lost event
 //! message is healed.
 
 use super::*;

@@ -189,7 +189,7 @@ pub struct RowRobot {
     staged_upto: (u32, usize),
     /// Every duration counted in heartbeats is this many times its
     /// nominal length: the heartbeat period over [`HEARTBEAT_PERIOD_S`]
-    /// (1 in a swarm of up to 64).
+    /// (1 in a swarm of up to 36).
     stretch: f64,
     /// Planned holder of each target.
     planned_holder: Vec<Option<RobotId>>,

@@ -227,7 +227,8 @@ fn heartbeats(o: &Outputs) -> Vec<std::sync::Arc<Heartbeat>> {
 #[test]
 fn a_large_swarm_stretches_its_heartbeat_and_gossips_in_a_moving_window() {
     assert_eq!(heartbeat_period(1), HEARTBEAT_PERIOD_S);
-    assert_eq!(heartbeat_period(64), HEARTBEAT_PERIOD_S);
+    assert_eq!(heartbeat_period(36), HEARTBEAT_PERIOD_S);
+    assert_eq!(heartbeat_period(72), 2.0 * HEARTBEAT_PERIOD_S);
     let n = 300;
     let period = heartbeat_period(n);
     assert_eq!(period, 300.0 / SWARM_HEARTBEATS_PER_S);
