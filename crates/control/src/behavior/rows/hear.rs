@@ -138,7 +138,7 @@ impl RowRobot {
         let same_facts = p.facts == Some(facts);
         p.facts = Some(facts);
         let l = &mut self.live[j];
-        l.gossip = l.gossip.max(hb.seq + 1);
+        l.gossip = l.gossip.max(hb.seq.saturating_add(1));
         let stopped = l.failed || hb.progress == Progress::Blocked;
         self.stopped_count = self.stopped_count + u32::from(stopped) - u32::from(was);
         if same_facts {
