@@ -171,48 +171,36 @@ fn output_hz_is_the_trajectory_rate() {
     }
 }
 
+/// paper.toml's output settings under the overrides `set`.
+fn output_of(set: &[&str]) -> crate::scenario::OutputConfig {
+    let base = include_str!("../../../../scenarios/paper.toml");
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml("t.toml", base, &set).unwrap().output
+}
+
+/// Overrides that make paper.toml a 260-robot swarm.
+const SWARM_260: [&str; 5] = [
+    "start.width=20",
+    "start.height=13",
+    "target.shape=\"rectangle\"",
+    "target.width=20",
+    "target.height=13",
+];
+
 #[test]
 fn trajectories_are_compressed_past_256_robots_unless_told() {
-    let base = include_str!("../../../../scenarios/paper.toml");
-    let of = |set: &[&str]| -> bool {
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        Scenario::from_toml("t.toml", base, &set)
-            .unwrap()
-            .output
-            .compress
-    };
+    let of = |set: &[&str]| output_of(set).compress;
     assert!(!of(&[]));
     assert!(of(&["output.compress=true"]));
-    let big = [
-        "start.width=20",
-        "start.height=13",
-        "target.shape=\"rectangle\"",
-        "target.width=20",
-        "target.height=13",
-    ];
-    assert!(of(&big));
-    assert!(!of(&[&big[..], &["output.compress=false"]].concat()));
+    assert!(of(&SWARM_260));
+    assert!(!of(&[&SWARM_260[..], &["output.compress=false"]].concat()));
 }
 
 #[test]
 fn deliveries_are_listed_up_to_256_robots_unless_told() {
-    let base = include_str!("../../../../scenarios/paper.toml");
-    let of = |set: &[&str]| -> bool {
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        Scenario::from_toml("t.toml", base, &set)
-            .unwrap()
-            .output
-            .deliveries
-    };
+    let of = |set: &[&str]| output_of(set).deliveries;
     assert!(of(&[]));
     assert!(!of(&["output.deliveries=false"]));
-    let big = [
-        "start.width=20",
-        "start.height=13",
-        "target.shape=\"rectangle\"",
-        "target.width=20",
-        "target.height=13",
-    ];
-    assert!(!of(&big));
-    assert!(of(&[&big[..], &["output.deliveries=true"]].concat()));
+    assert!(!of(&SWARM_260));
+    assert!(of(&[&SWARM_260[..], &["output.deliveries=true"]].concat()));
 }
