@@ -27,14 +27,21 @@ fn png_size(p: &Path) -> (u32, u32) {
 }
 
 fn run_direct(tag: &str) -> PathBuf {
+    run_direct_with(tag, &[])
+}
+
+/// Runs direct.toml into a fresh folder, with `key=value` overrides.
+fn run_direct_with(tag: &str, set: &[&str]) -> PathBuf {
     let out = temp(tag);
-    let o = bin()
-        .arg("run")
+    let mut cmd = bin();
+    cmd.arg("run")
         .arg(scenario("direct.toml"))
         .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+        .arg(&out);
+    for kv in set {
+        cmd.args(["--set", kv]);
+    }
+    let o = cmd.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
@@ -252,16 +259,8 @@ fn issue_16_sharded_in_three_and_merged_equals_unsharded() {
 fn a_compressed_run_is_replayed_and_drawn_as_a_plain_one() {
     let mut pages = Vec::new();
     for compress in ["false", "true"] {
-        let out = temp(&format!("zst-{compress}"));
-        let o = bin()
-            .arg("run")
-            .arg(scenario("direct.toml"))
-            .arg("--out")
-            .arg(&out)
-            .args(["--set", &format!("output.compress={compress}")])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let set = format!("output.compress={compress}");
+        let out = run_direct_with(&format!("zst-{compress}"), &[&set]);
         let png = out.join("end.png");
         let o = bin()
             .arg("render")
