@@ -23,8 +23,6 @@ pub struct Scratch {
     pub events: Vec<Event>,
     /// Every body's position, for range and contact queries.
     pub positions: Vec<Vec2>,
-    /// Every body's heading as a unit vector, for contact tests.
-    pub headings: Vec<Vec2>,
     /// The spatial hash and the pairs it found.
     pub cells: CellHash,
     /// Pairs within reach.
@@ -44,7 +42,6 @@ impl Scratch {
             neighbours: vec![Vec::new(); n],
             outputs: vec![Outputs::default(); n],
             positions: Vec::with_capacity(n),
-            headings: Vec::with_capacity(n),
             ..Scratch::default()
         }
     }

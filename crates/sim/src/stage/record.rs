@@ -21,6 +21,10 @@ pub fn record(
 ) {
     let t = state.now();
     let events = &mut scratch.events;
+    // One pass over the statuses in a step like most, where nobody has
+    // declared anyone failed anew; the declarations, rare, follow the
+    // phase changes in a second.
+    let mut declared = false;
     for (i, st) in statuses.iter().enumerate() {
         let phase = st.phase;
         if phase != tally.phases[i] {
@@ -32,8 +36,9 @@ pub fn record(
             });
             tally.phases[i] = phase;
         }
+        declared |= st.known_failed > tally.known_failed[i];
     }
-    for (i, st) in statuses.iter().enumerate() {
+    for (i, st) in statuses.iter().enumerate().filter(|_| declared) {
         let failed = st.known_failed;
         if failed > tally.known_failed[i] {
             tally.known_failed[i] = failed;

@@ -2,8 +2,11 @@
 
 use crate::scenario::Scenario;
 use crate::scratch::Scratch;
+use crate::stage::collide::PARALLEL_CHUNK;
 use crate::state::State;
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
 use swarmform_control::Sensors;
 use swarmform_core::Vec2;
 
@@ -13,17 +16,36 @@ pub fn sense(s: &Scenario, state: &mut State, scratch: &mut Scratch) {
     let gps_due = state.clock.step.is_multiple_of(state.gps_period);
     let sigma = s.sensors.gps_sigma;
     let noise = Normal::new(0.0, sigma).ok().filter(|_| sigma > 0.0);
-    for (i, body) in state.bodies.iter().enumerate() {
-        let gps = (gps_due && !state.effects.gps_off[i]).then(|| {
-            let rng = &mut state.rng.gps[i];
+    let (bodies, e) = (&state.bodies, &state.effects);
+    let one = |i: usize, out: &mut Sensors, rng: &mut ChaCha8Rng| {
+        let body = &bodies[i];
+        let gps = (gps_due && !e.gps_off[i]).then(|| {
             let n = noise.map_or(Vec2::ZERO, |n| Vec2::new(n.sample(rng), n.sample(rng)));
-            body.pose.p + n + state.effects.gps_bias[i]
+            body.pose.p + n + e.gps_bias[i]
         });
-        scratch.sensors[i] = Sensors {
+        *out = Sensors {
             ticks: body.ticks(&s.robot),
             gps,
         };
+    };
+    let (sensors, rngs) = (&mut scratch.sensors, &mut state.rng.gps);
+    if bodies.len() < 2 * PARALLEL_CHUNK {
+        for (i, (out, rng)) in sensors.iter_mut().zip(rngs.iter_mut()).enumerate() {
+            one(i, out, rng);
+        }
+        return;
     }
+    // Each robot reads its own body with its own GPS stream: chunks run on
+    // the threads of the current rayon pool, with the same bits.
+    sensors
+        .par_chunks_mut(PARALLEL_CHUNK)
+        .zip(rngs.par_chunks_mut(PARALLEL_CHUNK))
+        .enumerate()
+        .for_each(|(c, (sensors, rngs))| {
+            for (k, (out, rng)) in sensors.iter_mut().zip(rngs.iter_mut()).enumerate() {
+                one(c * PARALLEL_CHUNK + k, out, rng);
+            }
+        });
 }
 
 /// The range sensor: every robot within the neighbour distance, nearest
