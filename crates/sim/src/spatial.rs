@@ -17,6 +17,8 @@
 //! depend on the hash: each bucket lists its points in index order, a
 //! query visits every bucket once, and every caller sorts what it finds.
 
+use crate::stage::collide::PARALLEL_CHUNK;
+use rayon::prelude::*;
 use swarmform_core::Vec2;
 
 /// Points bucketed by cell.
@@ -44,16 +46,33 @@ impl CellHash {
         let rows = (2 * pos.len()).div_ceil(COLUMNS).next_power_of_two();
         let buckets = rows * COLUMNS;
         self.row_mask = rows as u64 - 1;
-        self.bucket_of.clear();
         let c = self.cell;
+        let (mut bucket_of, mut cells) = (
+            std::mem::take(&mut self.bucket_of),
+            std::mem::take(&mut self.cell_of),
+        );
+        bucket_of.resize(pos.len(), 0);
+        cells.resize(pos.len(), (0, 0));
         let this = &*self;
-        let b: Vec<u32> = pos.iter().map(|&p| this.bucket(cell_of(p, c))).collect();
-        self.bucket_of = b;
-        self.cell_of.clear();
-        self.cell_of.extend(pos.iter().map(|&p| {
-            let (x, y) = cell_of(p, c);
-            (x as i32, y as i32)
-        }));
+        let fill = |pos: &[Vec2], buckets: &mut [u32], cells: &mut [(i32, i32)]| {
+            for ((&p, b), cell) in pos.iter().zip(buckets).zip(cells) {
+                let (x, y) = cell_of(p, c);
+                *b = this.bucket((x, y));
+                *cell = (x as i32, y as i32);
+            }
+        };
+        if pos.len() < 2 * PARALLEL_CHUNK {
+            fill(pos, &mut bucket_of, &mut cells);
+        } else {
+            // Each point's cell alone: chunks on the threads of the
+            // current rayon pool, with the same result.
+            pos.par_chunks(PARALLEL_CHUNK)
+                .zip(bucket_of.par_chunks_mut(PARALLEL_CHUNK))
+                .zip(cells.par_chunks_mut(PARALLEL_CHUNK))
+                .for_each(|((p, b), cell)| fill(p, b, cell));
+        }
+        self.bucket_of = bucket_of;
+        self.cell_of = cells;
         self.start.clear();
         self.start.resize(buckets + 1, 0);
         for &b in &self.bucket_of {

@@ -12,11 +12,16 @@ use swarmform_core::{Channel, Message};
 pub fn transmit(s: &Scenario, state: &mut State, scratch: &mut Scratch, tally: &mut Tally) {
     let t = state.now();
     state.radio.advance_links(&mut state.rng.link);
+    // A step in which nobody sends (the direct planner's every step)
+    // costs one look at each outbox.
+    let Some(first) = scratch.outputs.iter().position(|o| !o.outbox.is_empty()) else {
+        return;
+    };
     scratch.positions.clear();
     scratch
         .positions
         .extend(state.bodies.iter().map(|b| b.pose.p));
-    for i in 0..scratch.outputs.len() {
+    for i in first..scratch.outputs.len() {
         for (channel, msg) in std::mem::take(&mut scratch.outputs[i].outbox) {
             let kind = classify(&msg, i as u32);
             match kind {
