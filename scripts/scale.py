@@ -14,8 +14,9 @@
    its end (the row protocol's 1,024-robot run takes about 5,000 s of
    simulated time; ROWS_MAX_TIME is its cap).
 
-Usage: cargo build --release && python3 scripts/scale.py [--quick]
-(`--quick`: 1,000 and 10,000 robots and swarms up to 400, for a check.)
+Usage: cargo build --release && python3 scripts/scale.py [--quick | --bench]
+(`--quick`: 1,000 and 10,000 robots and swarms up to 400, for a check;
+`--bench`: the first table alone, about a minute.)
 Peak memory is the child's ru_maxrss. Prints Markdown.
 """
 import json, os, subprocess, sys, tempfile, time
@@ -23,6 +24,7 @@ import json, os, subprocess, sys, tempfile, time
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.environ.get("SWARMFORM_BIN", os.path.join(ROOT, "target", "release", "swarmform"))
 QUICK = "--quick" in sys.argv
+BENCH_ONLY = "--bench" in sys.argv
 ROWS_MAX_TIME = 8000.0
 
 
@@ -84,6 +86,8 @@ def formation(tmp):
 
 print("`bench step` (planner direct, dt = 0.02 s):\n")
 bench()
+if BENCH_ONLY:
+    sys.exit(0)
 print("\nFormation runs, EKF (`run --no-viz`, `output.hz = 10`):\n")
 with tempfile.TemporaryDirectory() as tmp:
     formation(tmp)
