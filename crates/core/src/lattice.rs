@@ -79,6 +79,12 @@ pub struct LatticeAssignment {
     pub turn_after: Vec<Vec<Reached>>,
     /// Lattice spacing, m.
     pub cell: f64,
+    /// Robots in the plan (0, as in a plan written before this field:
+    /// taken as a swarm small enough not to stretch the repeats). A robot
+    /// repeats its news less often in a larger swarm, so that the swarm's
+    /// repeats stay at the paper's load.
+    #[serde(default)]
+    pub swarm: u32,
 }
 
 impl LatticeAssignment {

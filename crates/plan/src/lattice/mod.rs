@@ -309,6 +309,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             after: waits,
             turn_after: turns,
             cell: input.cell,
+            swarm: input.starts.len() as u32,
         });
     }
     check::acyclic(&robots).map_err(LatticeError::Internal)?;

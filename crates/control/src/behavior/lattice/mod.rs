@@ -14,6 +14,8 @@
 //! line. See docs/lattice.md.
 
 pub mod hold;
+#[cfg(test)]
+mod tests;
 
 use super::{Localizer, RobotConfig};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
@@ -77,8 +79,20 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 /// (it crashed, or its estimate lags), never in a plan kept.
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
-/// How often a robot repeats its newest REACHED, s.
+/// How often a robot repeats its newest REACHED, s, in a swarm of up to
+/// 36 ([`repeat_period`]).
 pub const REPEAT_PERIOD_S: f64 = 0.5;
+
+/// How often a robot of a plan of `swarm` robots repeats its newest
+/// REACHED, s: [`REPEAT_PERIOD_S`], or as often as keeps the swarm's
+/// repeats at the row protocol's cap, 72 a second (the paper's 36 robots
+/// at 2 Hz), where that is less often. Without it a robot of 1,024 hears
+/// 41 repeats a step, each to be read and dropped. The failure timeout
+/// stretches with it (it counts repeats): a lost REACHED heals, and a
+/// silent robot is taken for failed, that much later.
+pub fn repeat_period(swarm: u32) -> f64 {
+    REPEAT_PERIOD_S.max(f64::from(swarm) / crate::behavior::rows::SWARM_HEARTBEATS_PER_S)
+}
 
 /// One robot running its part of a lattice plan.
 #[derive(Debug, Clone)]
@@ -94,6 +108,8 @@ pub struct LatticeRobot {
     /// Standing still on the cell reached, the route's next cell not held.
     parked: bool,
     next_repeat: f64,
+    /// [`repeat_period`] of its plan's swarm, s.
+    repeat_every: f64,
     /// When each robot it waits for was last heard, and whether it said
     /// it had given up.
     heard: BTreeMap<RobotId, (f64, bool)>,
@@ -128,6 +144,7 @@ impl LatticeRobot {
             run: None,
             parked: false,
             next_repeat: 0.0,
+            repeat_every: repeat_period(plan.swarm),
             heard: BTreeMap::new(),
             stuck: false,
             failed: 0,
@@ -312,7 +329,7 @@ fn leg_of(dir: Vec2) -> Leg {
 impl LatticeRobot {
     /// Standing, waiting to enter its next cell (or to turn toward it):
     /// if a robot it waits for has given up, or has not been heard from
-    /// for [`FAIL_TIMEOUT_S`], it gives up too (it holds its cell for
+    /// for [`FAIL_TIMEOUT_S`] (stretched as its repeats are), it gives up too (it holds its cell for
     /// good, and says so, so that whoever waits on it gives up in turn).
     fn give_up_if_waiting_in_vain(&mut self, now: f64) {
         if !self.parked || self.run.is_some() || self.hold.done() {
@@ -328,11 +345,12 @@ impl LatticeRobot {
             })
         });
         let missing = self.hold.missing(from + 1, turn);
+        let timeout = self.fail_timeout();
         let failed: Vec<RobotId> = missing
             .into_iter()
             .filter(|r| {
                 let (t, stuck) = self.heard.get(r).copied().unwrap_or((0.0, false));
-                stuck || now - t > FAIL_TIMEOUT_S
+                stuck || now - t > timeout
             })
             .collect();
         if !failed.is_empty() {
@@ -341,8 +359,19 @@ impl LatticeRobot {
         }
     }
 
+    /// How long a robot it waits for may stay silent, s:
+    /// [`FAIL_TIMEOUT_S`] times its repeats' stretch.
+    pub fn fail_timeout(&self) -> f64 {
+        FAIL_TIMEOUT_S * self.repeat_every / REPEAT_PERIOD_S
+    }
+
+    /// How often it repeats its newest REACHED, s ([`repeat_period`]).
+    pub fn repeat_every(&self) -> f64 {
+        self.repeat_every
+    }
+
     /// Its newest index, at once when it has news, else every
-    /// [`REPEAT_PERIOD_S`].
+    /// [`repeat_period`].
     fn announce(&mut self, now: f64, news: bool, cmd: Twist) -> Outputs {
         let mut outbox = Vec::new();
         if news || now >= self.next_repeat {
@@ -357,7 +386,7 @@ impl LatticeRobot {
                     left: self.hold.stage() == Stage::Left,
                 },
             ));
-            self.next_repeat = now + REPEAT_PERIOD_S;
+            self.next_repeat = now + self.repeat_every;
         }
         Outputs { cmd, outbox }
     }

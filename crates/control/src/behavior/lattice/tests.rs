@@ -1,0 +1,97 @@
+//! Unit tests of a lattice robot's repeats and failure timeout.
+
+use super::*;
+use crate::behavior::DriveKind;
+use crate::estimation::{EkfNoise, EstimatorKind};
+use crate::Sensors;
+use swarmform_core::{Reached, RobotParams};
+
+/// Robot 0 on the first of two cells, waiting for robot 1 to have left
+/// the second, in a plan of `swarm` robots.
+fn waiting_robot(swarm: u32) -> LatticeRobot {
+    let cfg = RobotConfig {
+        id: 0,
+        params: RobotParams::turtlebot3_burger(),
+        initial: Pose::new(0.0, 0.0, 0.0),
+        estimator: EstimatorKind::Odometry,
+        alpha: 0.7,
+        noise: EkfNoise {
+            gps_sigma: 0.05,
+            k1: 0.0,
+            k2: 0.0,
+            floor: 0.0,
+        },
+        initial_sigma: 0.01,
+        epsilon: 0.05,
+        drive: DriveKind::Axis,
+        radio_range: None,
+        settle_fixes: 0,
+    };
+    let wait = Reached {
+        robot: 1,
+        index: 1,
+        turned: false,
+        left: false,
+    };
+    let plan = LatticeAssignment {
+        path: vec![Vec2::new(0.0, 0.0), Vec2::new(0.25, 0.0)],
+        after: vec![Vec::new(), vec![wait]],
+        turn_after: vec![Vec::new(), Vec::new()],
+        cell: 0.25,
+        swarm,
+    };
+    LatticeRobot::new(cfg, plan)
+}
+
+/// When it sends a REACHED, and when it gives up, over `until` seconds of
+/// silence from the robot it waits for.
+fn silence(r: &mut LatticeRobot, until: f64) -> (Vec<f64>, Option<f64>) {
+    let (mut sent, mut gave_up) = (Vec::new(), None);
+    let steps = (until / 0.02).round() as usize;
+    for k in 0..=steps {
+        let now = k as f64 * 0.02;
+        let out = r.step(&Inputs {
+            now,
+            dt: 0.02,
+            sensors: Sensors::default(),
+            inbox: &[],
+            neighbours: &[],
+        });
+        if !out.outbox.is_empty() {
+            sent.push(now);
+        }
+        if gave_up.is_none() && r.status().phase == Phase::Blocked {
+            gave_up = Some(now);
+        }
+    }
+    (sent, gave_up)
+}
+
+#[test]
+fn a_large_swarm_repeats_less_often_and_waits_as_many_repeats_before_giving_up() {
+    assert_eq!(repeat_period(0), REPEAT_PERIOD_S);
+    assert_eq!(repeat_period(36), REPEAT_PERIOD_S);
+    assert_eq!(repeat_period(1024), 1024.0 / 72.0);
+    for swarm in [0, 36, 144, 1024] {
+        let mut r = waiting_robot(swarm);
+        let period = repeat_period(swarm);
+        assert_eq!(r.repeat_every(), period);
+        assert_eq!(r.fail_timeout(), FAIL_TIMEOUT_S * period / REPEAT_PERIOD_S);
+        let timeout = r.fail_timeout();
+        let (sent, gave_up) = silence(&mut r, 1.5 * timeout);
+        // Its first REACHED at once, then one a period.
+        let gaps: Vec<f64> = sent.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(sent.first() == Some(&0.0), "{swarm}: {sent:?}");
+        assert!(
+            gaps.iter().all(|g| (g - period).abs() < 0.021),
+            "{swarm}: gaps {gaps:?}, period {period}"
+        );
+        // It gives up once the robot it waits for has been silent for the
+        // stretched timeout, not before.
+        let t = gave_up.unwrap_or(f64::NAN);
+        assert!(
+            t > timeout && t < timeout + 0.05,
+            "{swarm}: gave up at {t}, timeout {timeout}"
+        );
+    }
+}
