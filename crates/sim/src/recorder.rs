@@ -75,6 +75,10 @@ pub struct Recorder {
     bag: Option<Bag>,
     every: u64,
     error: Option<io::Error>,
+    /// One sample's rows, formatted here and handed to the sink in one
+    /// write: a write per field would reach zstd's stream a dozen times a
+    /// row.
+    rows: Vec<u8>,
 }
 
 impl Recorder {
@@ -88,6 +92,7 @@ impl Recorder {
             bag: None,
             every: every.max(1),
             error,
+            rows: Vec::new(),
         }
     }
 
@@ -122,9 +127,11 @@ impl Recorder {
                 }
             }
             if sample {
+                let rows = &mut self.rows;
+                rows.clear();
                 for (i, (b, st)) in bodies.iter().zip(statuses).enumerate() {
                     writeln!(
-                        self.traj,
+                        rows,
                         "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
                         b.pose.p.x,
                         b.pose.p.y,
@@ -137,6 +144,7 @@ impl Recorder {
                         phase_name(st.phase)
                     )?;
                 }
+                self.traj.write_all(rows)?;
             }
             Ok(())
         };

@@ -23,10 +23,11 @@ pub struct Scratch {
     pub events: Vec<Event>,
     /// Every body's position, for range and contact queries.
     pub positions: Vec<Vec2>,
-    /// The spatial hash and the pairs it found.
+    /// The spatial hash.
     pub cells: CellHash,
-    /// Pairs within reach.
-    pub pairs: Vec<(u32, u32)>,
+    /// Each robot's range readings with the other robot's id, before they
+    /// are put in order.
+    pub near: Vec<Vec<(u32, Neighbour)>>,
     /// Pairs touching now (swapped with the tally's of the step before).
     pub touching: Vec<(u32, u32)>,
     /// Robots holding each target, for the completion check.
@@ -40,6 +41,7 @@ impl Scratch {
             sensors: vec![Sensors::default(); n],
             inboxes: vec![Vec::new(); n],
             neighbours: vec![Vec::new(); n],
+            near: vec![Vec::new(); n],
             outputs: vec![Outputs::default(); n],
             positions: Vec::with_capacity(n),
             ..Scratch::default()

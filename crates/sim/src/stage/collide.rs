@@ -82,9 +82,9 @@ fn closest_and_touching(
 
 /// The smallest squared centre distance among the pairs of `pos` within
 /// `within` (the cells' side), and, given the robots' headings (unit
-/// vectors), footprint and squared contact distance, the pairs whose footprints touch, each once. Large
-/// swarms are scanned in chunks by the threads of the current rayon pool;
-/// neither result depends on how.
+/// vectors), footprint and squared contact distance, the pairs whose
+/// footprints touch, each once. Large swarms are scanned in chunks by the
+/// threads of the current rayon pool; neither result depends on how.
 fn scan(
     pos: &[Vec2],
     cells: &CellHash,

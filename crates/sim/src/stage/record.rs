@@ -38,15 +38,17 @@ pub fn record(
         }
         declared |= st.known_failed > tally.known_failed[i];
     }
-    for (i, st) in statuses.iter().enumerate().filter(|_| declared) {
-        let failed = st.known_failed;
-        if failed > tally.known_failed[i] {
-            tally.known_failed[i] = failed;
-            events.push(Event::Declared {
-                t,
-                robot: i as u32,
-                failed,
-            });
+    if declared {
+        for (i, st) in statuses.iter().enumerate() {
+            let failed = st.known_failed;
+            if failed > tally.known_failed[i] {
+                tally.known_failed[i] = failed;
+                events.push(Event::Declared {
+                    t,
+                    robot: i as u32,
+                    failed,
+                });
+            }
         }
     }
     if tally.completed_at.is_none() && formation_complete(s, state, statuses, &mut scratch.held) {

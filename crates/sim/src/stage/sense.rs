@@ -7,7 +7,7 @@ use crate::state::State;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
-use swarmform_control::Sensors;
+use swarmform_control::{Neighbour, Sensors};
 use swarmform_core::Vec2;
 
 /// Fills the sensors (and the range sensor's lists) from the bodies.
@@ -63,28 +63,51 @@ pub fn range(s: &Scenario, state: &State, scratch: &mut Scratch) {
     scratch
         .positions
         .extend(state.bodies.iter().map(|b| b.pose.p));
-    crate::collision::near_pairs(
-        &scratch.positions,
-        reach,
-        &mut scratch.cells,
-        &mut scratch.pairs,
-    );
-    for n in scratch.neighbours.iter_mut() {
-        n.clear();
+    let (pos, cells, near) = (&scratch.positions, &mut scratch.cells, &mut scratch.near);
+    cells.build(pos, reach);
+    for list in near.iter_mut() {
+        list.clear();
     }
-    let vel = |b: &crate::body::Body| Vec2::from_angle(b.pose.theta) * b.v;
-    for &(a, b) in &scratch.pairs {
-        let (ba, bb) = (&state.bodies[a as usize], &state.bodies[b as usize]);
-        scratch.neighbours[a as usize].push(swarmform_control::Neighbour {
-            rel_pos: bb.pose.p - ba.pose.p,
-            vel: vel(bb),
-        });
-        scratch.neighbours[b as usize].push(swarmform_control::Neighbour {
-            rel_pos: ba.pose.p - bb.pose.p,
-            vel: vel(ba),
+    let reach_sq = reach * reach;
+    let vel = |i: usize| {
+        let b = &state.bodies[i];
+        Vec2::from_angle(b.pose.theta) * b.v
+    };
+    // Every pair within reach once, into both robots' lists.
+    for (i, &p) in pos.iter().enumerate() {
+        cells.forward(i, |j, q| {
+            if (q - p).norm_sq() > reach_sq {
+                return;
+            }
+            let (a, b) = (i.min(j as usize), i.max(j as usize));
+            // Each side's difference computed as it is (not negated: the
+            // sign of a zero difference is kept).
+            let (rel_b, rel_a) = (pos[b] - pos[a], pos[a] - pos[b]);
+            near[a].push((
+                b as u32,
+                Neighbour {
+                    rel_pos: rel_b,
+                    vel: vel(b),
+                },
+            ));
+            near[b].push((
+                a as u32,
+                Neighbour {
+                    rel_pos: rel_a,
+                    vel: vel(a),
+                },
+            ));
         });
     }
-    for n in scratch.neighbours.iter_mut() {
-        n.sort_by(|x, y| x.rel_pos.norm_sq().total_cmp(&y.rel_pos.norm_sq()));
+    // Nearest first, ties by id: the lists do not depend on the order the
+    // pairs were met in.
+    for (list, out) in near.iter_mut().zip(scratch.neighbours.iter_mut()) {
+        list.sort_unstable_by(|x, y| {
+            (x.1.rel_pos.norm_sq())
+                .total_cmp(&y.1.rel_pos.norm_sq())
+                .then(x.0.cmp(&y.0))
+        });
+        out.clear();
+        out.extend(list.iter().map(|&(_, n)| n));
     }
 }
