@@ -25,9 +25,9 @@ pub struct Scratch {
     pub positions: Vec<Vec2>,
     /// The spatial hash.
     pub cells: CellHash,
-    /// Each robot's range readings with the other robot's id, before they
-    /// are put in order.
-    pub near: Vec<Vec<(u32, Neighbour)>>,
+    /// Each robot's range readings, keyed by squared distance and the
+    /// other robot's id, before they are put in that order.
+    pub near: Vec<Vec<((f64, u32), Neighbour)>>,
     /// Pairs touching now (swapped with the tally's of the step before).
     pub touching: Vec<(u32, u32)>,
     /// Robots holding each target, for the completion check.

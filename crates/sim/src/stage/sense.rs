@@ -83,30 +83,25 @@ pub fn range(s: &Scenario, state: &State, scratch: &mut Scratch) {
             // Each side's difference computed as it is (not negated: the
             // sign of a zero difference is kept).
             let (rel_b, rel_a) = (pos[b] - pos[a], pos[a] - pos[b]);
-            near[a].push((
-                b as u32,
+            let (key_b, key_a) = ((rel_b.norm_sq(), b as u32), (rel_a.norm_sq(), a as u32));
+            let (nb, na) = (
                 Neighbour {
                     rel_pos: rel_b,
                     vel: vel(b),
                 },
-            ));
-            near[b].push((
-                a as u32,
                 Neighbour {
                     rel_pos: rel_a,
                     vel: vel(a),
                 },
-            ));
+            );
+            near[a].push((key_b, nb));
+            near[b].push((key_a, na));
         });
     }
     // Nearest first, ties by id: the lists do not depend on the order the
     // pairs were met in.
     for (list, out) in near.iter_mut().zip(scratch.neighbours.iter_mut()) {
-        list.sort_unstable_by(|x, y| {
-            (x.1.rel_pos.norm_sq())
-                .total_cmp(&y.1.rel_pos.norm_sq())
-                .then(x.0.cmp(&y.0))
-        });
+        list.sort_unstable_by(|(x, _), (y, _)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         out.clear();
         out.extend(list.iter().map(|&(_, n)| n));
     }
