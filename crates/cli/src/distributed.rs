@@ -215,7 +215,9 @@ pub(crate) fn world(a: WorldArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot clear the old run in {}", a.out.display()))?;
     let stage = crate::staging::Staging::new(&a.out)?;
     let session = a.connect.open()?;
-    let bar = progress_bar(s.max_time);
+    // The robot processes report as they come up (eprintln), so the bar
+    // stays hidden until the first step.
+    let bar = progress_bar(s.max_time, false);
     let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
     let mut up = |k: usize, n: usize| {
         if k == n || k.is_multiple_of(10) {

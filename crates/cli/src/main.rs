@@ -170,7 +170,7 @@ fn run(
     let name = file.display().to_string();
     stop_on_signals()?;
     let stage = staging::Staging::new(&out)?;
-    let bar = progress_bar(scenario.max_time);
+    let bar = progress_bar(scenario.max_time, true);
     let mut progress = |p: &swarmform_sim::world::Progress| bar.show(p);
     let m = run_to_dir(scenario, &name, stage.path(), &mut progress).map_err(run_error)?;
     bar.done();
@@ -240,7 +240,7 @@ impl SimProgress {
         if let Some(b) = &self.bar {
             b.set_position((p.t * 10.0) as u64);
             b.set_message(format!(
-                "{:.1} s of at most {:.0} s, {}/{} targets filled, {}/{} robots done",
+                "simulated {:.1} s of at most {:.0} s, {}/{} targets filled, {}/{} robots done",
                 p.t, p.max_time, p.targets_filled, p.targets, p.robots_done, p.robots
             ));
         }
@@ -253,13 +253,21 @@ impl SimProgress {
     }
 }
 
-pub(crate) fn progress_bar(max_time: f64) -> SimProgress {
+/// With `planning`, the bar says so and ticks until the first step.
+pub(crate) fn progress_bar(max_time: f64, planning: bool) -> SimProgress {
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new((max_time * 10.0).round() as u64);
         b.set_style(
-            ProgressStyle::with_template("{spinner} simulated {msg} [{bar:30}] {elapsed_precise}")
+            ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {elapsed_precise}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
+        // Planning comes first and takes minutes for thousands of robots
+        // (the direct planner's assignment is cubic): the ticking spinner
+        // and clock say the process is alive until the first step.
+        if planning {
+            b.set_message("planning");
+            b.enable_steady_tick(std::time::Duration::from_millis(200));
+        }
         Some(b)
     } else {
         None

@@ -12,6 +12,19 @@ use swarmform_control::{Outputs, Status};
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w,phase";
 
+/// Decimals of the trajectory columns, in SI units. The true pose keeps
+/// 0.1 mm and 0.1 mrad (contacts are decided on the state itself, not on
+/// these rows, and the closest gap between robots is reported in
+/// `metrics.json` at full precision); the estimate keeps 1 mm and 1 mrad
+/// (a fiftieth of the GPS noise), the body's speeds 1 mm/s and 1 mrad/s
+/// (one encoder tick in a 20 ms step is 2.5 mm/s). Measured on
+/// 2.4 million rows of the row protocol's 400-robot run at level 1: 10.7
+/// bytes a row with six decimals everywhere, 2.9 with these, 4.6 with four
+/// everywhere; the digits below these were the noise zstd cannot pack.
+const POSE_DECIMALS: usize = 4;
+const ESTIMATE_DECIMALS: usize = 3;
+const TWIST_DECIMALS: usize = 3;
+
 /// Level of the trajectories' zstd stream. Measured on 492 MB of the row
 /// protocol's 1,024-robot rows: level 1 packs them into 56 MB in 1.2 s,
 /// level 3 (zstd's default) into 67 MB in 1.4 s, level 9 into 46 MB in
@@ -132,7 +145,7 @@ impl Recorder {
                 for (i, (b, st)) in bodies.iter().zip(statuses).enumerate() {
                     writeln!(
                         rows,
-                        "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
+                        "{t:.3},{i},{:.P$},{:.P$},{:.P$},{:.E$},{:.E$},{:.E$},{:.T$},{:.T$},{}",
                         b.pose.p.x,
                         b.pose.p.y,
                         b.pose.theta,
@@ -141,7 +154,10 @@ impl Recorder {
                         st.estimate.theta,
                         b.v,
                         b.w,
-                        phase_name(st.phase)
+                        phase_name(st.phase),
+                        P = POSE_DECIMALS,
+                        E = ESTIMATE_DECIMALS,
+                        T = TWIST_DECIMALS,
                     )?;
                 }
                 self.traj.write_all(rows)?;
