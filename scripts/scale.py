@@ -12,20 +12,25 @@
    trajectory samples a second; past 256 robots the trajectories are
    compressed, trajectories.csv.zst) and peak memory. Every run goes to
    its end (the row protocol's 1,024-robot run takes about 5,000 s of
-   simulated time; ROWS_MAX_TIME is its cap).
+   simulated time; ROWS_MAX_TIME is its cap). A run whose stepping takes
+   under SHORT_S seconds is made REPEATS times and its median wall times
+   are reported.
 
 Usage: cargo build --release && python3 scripts/scale.py [--quick | --bench]
 (`--quick`: 1,000 and 10,000 robots and swarms up to 400, for a check;
 `--bench`: the first table alone, about a minute.)
 Peak memory is the child's ru_maxrss. Prints Markdown.
 """
-import json, os, subprocess, sys, tempfile, time
+import json, os, statistics, subprocess, sys, tempfile, time
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 BIN = os.environ.get("SWARMFORM_BIN", os.path.join(ROOT, "target", "release", "swarmform"))
 QUICK = "--quick" in sys.argv
 BENCH_ONLY = "--bench" in sys.argv
 ROWS_MAX_TIME = 8000.0
+# Runs whose stepping takes less than SHORT_S seconds are repeated.
+SHORT_S = 10.0
+REPEATS = 5
 
 
 def measured(cmd, **kw):
@@ -74,9 +79,21 @@ def formation(tmp):
                     args += ["--max-time", str(ROWS_MAX_TIME)]
                 with open(path, "w") as f:
                     subprocess.run(args, check=True, stdout=f)
-            _, wall, rss = measured([BIN, "run", path, "--out", out, "--no-viz"] + sets)
-            with open(os.path.join(out, "metrics.json")) as f:
-                m = json.load(f)
+            # A run of a few seconds is at the mercy of this shared
+            # machine's neighbours (paper.toml's 0.4 s ranged over 2.4x in
+            # one hour): those are run REPEATS times and the median taken.
+            walls, sims, rss = [], [], 0.0
+            while True:
+                _, wall, peak = measured([BIN, "run", path, "--out", out, "--no-viz"] + sets)
+                with open(os.path.join(out, "metrics.json")) as f:
+                    m = json.load(f)
+                walls.append(wall)
+                sims.append(m["wall_s"])
+                rss = max(rss, peak)
+                if m["wall_s"] >= SHORT_S or len(walls) == REPEATS:
+                    break
+            wall = statistics.median(walls)
+            m["wall_s"] = statistics.median(sims)
             steps = m["sim_steps"]
             mk = f"{m['makespan_s']:.1f}" if m["makespan_s"] is not None else "not done"
             print(f"| {planner} | {m['robots']:,} | {m['outcome']} | {m['collisions']} | {mk} | {m['end_time_s']:.1f} | {m['wall_s']:.1f} | {wall:.1f} "
