@@ -54,6 +54,11 @@ pub fn collide(s: &Scenario, state: &State, scratch: &mut Scratch, tally: &mut T
     scratch.touching = std::mem::replace(&mut tally.touching, touching);
 }
 
+/// What the scan needs to find touching pairs: each robot's heading (a
+/// unit vector, computed when asked), the footprint, and the squared
+/// centre distance within which two footprints may touch.
+type ContactTest<'a> = (&'a (dyn Fn(usize) -> Vec2 + Sync), Footprint, f64);
+
 /// The smallest squared centre distance among the pairs of `pos` within
 /// [`REACH`] (infinite if none), and the pairs whose footprints touch, in
 /// no particular order.
@@ -89,7 +94,7 @@ fn scan(
     pos: &[Vec2],
     cells: &CellHash,
     within: f64,
-    contacts: Option<(&(dyn Fn(usize) -> Vec2 + Sync), Footprint, f64)>,
+    contacts: Option<ContactTest<'_>>,
 ) -> (f64, Vec<(u32, u32)>) {
     let within_sq = within * within;
     // The robots in `range` with the robots of their own cell of higher
