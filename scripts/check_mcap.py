@@ -34,6 +34,14 @@ def angle_diff(a, b):
     return abs((a - b + math.pi) % (2.0 * math.pi) - math.pi)
 
 
+def printed(cell):
+    """How far a CSV cell may lie from the double it was printed from: half
+    a unit of its last decimal (the columns keep 3 or 4 decimals,
+    sim/src/recorder.rs), plus the doubles' own rounding."""
+    decimals = len(cell.partition(".")[2])
+    return 0.5 * 10.0 ** -decimals + 1e-12
+
+
 def stamp(h):
     return h.stamp.sec + h.stamp.nanosec * 1e-9
 
@@ -116,12 +124,12 @@ def main():
                                ("est_x", est.pose.pose.position.x), ("est_y", est.pose.pose.position.y),
                                ("v", gt.twist.twist.linear.x), ("w", gt.twist.twist.angular.z)):
                 d = abs(float(r[csv_key]) - v)
-                worst = max(worst, d)
-                assert d <= 1e-6, f"robot {robot} t {t}: {csv_key} {r[csv_key]} against {v}"
+                worst = max(worst, d / printed(r[csv_key]))
+                assert d <= printed(r[csv_key]), f"robot {robot} t {t}: {csv_key} {r[csv_key]} against {v}"
             for csv_key, q in (("theta", gt.pose.pose.orientation), ("est_theta", est.pose.pose.orientation)):
                 d = angle_diff(float(r[csv_key]), yaw(q))
-                worst = max(worst, d)
-                assert d <= 1e-6, f"robot {robot} t {t}: {csv_key} {r[csv_key]} against {yaw(q)}"
+                worst = max(worst, d / printed(r[csv_key]))
+                assert d <= printed(r[csv_key]), f"robot {robot} t {t}: {csv_key} {r[csv_key]} against {yaw(q)}"
     samples = len(next(iter(rows.values())))
     assert tf_samples == samples, f"{tf_samples} /tf messages for {samples} samples"
 
@@ -136,7 +144,7 @@ def main():
         f"{len(markers['contact'])} contact markers, {contacts} contacts, metrics {metrics['collisions']}")
     print(f"run.mcap: {len(a)} messages on {len({m[0] for m in a})} topics read alike by rosbags and "
           f"mcap-ros2-support; {len(rows)} robots x {samples} samples match trajectories.csv "
-          f"(largest difference {worst:.1e}); {len(events)} events; {contacts} contacts")
+          f"(largest difference {worst:.2f} of the CSV's rounding); {len(events)} events; {contacts} contacts")
 
 
 if __name__ == "__main__":
