@@ -253,6 +253,13 @@ impl SimProgress {
     }
 }
 
+impl Drop for SimProgress {
+    /// A run that ends in an error leaves no bar above its message.
+    fn drop(&mut self) {
+        self.done();
+    }
+}
+
 /// With `planning`, the bar says so and ticks until the first step.
 pub(crate) fn progress_bar(max_time: f64, planning: bool) -> SimProgress {
     let bar = if std::io::stderr().is_terminal() {
