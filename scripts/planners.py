@@ -84,8 +84,10 @@ HEAD = ("| scenario, planner | runs | completed | runs with contact | contacts |
         "|---|---|---|---|---|---|---|---|---|---|---|")
 
 with tempfile.TemporaryDirectory() as tmp:
-    print(f"Every scenario, {SEEDS} seeds, EKF:\n")
-    print(HEAD)
+    # With --swarms only the last table is made, and so printed.
+    if not SWARMS:
+        print(f"Every scenario, {SEEDS} seeds, EKF:\n")
+        print(HEAD)
     for sc in ([] if SWARMS else SCENARIOS):
         path = os.path.join(ROOT, "scenarios", f"{sc}.toml")
         for name, sets in PLANNERS:
@@ -95,10 +97,12 @@ with tempfile.TemporaryDirectory() as tmp:
             print(row(f"{sc}, {name}", rows, wall))
             sys.stdout.flush()
 
-    print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
-    print(HEAD)
+    faults = ONLY in (None, "lattice") and not SWARMS
+    if faults:
+        print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
+        print(HEAD)
     path = os.path.join(ROOT, "scenarios", "lattice.toml")
-    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if ONLY in (None, "lattice") and not SWARMS else []:
+    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if faults else []:
         rows, wall = sweep(path, sets, os.path.join(tmp, f"lf-{name}"), SEEDS)
         print(row(f"lattice, {name}", rows, wall))
         sys.stdout.flush()
