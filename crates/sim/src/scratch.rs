@@ -1,10 +1,12 @@
 //! Buffers the stages fill and read within one step, kept from step to
 //! step so that a step allocates nothing it does not have to. Nothing in
 //! them outlives the step that wrote it, but the stage outputs of one step
-//! that the next stage reads (sensors, inboxes, outputs).
+//! that the next stage reads (sensors, inboxes, outputs), and the contact
+//! stage's pair cache, which changes how fast a step is found, never what.
 
 use crate::event::Event;
 use crate::spatial::CellHash;
+use crate::stage::pair_cache::PairCache;
 use swarmform_control::{Neighbour, Outputs, Sensors};
 use swarmform_core::{Envelope, Vec2};
 
@@ -28,6 +30,8 @@ pub struct Scratch {
     /// Each robot's range readings, keyed by squared distance and the
     /// other robot's id, before they are put in that order.
     pub near: Vec<Vec<((f64, u32), Neighbour)>>,
+    /// The contact stage's near pairs, kept while they hold.
+    pub pair_cache: PairCache,
     /// Pairs touching now (swapped with the tally's of the step before).
     pub touching: Vec<(u32, u32)>,
     /// Robots holding each target, for the completion check.

@@ -11,6 +11,7 @@ pub mod control;
 pub mod deliver;
 pub mod faults;
 pub mod integrate;
+pub mod pair_cache;
 pub mod record;
 pub mod sense;
 pub mod transmit;
