@@ -152,10 +152,6 @@ mod tests {
     /// [`NEAR`]), and sparse ones, where only the second pass finds it.
     #[test]
     fn the_two_passes_find_what_every_pair_gives() {
-        let f = Footprint {
-            length: 0.138,
-            width: 0.178,
-        };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut cells = CellHash::default();
         let mut cache = PairCache::default();
@@ -176,14 +172,8 @@ mod tests {
                     poses.push(p);
                 }
             }
-            let pos: Vec<Vec2> = poses.iter().map(|p| p.p).collect();
-            let heading = |i: usize| Vec2::from_angle(poses[i].theta);
-            let (closest_sq, mut pairs) =
-                closest_and_touching(&pos, &heading, f, &mut cells, &mut cache);
-            pairs.sort_unstable();
-            let (want_sq, want) = every_pair(&poses, f);
-            assert_eq!(closest_sq, want_sq, "{n} robots");
-            assert_eq!(pairs, want, "{n} robots");
+            let (want_sq, want) =
+                found_as_every_pair(&poses, &mut cells, &mut cache, &format!("{n} robots"));
             if min_gap > NEAR {
                 assert!(
                     want_sq.is_finite() && want_sq > NEAR * NEAR,
@@ -193,6 +183,29 @@ mod tests {
                 assert!(!want.is_empty(), "{n} robots: no contact to find");
             }
         }
+    }
+
+    /// The Burger's footprint.
+    const F: Footprint = Footprint {
+        length: 0.138,
+        width: 0.178,
+    };
+
+    /// Runs the stage's search on `poses`, checks it against every pair,
+    /// and returns what every pair gives.
+    fn found_as_every_pair(
+        poses: &[Pose],
+        cells: &mut CellHash,
+        cache: &mut PairCache,
+        what: &str,
+    ) -> (f64, Vec<(u32, u32)>) {
+        let pos: Vec<Vec2> = poses.iter().map(|p| p.p).collect();
+        let heading = |i: usize| Vec2::from_angle(poses[i].theta);
+        let (closest_sq, mut pairs) = closest_and_touching(&pos, &heading, F, cells, cache);
+        pairs.sort_unstable();
+        let want = every_pair(poses, F);
+        assert_eq!((closest_sq, pairs), want, "{what}");
+        want
     }
 
     /// The closest squared distance within [`REACH`] and the touching
@@ -218,10 +231,6 @@ mod tests {
     /// every pair gives at every step, whether they were rebuilt or not.
     #[test]
     fn the_kept_pairs_find_what_every_pair_gives_as_the_swarm_moves() {
-        let f = Footprint {
-            length: 0.138,
-            width: 0.178,
-        };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let (mut cells, mut cache) = (CellHash::default(), PairCache::default());
         let mut poses: Vec<Pose> = (0..500)
@@ -240,14 +249,8 @@ mod tests {
                 p.p.y += rng.gen_range(-jump..jump);
                 p.theta += rng.gen_range(-0.05..0.05);
             }
-            let pos: Vec<Vec2> = poses.iter().map(|p| p.p).collect();
-            let heading = |i: usize| Vec2::from_angle(poses[i].theta);
-            let (closest_sq, mut pairs) =
-                closest_and_touching(&pos, &heading, f, &mut cells, &mut cache);
-            pairs.sort_unstable();
-            let (want_sq, want) = every_pair(&poses, f);
-            assert_eq!(closest_sq, want_sq, "step {step}");
-            assert_eq!(pairs, want, "step {step}");
+            let (_, want) =
+                found_as_every_pair(&poses, &mut cells, &mut cache, &format!("step {step}"));
             contacts += want.len();
         }
         assert!(contacts > 0, "no contact to find");
