@@ -35,9 +35,10 @@ pub struct PairCache {
 impl PairCache {
     /// The cached pairs, rebuilt first unless they still hold every pair of
     /// `pos` within `radius`: the same radius, the same robots, and none of
-    /// them farther than half the skin from where it stood at the build
+    /// them farther than 0.49 of the skin from where it stood at the build
     /// (two robots that close in from beyond `radius + SKIN` must together
-    /// cover more than the skin). `cells` is scratch space.
+    /// cover more than the skin; the 0.01 spare is far above any rounding).
+    /// `cells` is scratch space.
     pub fn pairs(&mut self, pos: &[Vec2], radius: f64, cells: &mut CellHash) -> &[(u32, u32)] {
         if !self.holds(pos, radius) {
             self.rebuild(pos, radius, cells);
