@@ -98,15 +98,15 @@ impl RowRobot {
         let evidence = LOCAL_EVIDENCE_S * self.stretch;
         let recent = if range.is_some() { evidence } else { timeout };
         let pos = |j: usize, p: &Peer| p.pos.unwrap_or(self.plan.roster[j].start);
-        let lively: Vec<Vec2> = (self.peers.iter().zip(&self.live))
+        let lively: Vec<Vec2> = (self.peers.iter().zip(&self.gossip))
             .enumerate()
-            .filter(|&(j, (_, l))| j != me && !l.failed && now - l.last_heard <= recent)
+            .filter(|&(j, (p, g))| j != me && !g.failed() && now - p.last_heard <= recent)
             .map(|(j, (p, _))| pos(j, p))
             .collect();
         let mine = self.estimate.p;
-        let silent: Vec<usize> = (self.peers.iter().zip(&self.live))
+        let silent: Vec<usize> = (self.peers.iter().zip(&self.gossip))
             .enumerate()
-            .filter(|&(j, (_, l))| j != me && !l.failed && now - l.last_heard > timeout)
+            .filter(|&(j, (p, g))| j != me && !g.failed() && now - p.last_heard > timeout)
             .filter(|&(j, (p, _))| match range {
                 None => !lively.is_empty(),
                 Some(r) => {
@@ -127,9 +127,9 @@ impl RowRobot {
             self.declare_failed(j);
             self.last_news = now;
         }
-        self.oldest_heard = (self.live.iter().enumerate())
-            .filter(|&(j, l)| j != me && !l.failed)
-            .map(|(_, l)| l.last_heard)
+        self.oldest_heard = (self.peers.iter().zip(&self.gossip).enumerate())
+            .filter(|&(j, (_, g))| j != me && !g.failed())
+            .map(|(_, (p, _))| p.last_heard)
             .fold(f64::INFINITY, f64::min);
     }
 
@@ -161,17 +161,20 @@ impl RowRobot {
             return false;
         }
         let timeout = self.fail_timeout();
-        let clear = |j: usize, (p, l): (&Peer, &Liveness)| {
-            j == self.cfg.id as usize || l.failed || p.settled || self.now - l.last_heard > timeout
+        let clear = |j: usize, (p, g): (&Peer, &Gossip)| {
+            j == self.cfg.id as usize
+                || g.failed()
+                || p.settled
+                || self.now - p.last_heard > timeout
         };
         // The robot that kept it from terminating last time most likely
         // still does; only once it is clear are the others looked at.
         let last = self.blocker.get();
-        let both = |j: usize| self.peers.get(j).zip(self.live.get(j));
+        let both = |j: usize| self.peers.get(j).zip(self.gossip.get(j));
         if both(last).is_some_and(|pl| !clear(last, pl)) {
             return false;
         }
-        match (self.peers.iter().zip(&self.live).enumerate()).position(|(j, pl)| !clear(j, pl)) {
+        match (self.peers.iter().zip(&self.gossip).enumerate()).position(|(j, pl)| !clear(j, pl)) {
             Some(j) => {
                 self.blocker.set(j);
                 false

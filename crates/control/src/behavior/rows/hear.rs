@@ -8,12 +8,13 @@ impl RowRobot {
     pub(super) fn hear(&mut self, inputs: &Inputs<'_>) {
         let now = inputs.now;
         for env in inputs.inbox {
-            if let Some(l) = self.live.get_mut(env.from as usize) {
-                if l.failed {
-                    // Failure is final: a robot declared failed is ignored.
-                    continue;
-                }
-                l.last_heard = now;
+            let from = env.from as usize;
+            if self.gossip.get(from).is_some_and(|g| g.failed()) {
+                // Failure is final: a robot declared failed is ignored.
+                continue;
+            }
+            if let Some(p) = self.peers.get_mut(from) {
+                p.last_heard = now;
             }
             let left = match &env.msg {
                 Message::AtStart { robot, .. } | Message::Claim { robot, .. } => Some(*robot),
@@ -90,16 +91,17 @@ impl RowRobot {
         // alive since this robot last had news of it.
         // The window runs from `heard_from` to the roster's end, then on
         // from its start.
-        let n = self.live.len();
+        let n = self.gossip.len();
         let from = (hb.heard_from as usize).min(n);
         let (tail, head) = hb.heard.split_at(hb.heard.len().min(n - from));
         let now = self.now;
         for (start, window) in [(from, tail), (0, head)] {
             let end = (start + window.len()).min(n);
-            for (j, (l, &g)) in (start..).zip(self.live[start..end].iter_mut().zip(window)) {
-                if g > l.gossip && !l.failed && j != me as usize {
-                    l.gossip = g;
-                    l.last_heard = now;
+            let known = self.gossip[start..end].iter_mut().zip(window);
+            for (j, (k, &g)) in (start..).zip(known) {
+                if k.is_news(g) && j != me as usize {
+                    k.raise(g);
+                    self.peers[j].last_heard = now;
                 }
             }
         }
@@ -137,9 +139,9 @@ impl RowRobot {
         let facts = (hb.progress, hb.target, hb.staged, hb.row_moving);
         let same_facts = p.facts == Some(facts);
         p.facts = Some(facts);
-        let l = &mut self.live[j];
-        l.gossip = l.gossip.max(hb.seq.saturating_add(1));
-        let stopped = l.failed || hb.progress == Progress::Blocked;
+        let known = &mut self.gossip[j];
+        known.at_least(hb.seq.saturating_add(1));
+        let stopped = known.failed() || hb.progress == Progress::Blocked;
         self.stopped_count = self.stopped_count + u32::from(stopped) - u32::from(was);
         if same_facts {
             // Everything below only adds to sets it was added to before.

@@ -27,8 +27,8 @@ impl RowRobot {
             _ if self.plan.staging.is_empty() => None,
             _ => Some(self.plan.staging.len() as u32 - 1),
         };
-        let failed = (self.live.iter().enumerate())
-            .filter(|(_, l)| l.failed)
+        let failed = (self.gossip.iter().enumerate())
+            .filter(|(_, g)| g.failed())
             .map(|(j, _)| j as RobotId)
             .collect();
         let me = self.cfg.id as usize;
@@ -47,7 +47,7 @@ impl RowRobot {
                 if j == me {
                     self.beat.seq + 1
                 } else {
-                    self.live[j].gossip
+                    self.gossip[j].seq()
                 }
             })
             .collect();

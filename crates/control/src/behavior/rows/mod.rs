@@ -97,18 +97,52 @@ impl State {
     }
 }
 
-/// What the failure detector knows of another robot, kept apart from the
-/// rest of [`Peer`]: a heartbeat's gossip window reads and writes 16 bytes
-/// a robot, not all that is known of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Liveness {
-    /// When it was last heard from, s.
-    last_heard: f64,
-    /// Newest heartbeat number of it known to anyone this robot heard, plus
-    /// one (0: none): it goes up only when it has sent something new.
-    gossip: u32,
-    /// Declared failed (by this robot or by anyone it heard).
-    failed: bool,
+/// What the gossip of heartbeats knows of another robot, kept apart from
+/// the rest of [`Peer`] and packed in four bytes, so that a heartbeat's
+/// window of [`GOSSIP_WINDOW`] robots reads four cache lines: the newest
+/// heartbeat number of it known to anyone this robot heard, plus one (0:
+/// none; it goes up only when it has sent something new), and in the top
+/// bit whether it is declared failed (by this robot or by anyone it
+/// heard). No heartbeat number reaches the top bit: at two a second that
+/// takes 34 years, and a larger one from the radio is ignored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Gossip(u32);
+
+impl Gossip {
+    const FAILED: u32 = 1 << 31;
+
+    /// The newest heartbeat number known, plus one.
+    fn seq(self) -> u32 {
+        self.0 & !Self::FAILED
+    }
+
+    fn failed(self) -> bool {
+        self.0 & Self::FAILED != 0
+    }
+
+    /// Whether `g` is newer than what is known of a live robot (a failed
+    /// robot's word is above every heartbeat number).
+    fn is_news(self, g: u32) -> bool {
+        g < Self::FAILED && g > self.0
+    }
+
+    /// Takes `g` as the newest number known, if it is news.
+    fn raise(&mut self, g: u32) {
+        if self.is_news(g) {
+            self.0 = g;
+        }
+    }
+
+    /// Takes `g` as the newest number known if it is newer, failed or
+    /// not.
+    fn at_least(&mut self, g: u32) {
+        let seq = self.seq().max(g.min(Self::FAILED - 1));
+        self.0 = (self.0 & Self::FAILED) | seq;
+    }
+
+    fn fail(&mut self) {
+        self.0 |= Self::FAILED;
+    }
 }
 
 /// The facts a heartbeat carries that fill the robot's sets (claimed,
@@ -132,6 +166,9 @@ struct Peer {
     pos: Option<Vec2>,
     /// Its newest heartbeat said it has nothing left to do.
     settled: bool,
+    /// When it was last heard from, s: directly, or through gossip of a
+    /// heartbeat number newer than any known.
+    last_heard: f64,
     /// Its consensus value of the loss rate, from its newest heartbeat.
     loss: Option<f64>,
     /// A heartbeat of it came since the last consensus update.
@@ -167,8 +204,8 @@ pub struct RowRobot {
     target_pos: Vec2,
     /// Every robot of the roster, by id (this one's own entry unused).
     peers: Vec<Peer>,
-    /// The failure detector's part of the same, by id.
-    live: Vec<Liveness>,
+    /// What gossip knows of the same, by id.
+    gossip: Vec<Gossip>,
     /// How many of `peers` are declared failed.
     failed_count: u32,
     /// How many of `peers` will not move again: failed, or blocked by
@@ -233,18 +270,12 @@ impl RowRobot {
                 target: Some(m.target),
                 pos: None,
                 settled: false,
+                last_heard: 0.0,
                 loss: None,
                 loss_fresh: false,
             })
             .collect();
-        let live = vec![
-            Liveness {
-                last_heard: 0.0,
-                gossip: 0,
-                failed: false,
-            };
-            plan.roster.len()
-        ];
+        let gossip = vec![Gossip(0); plan.roster.len()];
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: axis_within(&cfg, 1.0),
@@ -273,7 +304,7 @@ impl RowRobot {
             target: plan.target,
             target_pos: plan.target_pos,
             peers,
-            live,
+            gossip,
             failed_count: 0,
             stopped_count: 0,
             oldest_heard: 0.0,
@@ -306,11 +337,11 @@ impl RowRobot {
 
     /// Declares robot `j` failed (final); returns whether that is news.
     fn declare_failed(&mut self, j: usize) -> bool {
-        if self.live.get(j).is_none_or(|l| l.failed) {
+        if self.gossip.get(j).is_none_or(|g| g.failed()) {
             return false;
         }
         let was = self.stopped(j);
-        self.live[j].failed = true;
+        self.gossip[j].fail();
         self.failed_count += 1;
         self.stopped_count += u32::from(!was);
         true
@@ -319,7 +350,7 @@ impl RowRobot {
     /// Robot `j` will not move again: failed, or blocked by its newest
     /// heartbeat.
     fn stopped(&self, j: usize) -> bool {
-        self.live.get(j).is_some_and(|l| l.failed)
+        self.gossip.get(j).is_some_and(|g| g.failed())
             || self
                 .peers
                 .get(j)
@@ -342,7 +373,7 @@ impl rules::Knows for RowRobot {
     }
 
     fn failed(&self, id: RobotId) -> bool {
-        self.live.get(id as usize).is_some_and(|l| l.failed)
+        self.gossip.get(id as usize).is_some_and(|g| g.failed())
     }
 
     fn blocked(&self, id: RobotId) -> bool {
