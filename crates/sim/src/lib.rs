@@ -21,6 +21,7 @@ pub mod body;
 pub mod collision;
 pub mod event;
 pub mod fault;
+pub mod fixed;
 pub mod metrics;
 pub mod outcome;
 pub mod plan;

@@ -4,6 +4,7 @@
 
 use crate::bag::Bag;
 use crate::event::Event;
+use crate::fixed;
 use crate::scenario::Scenario;
 use crate::state::State;
 use std::io::{self, Write};
@@ -24,6 +25,8 @@ pub const TRAJECTORY_HEADER: &str = "t,robot,x,y,theta,est_x,est_y,est_theta,v,w
 const POSE_DECIMALS: usize = 4;
 const ESTIMATE_DECIMALS: usize = 3;
 const TWIST_DECIMALS: usize = 3;
+/// Decimals of the time column, s.
+const TIME_DECIMALS: usize = 3;
 
 /// Level of the trajectories' zstd stream. Measured on 492 MB of the row
 /// protocol's 1,024-robot rows: level 1 packs them into 56 MB in 1.2 s,
@@ -142,23 +145,29 @@ impl Recorder {
             if sample {
                 let rows = &mut self.rows;
                 rows.clear();
+                let mut time = Vec::new();
+                fixed::push(&mut time, t, TIME_DECIMALS);
                 for (i, (b, st)) in bodies.iter().zip(statuses).enumerate() {
-                    writeln!(
-                        rows,
-                        "{t:.3},{i},{:.P$},{:.P$},{:.P$},{:.E$},{:.E$},{:.E$},{:.T$},{:.T$},{}",
-                        b.pose.p.x,
-                        b.pose.p.y,
-                        b.pose.theta,
-                        st.estimate.p.x,
-                        st.estimate.p.y,
-                        st.estimate.theta,
-                        b.v,
-                        b.w,
-                        phase_name(st.phase),
-                        P = POSE_DECIMALS,
-                        E = ESTIMATE_DECIMALS,
-                        T = TWIST_DECIMALS,
-                    )?;
+                    rows.extend_from_slice(&time);
+                    rows.push(b',');
+                    fixed::push_digits(rows, i as u64);
+                    let cells = [
+                        (b.pose.p.x, POSE_DECIMALS),
+                        (b.pose.p.y, POSE_DECIMALS),
+                        (b.pose.theta, POSE_DECIMALS),
+                        (st.estimate.p.x, ESTIMATE_DECIMALS),
+                        (st.estimate.p.y, ESTIMATE_DECIMALS),
+                        (st.estimate.theta, ESTIMATE_DECIMALS),
+                        (b.v, TWIST_DECIMALS),
+                        (b.w, TWIST_DECIMALS),
+                    ];
+                    for (x, d) in cells {
+                        rows.push(b',');
+                        fixed::push(rows, x, d);
+                    }
+                    rows.push(b',');
+                    rows.extend_from_slice(phase_name(st.phase).as_bytes());
+                    rows.push(b'\n');
                 }
                 self.traj.write_all(rows)?;
             }
