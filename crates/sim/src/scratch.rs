@@ -25,6 +25,8 @@ pub struct Scratch {
     pub events: Vec<Event>,
     /// Every body's position, for range and contact queries.
     pub positions: Vec<Vec2>,
+    /// Every body's velocity, world axes, for the range sensor.
+    pub velocities: Vec<Vec2>,
     /// The spatial hash.
     pub cells: CellHash,
     /// Each robot's range readings, keyed by squared distance and the
@@ -48,6 +50,7 @@ impl Scratch {
             near: vec![Vec::new(); n],
             outputs: vec![Outputs::default(); n],
             positions: Vec::with_capacity(n),
+            velocities: Vec::with_capacity(n),
             ..Scratch::default()
         }
     }

@@ -63,16 +63,19 @@ pub fn range(s: &Scenario, state: &State, scratch: &mut Scratch) {
     scratch
         .positions
         .extend(state.bodies.iter().map(|b| b.pose.p));
+    // Once a robot, not once a pair: a robot in a packed formation has a
+    // score of others within reach.
+    scratch.velocities.clear();
+    scratch
+        .velocities
+        .extend((state.bodies.iter()).map(|b| Vec2::from_angle(b.pose.theta) * b.v));
     let (pos, cells, near) = (&scratch.positions, &mut scratch.cells, &mut scratch.near);
+    let vels = &scratch.velocities;
     cells.build(pos, reach);
     for list in near.iter_mut() {
         list.clear();
     }
     let reach_sq = reach * reach;
-    let vel = |i: usize| {
-        let b = &state.bodies[i];
-        Vec2::from_angle(b.pose.theta) * b.v
-    };
     // Every pair within reach once, into both robots' lists.
     for (i, &p) in pos.iter().enumerate() {
         cells.forward(i, |j, q| {
@@ -87,11 +90,11 @@ pub fn range(s: &Scenario, state: &State, scratch: &mut Scratch) {
             let (nb, na) = (
                 Neighbour {
                     rel_pos: rel_b,
-                    vel: vel(b),
+                    vel: vels[b],
                 },
                 Neighbour {
                     rel_pos: rel_a,
-                    vel: vel(a),
+                    vel: vels[a],
                 },
             );
             near[a].push((key_b, nb));
