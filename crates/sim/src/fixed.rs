@@ -6,7 +6,7 @@
 //!
 //! The fast path scales `|x|` by `10^d` and rounds to the nearest integer.
 //! The product is within half an ulp of the exact one, under 7.5e-9 for
-//! the magnitudes it takes (below [`FAST_BELOW`]), so it rounds as the
+//! the magnitudes it takes (scaled, below 1e8), so it rounds as the
 //! exact value does unless that is within a millionth of a tie; those
 //! values, and every one out of range or not finite, go to the standard
 //! formatter.
