@@ -11,6 +11,7 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 use swarmform_core::{Channel, Envelope, Message, RobotId, Vec2};
 
@@ -181,6 +182,11 @@ impl Radio {
             Channel::Global => m.loss_global,
             Channel::Local => m.loss_local,
         };
+        // Without jitter or reordering every copy is due at one step: they
+        // are gathered and queued there at once, not one map lookup each
+        // (a global message to 1,023 robots).
+        let one_step = m.jitter_steps == 0 && m.reorder <= 0.0;
+        let mut batch = Vec::new();
         for (j, &p) in positions.iter().enumerate() {
             let to = j as RobotId;
             if to == from {
@@ -213,17 +219,27 @@ impl Radio {
                 if m.reorder > 0.0 && rng.gen::<f64>() < m.reorder {
                     delay += m.reorder_steps;
                 }
-                self.in_flight
-                    .entry(now + delay)
-                    .or_default()
-                    .push(InFlight {
-                        seq: self.queued,
-                        to,
-                        id,
-                        quiet,
-                        env: env.clone(),
-                    });
+                let f = InFlight {
+                    seq: self.queued,
+                    to,
+                    id,
+                    quiet,
+                    env: env.clone(),
+                };
+                if one_step {
+                    batch.push(f);
+                } else {
+                    self.in_flight.entry(now + delay).or_default().push(f);
+                }
                 self.queued += 1;
+            }
+        }
+        if !batch.is_empty() {
+            match self.in_flight.entry(now + m.latency_steps) {
+                Entry::Vacant(e) => {
+                    e.insert(batch);
+                }
+                Entry::Occupied(mut e) => e.get_mut().append(&mut batch),
             }
         }
         rec
@@ -237,13 +253,16 @@ impl Radio {
             inbox.clear();
         }
         let later = self.in_flight.split_off(&(now + 1));
-        let mut due: Vec<InFlight> = std::mem::replace(&mut self.in_flight, later)
-            .into_values()
-            .flatten()
-            .collect();
+        let mut parts = std::mem::replace(&mut self.in_flight, later);
+        let mut due: Vec<InFlight> = match parts.len() {
+            1 => parts.pop_first().map(|(_, v)| v).unwrap_or_default(),
+            _ => parts.into_values().flatten().collect(),
+        };
         // In send order; copies of one message in the order they were
-        // queued.
-        due.sort_by_key(|f| (f.id, f.seq));
+        // queued (without jitter they were queued so).
+        if !due.is_sorted_by_key(|f| (f.id, f.seq)) {
+            due.sort_by_key(|f| (f.id, f.seq));
+        }
         let mut log: Vec<(u64, Vec<RobotId>)> = Vec::new();
         for f in due {
             self.stats.delivered += 1;
