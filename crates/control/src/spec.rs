@@ -12,7 +12,8 @@ use crate::behavior::{
 };
 use crate::Controller;
 use serde::{Deserialize, Serialize};
-use swarmform_core::{LatticeAssignment, RowAssignment, Vec2};
+use std::sync::Arc;
+use swarmform_core::{LatticeAssignment, Replan, RowAssignment, Vec2};
 
 /// What a robot does, with its part of the plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -47,10 +48,21 @@ impl RobotSpec {
     /// The controller stack: the behaviour, inside the relay (local-only
     /// radio), inside the avoidance layer (if on).
     pub fn build(&self) -> Box<dyn Controller> {
+        self.build_with(None)
+    }
+
+    /// [`RobotSpec::build`], a lattice robot handed `replanner` to plan
+    /// anew around crashed robots with (the controller crate knows no
+    /// planner; without one it gives up where it waits on a crashed robot).
+    pub fn build_with(&self, replanner: Option<Arc<dyn Replan>>) -> Box<dyn Controller> {
         let mut c: Box<dyn Controller> = match &self.behavior {
             Behavior::Direct { goal } => Box::new(Direct::new(self.config, *goal)),
             Behavior::Rows(a) => Box::new(RowRobot::new(self.config, a.clone())),
-            Behavior::Lattice(a) => Box::new(LatticeRobot::new(self.config, a.clone())),
+            Behavior::Lattice(a) => Box::new(LatticeRobot::with_replanner(
+                self.config,
+                a.clone(),
+                replanner,
+            )),
         };
         if let Some(ttl) = self.relay_ttl {
             c = Box::new(Relaying::new(c, self.config.id, ttl));

@@ -93,3 +93,37 @@ impl LatticeAssignment {
         self.path.last().copied().unwrap_or(Vec2::ZERO)
     }
 }
+
+/// A lattice cell, by column and row.
+pub type LatticeCell = (i32, i32);
+
+/// What a halted swarm re-plans from (ours, re-planning around crashed
+/// robots): every robot that takes part, by id, on the cell it stands on,
+/// and where robots were seen that take no part. Every robot that takes
+/// part builds the same request from the same messages, so all of them
+/// get the same plan.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ReplanRequest {
+    /// The robots to plan for, sorted by id, each on its cell.
+    pub robots: Vec<(RobotId, LatticeCell)>,
+    /// Where robots that will not move again were seen, mm, sorted: the
+    /// planner keeps every robot clear of them.
+    pub others: Vec<(i32, i32)>,
+}
+
+/// The planner a lattice robot calls to re-plan (ours). It lives outside
+/// the robot's controller crate, which knows no planner: whoever builds
+/// the robot hands one in. A pure function of the request: every robot
+/// that asks the same gets the same.
+pub trait Replan: Send + Sync + std::fmt::Debug {
+    /// The lattice cell whose centre is nearest `p`, m.
+    fn cell_of(&self, p: Vec2) -> LatticeCell;
+    /// The centre of a cell, m.
+    fn centre(&self, c: LatticeCell) -> Vec2;
+    /// A plan for the request's robots onto the targets not blocked, in
+    /// the request's order, or why there is none.
+    fn replan(
+        &self,
+        request: &ReplanRequest,
+    ) -> Result<std::sync::Arc<Vec<LatticeAssignment>>, String>;
+}

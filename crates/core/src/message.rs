@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 6;
+pub const PROTOCOL_VERSION: u32 = 7;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -129,6 +129,34 @@ pub enum Message {
         /// the same line may enter the cell behind it.
         #[serde(default)]
         left: bool,
+        /// The plan the index is in: the number of robots the swarm had
+        /// taken for crashed when it made that plan (0: the first plan,
+        /// and then left out of the encoding).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        epoch: u32,
+    },
+    /// The lattice planner's re-planning message (ours): `robot` stops
+    /// for a new plan that leaves out the robots in `failed` (sorted);
+    /// once `stopped`, it stands on lattice cell `cell` and sees robots at
+    /// `seen`. With `stays` it takes no part (it stopped off the lattice)
+    /// and is an obstacle. Repeated while the robot lives, like REACHED.
+    Halted {
+        /// The robot.
+        robot: RobotId,
+        /// The robots the new plan leaves out, sorted.
+        failed: Vec<RobotId>,
+        /// The lattice cell it stands on.
+        cell: (i32, i32),
+        /// Where the robots it sees stand (itself too, when it stays),
+        /// mm, sorted.
+        seen: Vec<(i32, i32)>,
+        /// It stays where it is: an obstacle, not a robot to plan for.
+        stays: bool,
+        /// It stands still, and so does every robot it sees: `cell` and
+        /// `seen` are final. Before, it only spreads `failed`.
+        stopped: bool,
+        /// A periodic repeat rather than the news itself.
+        repeat: bool,
     },
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first
@@ -204,6 +232,10 @@ pub struct Heartbeat {
     pub loss: f64,
 }
 
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
 impl Message {
     /// The paper's name of the message kind.
     pub fn kind(&self) -> &'static str {
@@ -216,6 +248,7 @@ impl Message {
             Message::Occupied { .. } => "OCCUPIED",
             Message::Heartbeat(_) => "HEARTBEAT",
             Message::Reached { .. } => "REACHED",
+            Message::Halted { .. } => "HALTED",
             Message::Relay { msg, .. } => msg.kind(),
         }
     }

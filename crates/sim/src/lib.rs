@@ -27,6 +27,7 @@ pub mod outcome;
 pub mod plan;
 pub mod radio;
 pub mod recorder;
+pub mod replan;
 pub mod rng;
 pub mod run;
 pub mod scenario;

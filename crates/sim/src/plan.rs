@@ -7,13 +7,15 @@
 //! distributed world (which sends every robot process its [`RobotSpec`])
 //! and the scene all read the same [`Plan`].
 
+use crate::replan::LatticeReplanner;
 use crate::scenario::{Moves, Paths, PlannerKind, Scenario};
+use std::sync::Arc;
 use swarmform_control::behavior::RobotConfig;
 use swarmform_control::estimation::EkfNoise;
 use swarmform_control::spec::{Behavior, RobotSpec};
 use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
-use swarmform_core::Vec2;
+use swarmform_core::{Replan, Vec2};
 use swarmform_plan::lattice::{plan_lattice, LatticeInput, LatticePlan, ARC_BUDGET};
 use swarmform_plan::rows::{plan_rows, RowsInput, RowsPlan};
 use swarmform_plan::{bottleneck_assignment, min_sum_assignment};
@@ -130,8 +132,14 @@ impl Plan {
 
     /// One controller per robot, in id order, built from its share.
     pub fn controllers(&self, s: &Scenario) -> Vec<Box<dyn Controller>> {
+        // Lattice robots share one planner to re-plan around crashed
+        // robots with; it answers every robot that asks the same alike.
+        let replanner: Option<Arc<dyn Replan>> = match &self.planned {
+            Planned::Lattice(_) if s.planner.replan => Some(Arc::new(LatticeReplanner::new(s))),
+            _ => None,
+        };
         (0..s.start.len() as u32)
-            .map(|i| self.spec(s, i).build())
+            .map(|i| self.spec(s, i).build_with(replanner.clone()))
             .collect()
     }
 

@@ -99,6 +99,10 @@ pub struct PlannerConfig {
     /// With settling: over how many GPS fixes the estimator's corrections
     /// are averaged.
     pub settle_fixes: usize,
+    /// Lattice planner: whether robots re-plan around crashed robots
+    /// (ours, docs/lattice.md, "Crashes"); without it whoever waits on a
+    /// crashed robot gives up.
+    pub replan: bool,
 }
 
 /// What a robot acts on: its estimator's newest output, or the mean of its
@@ -418,6 +422,7 @@ struct RawPlanner {
     paths: Option<String>,
     settle: Option<String>,
     settle_fixes: Option<usize>,
+    replan: Option<bool>,
 }
 
 #[derive(Debug, Deserialize, Default)]

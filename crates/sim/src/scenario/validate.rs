@@ -270,6 +270,7 @@ pub(super) fn validate(src: &Source<'_>, raw: RawScenario) -> Result<Scenario, S
         paths,
         settle,
         settle_fixes,
+        replan: p.replan.unwrap_or(true),
     };
 
     let s = &raw.sensors;

@@ -14,6 +14,7 @@
 //! line. See docs/lattice.md.
 
 pub mod hold;
+pub mod replan;
 #[cfg(test)]
 mod tests;
 
@@ -21,8 +22,10 @@ use super::{Localizer, RobotConfig};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
 use crate::{Controller, Inputs, Neighbour, Outputs, Phase, Status, Twist};
 use hold::Holding;
+use replan::Replanning;
 use std::collections::BTreeMap;
-use swarmform_core::{Channel, LatticeAssignment, Message, Pose, RobotId, Stage, Vec2};
+use std::sync::Arc;
+use swarmform_core::{Channel, LatticeAssignment, Message, Pose, Replan, RobotId, Stage, Vec2};
 
 /// Gain on the distance to the cell it stops on, 1/s (the axis
 /// controller's default is 1.5): the stopping profile's deceleration
@@ -117,12 +120,29 @@ pub struct LatticeRobot {
     stuck: bool,
     /// Robots it took for failed.
     failed: u32,
+    /// Re-planning around crashed robots ([`replan`]).
+    rp: Replanning,
+    /// It has a new HALTED to send.
+    halt_news: bool,
 }
 
 impl LatticeRobot {
-    /// A robot with its share of the plan.
+    /// A robot with its share of the plan, which gives up where it waits
+    /// on a crashed robot.
     pub fn new(cfg: RobotConfig, plan: LatticeAssignment) -> LatticeRobot {
+        LatticeRobot::with_replanner(cfg, plan, None)
+    }
+
+    /// A robot with its share of the plan and, if given, the planner it
+    /// re-plans with around crashed robots ([`replan`]).
+    pub fn with_replanner(
+        cfg: RobotConfig,
+        plan: LatticeAssignment,
+        planner: Option<Arc<dyn Replan>>,
+    ) -> LatticeRobot {
         LatticeRobot {
+            rp: Replanning::new(planner, plan.swarm),
+            halt_news: false,
             hold: Holding::new(cfg.id, plan.after.clone(), plan.turn_after.clone()),
             loc: Localizer::new(&cfg),
             axis: {
@@ -350,10 +370,16 @@ impl LatticeRobot {
             .into_iter()
             .filter(|r| {
                 let (t, stuck) = self.heard.get(r).copied().unwrap_or((0.0, false));
+                let t = self.rp.heard.get(*r as usize).map_or(t, |&h| h.max(t));
                 stuck || now - t > timeout
             })
             .collect();
-        if !failed.is_empty() {
+        if failed.is_empty() {
+            return;
+        }
+        if self.rp.planner.is_some() {
+            self.halt_for(now, &failed);
+        } else {
             self.stuck = true;
             self.failed = failed.len() as u32;
         }
@@ -374,6 +400,11 @@ impl LatticeRobot {
     /// [`repeat_period`].
     fn announce(&mut self, now: f64, news: bool, cmd: Twist) -> Outputs {
         let mut outbox = Vec::new();
+        if std::mem::take(&mut self.halt_news) {
+            outbox.extend(self.rp.last.clone().map(|m| (Channel::Global, m)));
+        } else if now >= self.next_repeat {
+            outbox.extend(self.halted_repeat());
+        }
         if news || now >= self.next_repeat {
             outbox.push((
                 Channel::Global,
@@ -384,6 +415,7 @@ impl LatticeRobot {
                     stuck: self.stuck,
                     turned: self.hold.turned(),
                     left: self.hold.stage() == Stage::Left,
+                    epoch: self.rp.epoch,
                 },
             ));
             self.next_repeat = now + self.repeat_every;
@@ -408,26 +440,39 @@ fn direction(a: Vec2, b: Vec2) -> Option<Vec2> {
 impl Controller for LatticeRobot {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
         self.estimate = self.loc.update(inputs);
+        let now = inputs.now;
         for env in inputs.inbox {
-            if let Message::Reached {
-                robot,
-                index,
-                stuck,
-                turned,
-                left,
-                ..
-            } = env.msg
-            {
-                // Only news of robots it waits for is kept: with a global
-                // channel everyone hears everyone.
-                if self.hold.waits_on(robot) {
-                    self.hold.hear(robot, index, Stage::of(turned, left));
-                    self.heard.insert(robot, (inputs.now, stuck));
+            match &env.msg {
+                &Message::Reached {
+                    robot,
+                    index,
+                    stuck,
+                    turned,
+                    left,
+                    epoch,
+                    ..
+                } => {
+                    self.rp.heard_from(robot, now);
+                    // Only news of robots it waits for, in the plan it
+                    // drives, is kept: with a global channel everyone
+                    // hears everyone.
+                    if self.hold.waits_on(robot) {
+                        if epoch == self.rp.epoch {
+                            self.hold.hear(robot, index, Stage::of(turned, left));
+                        }
+                        self.heard.insert(robot, (now, stuck));
+                    }
                 }
+                m @ Message::Halted { robot, .. } => self.hear_halted(now, *robot, m),
+                _ => {}
             }
         }
         if self.stuck {
-            return self.announce(inputs.now, false, Twist::default());
+            return self.announce(now, false, Twist::default());
+        }
+        if self.rp.halt.is_some() {
+            let (cmd, news) = self.halted_step(now, inputs.neighbours);
+            return self.announce(now, news, cmd);
         }
         let mut news = false;
         loop {
@@ -443,16 +488,24 @@ impl Controller for LatticeRobot {
         if self.left() {
             news |= self.hold.leave();
         }
-        self.give_up_if_waiting_in_vain(inputs.now);
-        self.announce(inputs.now, news, cmd)
+        self.give_up_if_waiting_in_vain(now);
+        let silent = self.silent_on_the_way(now);
+        if !silent.is_empty() {
+            self.halt_for(now, &silent);
+        }
+        self.announce(now, news, cmd)
     }
 
     fn status(&self) -> Status {
-        let done = self.hold.done() && self.parked;
+        let halted = self.rp.halt.is_some();
+        let stays = self.rp.stays();
+        let done = self.hold.done() && self.parked && !halted;
         let phase = if done {
             Phase::Done
-        } else if self.stuck {
+        } else if self.stuck || stays {
             Phase::Blocked
+        } else if halted {
+            Phase::Waiting
         } else if self.run.is_some() || !self.parked {
             Phase::ToTarget
         } else {
@@ -465,7 +518,7 @@ impl Controller for LatticeRobot {
             target: Some(self.plan.target()),
             row: None,
             avoid: Default::default(),
-            terminated: done || self.stuck,
+            terminated: done || self.stuck || stays,
             known_failed: self.failed,
             guard_holds: 0,
             detours: 0,

@@ -1,0 +1,517 @@
+//! Re-planning around crashed robots (ours, docs/lattice.md, "Crashes").
+//!
+//! A robot that has waited in vain for another (silent for the failure
+//! timeout) takes it for crashed and stops: on the cell it stands on, or,
+//! driving on through cells it holds, on the first of them it can stop
+//! on, so it never enters a cell it does not hold. Once it stands and
+//! every robot its range sensor sees stands too, it says so (HALTED):
+//! which robots it takes for crashed, its cell, and the cells it sees
+//! robots on. Every robot that hears of a crashed robot it did not know
+//! of stops in turn and adds it to its own set (the set only grows).
+//! A robot that has heard HALTED, for exactly its own set, from every
+//! robot not in the set plans anew from those messages alone: the robots
+//! on their cells, and as obstacles every cell a robot was seen on that
+//! no robot taking part stands on (the crashed robots'). Every robot that
+//! plans builds the same request, so all get the same plan, and each
+//! drives its part of it under the new epoch (the size of the set):
+//! news of another epoch's plan is never mixed in. A robot silent while
+//! the others wait for its HALTED is taken for crashed too, and the swarm
+//! stops again for the larger set. A robot that stopped off the lattice
+//! (still moving onto it) takes no part: it stays, and its cells are
+//! obstacles.
+
+use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
+use crate::{Neighbour, Twist};
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+use swarmform_core::{Channel, LatticeCell, Message, Replan, ReplanRequest, RobotId, Vec2};
+
+/// A robot seen this close to the centre of the cell a robot taking part
+/// stands on is that robot, m: parked robots stand within a centimetre
+/// or two of their cells' centres, and two robots never closer than
+/// 0.138 m.
+pub const SAME_ROBOT_M: f64 = 0.06;
+
+/// A robot still not standing on a cell this long after it stopped for a
+/// new plan stays where it is and takes no part, s: one in a train behind
+/// a robot that crashed between two cells may find neither the cell ahead
+/// nor the one behind free.
+pub const STOP_TIMEOUT_S: f64 = 10.0;
+
+/// A neighbour moving slower than this counts as standing, m/s.
+pub const STANDING_SPEED: f64 = 0.01;
+
+/// One robot's HALTED.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct Report {
+    failed: Vec<RobotId>,
+    cell: LatticeCell,
+    seen: Vec<(i32, i32)>,
+    stays: bool,
+}
+
+/// Stopped for a new plan.
+#[derive(Debug, Clone)]
+pub(super) struct Halt {
+    /// The index of the path it stops on.
+    at: usize,
+    /// When it stopped, s.
+    since: f64,
+    /// Its own HALTED for the current set, once sent.
+    mine: Option<Report>,
+    /// The newest HALTED heard from each robot.
+    heard: BTreeMap<RobotId, Report>,
+    /// Something changed since the last look for agreement.
+    dirty: bool,
+    /// When next to look for robots silent too long, s.
+    next_check: f64,
+}
+
+/// A lattice robot's re-planning state.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Replanning {
+    /// The planner, if it was handed one; without it a robot that waits in
+    /// vain gives up.
+    pub planner: Option<Arc<dyn Replan>>,
+    /// Robots taken for crashed.
+    pub failed: BTreeSet<RobotId>,
+    /// The epoch of the plan being driven: the size of `failed` when it was
+    /// made (0: the first plan).
+    pub epoch: u32,
+    /// When each robot was last heard from, s.
+    pub heard: Vec<f64>,
+    pub halt: Option<Halt>,
+    /// Its newest HALTED, repeated with its REACHED while it lives.
+    pub last: Option<Message>,
+    /// When next to look for silent robots on its way, s.
+    pub next_check: f64,
+}
+
+impl Replanning {
+    /// Re-planning with `planner` in a swarm of `swarm` robots.
+    pub fn new(planner: Option<Arc<dyn Replan>>, swarm: u32) -> Replanning {
+        Replanning {
+            planner: planner.filter(|_| swarm > 0),
+            heard: vec![0.0; swarm as usize],
+            ..Replanning::default()
+        }
+    }
+
+    /// Whether it stays where it stopped, taking no part in the plan.
+    pub fn stays(&self) -> bool {
+        self.halt
+            .as_ref()
+            .and_then(|h| h.mine.as_ref())
+            .is_some_and(|r| r.stays)
+    }
+
+    /// `robot` was heard from at `now`.
+    pub fn heard_from(&mut self, robot: RobotId, now: f64) {
+        if let Some(t) = self.heard.get_mut(robot as usize) {
+            *t = now;
+        }
+    }
+}
+
+impl LatticeRobot {
+    /// Takes `crashed` for crashed: stops for a new plan (or, taken for
+    /// crashed itself, gives up). Nothing changes if it knew them all and
+    /// is stopped already.
+    pub(super) fn halt_for(&mut self, now: f64, crashed: &[RobotId]) {
+        let before = self.rp.failed.len();
+        self.rp.failed.extend(crashed.iter().copied());
+        let grew = self.rp.failed.len() > before;
+        if self.rp.failed.contains(&self.cfg.id) {
+            // The others plan without it: it must not move again.
+            self.rp.halt = None;
+            self.stuck = true;
+            return;
+        }
+        self.failed = self.rp.failed.len() as u32;
+        if grew {
+            // Spread the news at once: robots that wait on none of the
+            // crashed robots stop only when told.
+            self.rp.last = Some(Message::Halted {
+                robot: self.cfg.id,
+                failed: self.rp.failed.iter().copied().collect(),
+                cell: (0, 0),
+                seen: Vec::new(),
+                stays: false,
+                stopped: false,
+                repeat: false,
+            });
+            self.halt_news = true;
+        }
+        match &mut self.rp.halt {
+            Some(h) if grew => {
+                // It reports again, for the larger set.
+                h.mine = None;
+                h.dirty = true;
+            }
+            Some(_) => {}
+            None if grew => {
+                let at = self.stop_index();
+                self.rp.halt = Some(Halt {
+                    at,
+                    since: now,
+                    mine: None,
+                    heard: BTreeMap::new(),
+                    dirty: true,
+                    next_check: now,
+                });
+            }
+            None => {}
+        }
+    }
+
+    /// With a planner: every robot its next moves depend on (the robots
+    /// named in the conditions of the cells it holds and the next one, and
+    /// of turning where it stands) that has been silent for the failure
+    /// timeout, checked once a repeat period. A robot it follows into a
+    /// cell may have crashed between two cells, in its way, with every
+    /// condition met: silence, not a wait, tells it so.
+    pub(super) fn silent_on_the_way(&mut self, now: f64) -> Vec<RobotId> {
+        if self.rp.planner.is_none() || now < self.rp.next_check {
+            return Vec::new();
+        }
+        self.rp.next_check = now + self.repeat_every;
+        let timeout = self.fail_timeout();
+        let from = self.hold.reached() as usize;
+        let to = (self.hold.holds_to() as usize + 1).min(self.plan.after.len().saturating_sub(1));
+        let mut out: Vec<RobotId> = self.plan.after[from.min(to)..=to]
+            .iter()
+            .chain(self.plan.turn_after.get(from))
+            .flatten()
+            .map(|w| w.robot)
+            .filter(|&r| r != self.cfg.id)
+            .filter(|&r| {
+                self.rp
+                    .heard
+                    .get(r as usize)
+                    .is_some_and(|&t| now - t > timeout)
+            })
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Folds in a HALTED from `robot`.
+    pub(super) fn hear_halted(&mut self, now: f64, robot: RobotId, msg: &Message) {
+        let Message::Halted {
+            failed,
+            cell,
+            seen,
+            stays,
+            stopped,
+            ..
+        } = msg
+        else {
+            return;
+        };
+        if self.rp.planner.is_none() {
+            return;
+        }
+        self.rp.heard_from(robot, now);
+        if failed.iter().any(|r| !self.rp.failed.contains(r)) {
+            self.halt_for(now, failed);
+        }
+        if !stopped {
+            return;
+        }
+        if let Some(h) = &mut self.rp.halt {
+            h.heard.insert(
+                robot,
+                Report {
+                    failed: failed.clone(),
+                    cell: *cell,
+                    seen: seen.clone(),
+                    stays: *stays,
+                },
+            );
+            h.dirty = true;
+        }
+    }
+
+    /// The index of the path it can stop on without entering a cell it
+    /// does not hold: where it stands, or, driving on through cells it
+    /// holds, the first of them far enough ahead to stop on at full speed.
+    fn stop_index(&self) -> usize {
+        let from = self.hold.reached() as usize;
+        let path = &self.plan.path;
+        let Some(dir) = path.get(from + 1).and_then(|&b| direction(path[from], b)) else {
+            return from;
+        };
+        if self.run != Some(dir) || !self.hold.may_enter(from + 1) {
+            return from;
+        }
+        let v = self.cfg.params.v_max;
+        let stop = v * v / (2.0 * self.axis.a_stop);
+        let end = self.run_end();
+        (from + 1..=end)
+            .find(|&k| (path[k] - self.estimate.p).dot(dir) >= stop)
+            .unwrap_or(end)
+    }
+
+    /// One step stopped for a new plan: the command, and whether there is
+    /// news to announce. Called only while halted.
+    pub(super) fn halted_step(&mut self, now: f64, neighbours: &[Neighbour]) -> (Twist, bool) {
+        let Some(at) = self.rp.halt.as_ref().map(|h| h.at) else {
+            return (Twist::default(), false);
+        };
+        let mut news = false;
+        loop {
+            let k = self.hold.reached() as usize + 1;
+            if k > at || !self.hold.may_enter(k) || !self.passed(k) {
+                break;
+            }
+            news |= self.hold.arrive().is_some();
+        }
+        let cmd = self.stop_on(at, neighbours);
+        let standing = self.parked && self.run.is_none();
+        let still = neighbours.iter().all(|n| n.vel.norm() < STANDING_SPEED);
+        let (reported, since) = self
+            .rp
+            .halt
+            .as_ref()
+            .map_or((true, now), |h| (h.mine.is_some(), h.since));
+        let stuck_between = now - since > STOP_TIMEOUT_S;
+        if (standing || stuck_between) && still && !reported {
+            self.report(neighbours, !standing);
+        }
+        if self.rp.stays() {
+            return (Twist::default(), news);
+        }
+        self.time_out_silent(now);
+        if self.rp.halt.is_some() {
+            self.replan_if_agreed(now);
+        }
+        (cmd, news)
+    }
+
+    /// Drives to `path[at]` and stops there (or, standing, stands). A robot
+    /// ahead on its line that it cannot pass (one that crashed between two
+    /// cells, or the robot in front of it behind such a one) sends it back
+    /// to the cell it reached, keeping [`super::FOLLOW_GAP_M`] from
+    /// whoever is behind it, so that the last of a train backs off first.
+    fn stop_on(&mut self, mut at: usize, neighbours: &[Neighbour]) -> Twist {
+        if self.parked {
+            return Twist::default();
+        }
+        let tol = PARK_TOLERANCE_FACTOR * self.cfg.epsilon;
+        let reached = self.hold.reached() as usize;
+        if let Some(run) = self.run {
+            let ahead = (self.plan.path[at] - self.estimate.p).dot(run);
+            let room = self.goal(self.plan.path[at], run, neighbours) - self.estimate.p;
+            if at > reached && room.dot(run) < ahead - tol {
+                at = reached;
+                self.axis.reset();
+                if let Some(h) = &mut self.rp.halt {
+                    h.at = reached;
+                }
+            }
+        }
+        let (cmd, arrived) = match self.run {
+            Some(run) => {
+                let end = self.plan.path[at];
+                let way = if (end - self.estimate.p).dot(run) >= 0.0 {
+                    run
+                } else {
+                    -run
+                };
+                let goal = self.goal(end, way, neighbours);
+                self.axis
+                    .command_along(self.estimate, goal, leg_of(run), tol)
+            }
+            None => self.axis.command(self.estimate, self.plan.path[reached]),
+        };
+        let there = (self.plan.path[at] - self.estimate.p).norm() <= 2.0 * tol;
+        if arrived && !there {
+            // Stopped short behind a robot: wait for it to back off.
+            return Twist::default();
+        }
+        if arrived && reached == at {
+            self.parked = true;
+            self.run = None;
+            self.axis.reset();
+            return Twist::default();
+        }
+        cmd
+    }
+
+    /// Says it has stopped (HALTED), for its current set; `between`: not
+    /// on a cell, so it stays.
+    fn report(&mut self, neighbours: &[Neighbour], between: bool) {
+        let Some(planner) = self.rp.planner.clone() else {
+            return;
+        };
+        let Some(at) = self.rp.halt.as_ref().map(|h| h.at) else {
+            return;
+        };
+        let spot = self.plan.path[at];
+        let cell = planner.cell_of(spot);
+        // Off the lattice, or not on the cell after all (stopped short
+        // behind a robot): it stays.
+        let off = planner.centre(cell).dist(self.estimate.p) > 0.5 * SAME_ROBOT_M;
+        let stays = between || off || planner.centre(cell).dist(spot) > 1e-6;
+        let mut seen: Vec<(i32, i32)> = neighbours
+            .iter()
+            .map(|n| millimetres(self.estimate.p + n.rel_pos))
+            .collect();
+        if stays {
+            seen.push(millimetres(self.estimate.p));
+        }
+        seen.sort_unstable();
+        seen.dedup();
+        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
+        let report = Report {
+            failed: failed.clone(),
+            cell,
+            seen: seen.clone(),
+            stays,
+        };
+        self.rp.last = Some(Message::Halted {
+            robot: self.cfg.id,
+            failed,
+            cell,
+            seen,
+            stays,
+            stopped: true,
+            repeat: false,
+        });
+        if let Some(h) = &mut self.rp.halt {
+            h.mine = Some(report);
+            h.dirty = true;
+        }
+        self.halt_news = true;
+    }
+
+    /// Takes for crashed every robot it still lacks a HALTED from that
+    /// has been silent for the failure timeout since it stopped.
+    fn time_out_silent(&mut self, now: f64) {
+        let timeout = self.fail_timeout();
+        let every = self.repeat_every;
+        let Some(h) = &mut self.rp.halt else {
+            return;
+        };
+        if now < h.next_check {
+            return;
+        }
+        h.next_check = now + every;
+        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
+        let silent: Vec<RobotId> = (0..self.rp.heard.len() as RobotId)
+            .filter(|&r| r != self.cfg.id && !self.rp.failed.contains(&r))
+            .filter(|r| h.heard.get(r).is_none_or(|rep| rep.failed != failed))
+            .filter(|&r| now - self.rp.heard[r as usize].max(h.since) > timeout)
+            .collect();
+        if !silent.is_empty() {
+            self.halt_for(now, &silent);
+        }
+    }
+
+    /// Plans anew once every robot not taken for crashed has said it has
+    /// stopped for the same set; drives its part from then on.
+    fn replan_if_agreed(&mut self, now: f64) {
+        let Some(h) = &mut self.rp.halt else {
+            return;
+        };
+        if !h.dirty {
+            return;
+        }
+        h.dirty = false;
+        let Some(mine) = h.mine.clone() else {
+            return;
+        };
+        if mine.stays {
+            return;
+        }
+        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
+        let mut robots = Vec::new();
+        let mut others = Vec::new();
+        for r in 0..self.rp.heard.len() as RobotId {
+            if self.rp.failed.contains(&r) {
+                continue;
+            }
+            let rep = if r == self.cfg.id {
+                &mine
+            } else {
+                match h.heard.get(&r) {
+                    Some(rep) if rep.failed == failed => rep,
+                    _ => return,
+                }
+            };
+            if !rep.stays {
+                robots.push((r, rep.cell));
+            }
+            others.extend_from_slice(&rep.seen);
+        }
+        let Some(planner) = self.rp.planner.clone() else {
+            return;
+        };
+        // Robots seen on the cells of robots taking part are those robots.
+        let centres: Vec<Vec2> = robots.iter().map(|&(_, c)| planner.centre(c)).collect();
+        others.retain(|&q| {
+            let p = Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
+            centres.iter().all(|c| c.dist(p) >= SAME_ROBOT_M)
+        });
+        others.sort_unstable();
+        others.dedup();
+        let request = ReplanRequest { robots, others };
+        let me = request.robots.iter().position(|&(r, _)| r == self.cfg.id);
+        match (planner.replan(&request), me) {
+            (Ok(plans), Some(i)) => match plans.get(i) {
+                Some(a) => self.adopt(now, a.clone()),
+                None => self.stuck = true,
+            },
+            // No plan (a robot seen standing where targets are, leaving
+            // too few of them): it gives up, as every robot does.
+            _ => self.stuck = true,
+        }
+    }
+
+    /// Drives `plan` from now on, under the current epoch.
+    fn adopt(&mut self, now: f64, plan: swarmform_core::LatticeAssignment) {
+        self.hold =
+            super::hold::Holding::new(self.cfg.id, plan.after.clone(), plan.turn_after.clone());
+        self.plan = plan;
+        self.rp.epoch = self.rp.failed.len() as u32;
+        self.rp.halt = None;
+        self.heard.clear();
+        self.run = None;
+        self.parked = false;
+        self.axis.reset();
+        self.next_repeat = now;
+    }
+
+    /// Its newest HALTED as a repeat, if it has sent one.
+    pub(super) fn halted_repeat(&self) -> Option<(Channel, Message)> {
+        match &self.rp.last {
+            Some(Message::Halted {
+                robot,
+                failed,
+                cell,
+                seen,
+                stays,
+                stopped,
+                ..
+            }) => Some((
+                Channel::Global,
+                Message::Halted {
+                    robot: *robot,
+                    failed: failed.clone(),
+                    cell: *cell,
+                    seen: seen.clone(),
+                    stays: *stays,
+                    stopped: *stopped,
+                    repeat: true,
+                },
+            )),
+            _ => None,
+        }
+    }
+}
+
+/// A position to the millimetre, as HALTED carries it.
+fn millimetres(p: Vec2) -> (i32, i32) {
+    ((p.x * 1e3).round() as i32, (p.y * 1e3).round() as i32)
+}

@@ -1,0 +1,75 @@
+//! The lattice planner re-planning around a crashed robot: the swarm
+//! stops, agrees on where everyone stands, plans anew without the crashed
+//! robot and fills every other target, with no contact; the same run twice
+//! gives the same bits. Without re-planning the robots queued behind the
+//! crashed one wait for good (4 targets unfilled in every one of 100 seeds,
+//! docs/results.md).
+
+mod common;
+
+use serde_json::Value;
+use swarmform_sim::run::{run_in_memory, run_to_dir};
+
+/// scenarios/lattice.toml with robot 14 crashing at 6 s, mid-way up its
+/// column, and `more` overrides.
+fn crashed(seed: u64, more: &[&str]) -> swarmform_sim::Scenario {
+    let seed = format!("seed={seed}");
+    let mut set = vec![
+        seed.as_str(),
+        "output.trajectory_dt=10000",
+        "faults=[{kind=\"crash\",robot=14,at=6.0}]",
+    ];
+    set.extend_from_slice(more);
+    common::load("lattice", &set)
+}
+
+#[test]
+fn one_crash_leaves_one_target_unfilled_and_no_contact() {
+    for seed in 1..=6 {
+        let (m, _) = run_in_memory(crashed(seed, &[])).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert_eq!(m.targets_filled, m.targets - 1, "{what}");
+        // It ends once every live robot stands on a target, not at
+        // max_time.
+        assert!(m.end_time_s < 60.0, "{what}: ended at {}", m.end_time_s);
+    }
+}
+
+#[test]
+fn without_replanning_the_robots_behind_it_wait_for_good() {
+    let (m, _) = run_in_memory(crashed(1, &["planner.replan=false", "max_time=60"])).unwrap();
+    assert!(
+        m.targets_filled + 1 < m.targets,
+        "{} of {} filled",
+        m.targets_filled,
+        m.targets
+    );
+}
+
+#[test]
+fn replanning_is_deterministic() {
+    let a = common::temp_dir("replan-det-a");
+    let b = common::temp_dir("replan-det-b");
+    run_to_dir(crashed(2, &[]), "lattice", &a, &mut |_| {}).unwrap();
+    run_to_dir(crashed(2, &[]), "lattice", &b, &mut |_| {}).unwrap();
+    for f in ["events.jsonl", "trajectories.csv"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
+    let stood: std::collections::BTreeSet<u64> = events
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
+        .filter(|e| e["msg"]["stopped"] == true)
+        .filter_map(|e| e["msg"]["robot"].as_u64())
+        .collect();
+    // Every live robot said where it stood, and the crashed one never.
+    assert_eq!(stood.len(), 35, "{stood:?}");
+    assert!(!stood.contains(&14));
+    let _ = std::fs::remove_dir_all(a);
+    let _ = std::fs::remove_dir_all(b);
+}
