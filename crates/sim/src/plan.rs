@@ -134,8 +134,13 @@ impl Plan {
     pub fn controllers(&self, s: &Scenario) -> Vec<Box<dyn Controller>> {
         // Lattice robots share one planner to re-plan around crashed
         // robots with; it answers every robot that asks the same alike.
+        // Re-planning needs every robot to hear every other: on a local
+        // radio silence may be distance, not a crash (a swarm split in
+        // two would take each half for crashed).
         let replanner: Option<Arc<dyn Replan>> = match &self.planned {
-            Planned::Lattice(_) if s.planner.replan => Some(Arc::new(LatticeReplanner::new(s))),
+            Planned::Lattice(_) if s.planner.replan && s.radio.global => {
+                Some(Arc::new(LatticeReplanner::new(s)))
+            }
             _ => None,
         };
         (0..s.start.len() as u32)

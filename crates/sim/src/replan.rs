@@ -67,17 +67,61 @@ impl LatticeReplanner {
 
     fn plan(&self, request: &ReplanRequest) -> Answer {
         let s = &self.s;
-        let mut blocked = self.blocked(&request.others);
-        // A robot taking part stands where it stands: its own cell stays
-        // free for it to leave from.
-        for (_, c) in &request.robots {
-            blocked.remove(c);
+        // A robot taking part that stands nearer a robot that will not
+        // move again than an axis-aligned robot beside one turning may
+        // (the Burger's half width and its turning radius) stays where it
+        // is too: the others plan round it, and the target it stands on,
+        // if any, is filled.
+        let f = s.robot.footprint;
+        let too_near =
+            0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + LATTICE_CLEARANCE_M;
+        let others: Vec<Vec2> = request
+            .others
+            .iter()
+            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .collect();
+        let (mut fixed, mut moving): (Vec<usize>, Vec<usize>) = (0..request.robots.len())
+            .partition(|&k| {
+                let here = self.centre(request.robots[k].1);
+                others.iter().any(|q| q.dist(here) < too_near)
+            });
+        let near = self.blocked(&request.others);
+        // Robots that will not move again may stand on more targets than
+        // crashed: then as many robots as there are targets move, and
+        // those farthest from any target left stay where they are.
+        let cell_of = |k: usize| request.robots[k].1;
+        let free: Vec<LatticeCell> = s
+            .target
+            .cells
+            .iter()
+            .copied()
+            .filter(|c| !near.contains(c) && !fixed.iter().any(|&k| cell_of(k) == *c))
+            .collect();
+        if free.len() < moving.len() {
+            let far = |k: usize| {
+                let (c, r) = cell_of(k);
+                free.iter()
+                    .map(|&(tc, tr)| (tc - c).abs() + (tr - r).abs())
+                    .min()
+                    .unwrap_or(i32::MAX)
+            };
+            moving.sort_by_key(|&k| (std::cmp::Reverse(far(k)), k));
+            let extra = moving.len() - free.len();
+            fixed.extend(moving.drain(..extra));
+            moving.sort_unstable();
+            fixed.sort_unstable();
+        }
+        let mut blocked = near;
+        for &k in &fixed {
+            blocked.insert(cell_of(k));
+        }
+        for &k in &moving {
+            blocked.remove(&cell_of(k));
         }
         let obstacles: Vec<LatticeCell> = blocked.iter().copied().collect();
-        let starts: Vec<Vec2> = request
-            .robots
+        let starts: Vec<Vec2> = moving
             .iter()
-            .map(|&(_, c)| self.centre(c))
+            .map(|&k| self.centre(request.robots[k].1))
             .collect();
         let headings = vec![0.0; starts.len()];
         let targets: Vec<LatticeCell> = s
@@ -103,20 +147,27 @@ impl LatticeReplanner {
             follow: s.radio.global,
         })
         .map_err(|e| e.to_string())?;
-        let robots = plan
-            .robots
-            .into_iter()
-            .map(|mut a| {
-                // The plan names robots by their place in the request.
-                for w in a.after.iter_mut().chain(a.turn_after.iter_mut()).flatten() {
-                    w.robot = request.robots[w.robot as usize].0;
-                }
-                // Repeats and timeouts stay those of the whole swarm.
-                a.swarm = self.swarm;
-                a
-            })
-            .collect();
-        Ok(Arc::new(robots))
+        let mut robots: Vec<Option<LatticeAssignment>> = vec![None; request.robots.len()];
+        for (&k, mut a) in moving.iter().zip(plan.robots) {
+            // The plan names robots by their place among those moving.
+            for w in a.after.iter_mut().chain(a.turn_after.iter_mut()).flatten() {
+                w.robot = request.robots[moving[w.robot as usize]].0;
+            }
+            // Repeats and timeouts stay those of the whole swarm.
+            a.swarm = self.swarm;
+            robots[k] = Some(a);
+        }
+        for &k in &fixed {
+            let here = self.centre(request.robots[k].1);
+            robots[k] = Some(LatticeAssignment {
+                path: vec![here; 3],
+                after: vec![Vec::new(); 3],
+                turn_after: vec![Vec::new(); 3],
+                cell: s.target.cell,
+                swarm: self.swarm,
+            });
+        }
+        Ok(Arc::new(robots.into_iter().flatten().collect()))
     }
 }
 

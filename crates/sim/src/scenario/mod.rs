@@ -100,8 +100,8 @@ pub struct PlannerConfig {
     /// are averaged.
     pub settle_fixes: usize,
     /// Lattice planner: whether robots re-plan around crashed robots
-    /// (ours, docs/lattice.md, "Crashes"); without it whoever waits on a
-    /// crashed robot gives up.
+    /// (ours, docs/lattice.md, "Crashes"), with a global channel only;
+    /// without it whoever waits on a crashed robot gives up.
     pub replan: bool,
 }
 

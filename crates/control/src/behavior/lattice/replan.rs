@@ -41,6 +41,18 @@ pub const STOP_TIMEOUT_S: f64 = 10.0;
 /// A neighbour moving slower than this counts as standing, m/s.
 pub const STANDING_SPEED: f64 = 0.01;
 
+/// A robot seen off every cell's centre is taken for one that will not
+/// move again only once it has stood where it stands this long since the
+/// robot seeing it stopped, s: longer than a robot takes to back off onto
+/// its cell or to give up doing so ([`STOP_TIMEOUT_S`]), with room for the
+/// news of the stop to reach it late. Before, it may be a robot still on
+/// its way, and where it was seen would be out of date.
+pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 5.0;
+
+/// How far a robot seen standing may seem to move and still count as
+/// standing where it stood, m (the two estimates' noise).
+pub const SAME_PLACE_M: f64 = 0.01;
+
 /// One robot's HALTED.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub(super) struct Report {
@@ -65,6 +77,8 @@ pub(super) struct Halt {
     dirty: bool,
     /// When next to look for robots silent too long, s.
     next_check: f64,
+    /// Where each robot it sees stands, and since when, s.
+    standing: Vec<(Vec2, f64)>,
 }
 
 /// A lattice robot's re-planning state.
@@ -158,6 +172,7 @@ impl LatticeRobot {
                     heard: BTreeMap::new(),
                     dirty: true,
                     next_check: now,
+                    standing: Vec::new(),
                 });
             }
             None => {}
@@ -269,7 +284,7 @@ impl LatticeRobot {
         }
         let cmd = self.stop_on(at, neighbours);
         let standing = self.parked && self.run.is_none();
-        let still = neighbours.iter().all(|n| n.vel.norm() < STANDING_SPEED);
+        let still = self.neighbours_settled(now, neighbours);
         let (reported, since) = self
             .rp
             .halt
@@ -287,6 +302,41 @@ impl LatticeRobot {
             self.replan_if_agreed(now);
         }
         (cmd, news)
+    }
+
+    /// Whether every robot it sees stands, each on a cell's centre or, off
+    /// every centre, where it has stood for [`SETTLED_OFF_CELL_S`] since
+    /// this robot stopped: only then is where it sees them worth sending.
+    fn neighbours_settled(&mut self, now: f64, neighbours: &[Neighbour]) -> bool {
+        let (Some(planner), Some(h)) = (self.rp.planner.clone(), self.rp.halt.as_mut()) else {
+            return false;
+        };
+        let here = self.estimate.p;
+        let standing: Vec<(Vec2, f64)> = neighbours
+            .iter()
+            .map(|n| {
+                let p = here + n.rel_pos;
+                let since = h
+                    .standing
+                    .iter()
+                    .find(|(q, _)| q.dist(p) <= SAME_PLACE_M)
+                    .map_or(now, |&(_, t)| t);
+                (
+                    p,
+                    if n.vel.norm() < STANDING_SPEED {
+                        since
+                    } else {
+                        now
+                    },
+                )
+            })
+            .collect();
+        let settled = neighbours.iter().zip(&standing).all(|(n, &(p, since))| {
+            let on_cell = planner.centre(planner.cell_of(p)).dist(p) <= 0.5 * SAME_ROBOT_M;
+            n.vel.norm() < STANDING_SPEED && (on_cell || now - since >= SETTLED_OFF_CELL_S)
+        });
+        h.standing = standing;
+        settled
     }
 
     /// Drives to `path[at]` and stops there (or, standing, stands). A robot
@@ -465,6 +515,9 @@ impl LatticeRobot {
             },
             // No plan (a robot seen standing where targets are, leaving
             // too few of them): it gives up, as every robot does.
+            // No plan (a robot that will not move again stands on two
+            // targets, leaving fewer than robots): it gives up, as every
+            // robot does.
             _ => self.stuck = true,
         }
     }
