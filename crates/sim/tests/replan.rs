@@ -37,6 +37,32 @@ fn one_crash_leaves_one_target_unfilled_and_no_contact() {
 }
 
 #[test]
+fn two_crashes_leave_two_targets_unfilled() {
+    let two = "faults=[{kind=\"crash\",robot=14,at=6.0},{kind=\"crash\",robot=9,at=8.0}]";
+    for seed in 1..=3 {
+        let seed_s = format!("seed={seed}");
+        let s = common::load("lattice", &[&seed_s, "output.trajectory_dt=10000", two]);
+        let (m, _) = run_in_memory(s).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert_eq!(m.targets_filled, m.targets - 2, "{what}");
+    }
+}
+
+#[test]
+fn on_a_local_radio_robots_do_not_replan() {
+    // Silence there may be distance: re-planning is off, and the run is
+    // the one without it.
+    let local = ["radio.global=false", "radio.local_range=0.6", "max_time=40"];
+    let (with, _) = run_in_memory(crashed(1, &local)).unwrap();
+    let mut off = local.to_vec();
+    off.push("planner.replan=false");
+    let (without, _) = run_in_memory(crashed(1, &off)).unwrap();
+    assert_eq!(with.targets_filled, without.targets_filled);
+    assert_eq!(with.messages.sent, without.messages.sent);
+}
+
+#[test]
 fn without_replanning_the_robots_behind_it_wait_for_good() {
     let (m, _) = run_in_memory(crashed(1, &["planner.replan=false", "max_time=60"])).unwrap();
     assert!(
