@@ -1,17 +1,18 @@
 //! Re-planning around crashed robots (ours, docs/lattice.md, "Crashes").
 //!
-//! A robot that has waited in vain for another (silent for the failure
-//! timeout) takes it for crashed and stops: on the cell it stands on, or,
-//! driving on through cells it holds, on the first of them it can stop
-//! on, so it never enters a cell it does not hold. Once it stands and
-//! every robot its range sensor sees stands too, it says so (HALTED):
-//! which robots it takes for crashed, its cell, and the cells it sees
-//! robots on. Every robot that hears of a crashed robot it did not know
-//! of stops in turn and adds it to its own set (the set only grows).
-//! A robot that has heard HALTED, for exactly its own set, from every
-//! robot not in the set plans anew from those messages alone: the robots
-//! on their cells, and as obstacles every cell a robot was seen on that
-//! no robot taking part stands on (the crashed robots'). Every robot that
+//! A robot that its next moves depend on and that has been silent for the
+//! failure timeout is taken for crashed, and the robot stops: on the cell
+//! it stands on, or, driving on through cells it holds, on the first of
+//! them it can stop on, so it never enters a cell it does not hold (or,
+//! blocked ahead, back on the cell it reached). It says so at once
+//! (HALTED), with the robots it takes for crashed; every robot that hears
+//! of a crashed robot it did not know of stops in turn and adds it to its
+//! own set (the set only grows). Standing on its cell, with every robot it
+//! sees settled, it says where it stands and where it sees robots. A
+//! robot that has heard that, for exactly its own set, from every robot
+//! not in the set plans anew from those messages alone: the robots on
+//! their cells, and as obstacles every robot seen away from all of their
+//! cells (the crashed robots, and those that stay). Every robot that
 //! plans builds the same request, so all get the same plan, and each
 //! drives its part of it under the new epoch (the size of the set):
 //! news of another epoch's plan is never mixed in. A robot silent while
@@ -94,6 +95,7 @@ pub(super) struct Replanning {
     pub epoch: u32,
     /// When each robot was last heard from, s.
     pub heard: Vec<f64>,
+    /// Stopped for a new plan.
     pub halt: Option<Halt>,
     /// Its newest HALTED, repeated with its REACHED while it lives.
     pub last: Option<Message>,
@@ -193,7 +195,11 @@ impl LatticeRobot {
         let timeout = self.fail_timeout();
         let from = self.hold.reached() as usize;
         let to = (self.hold.holds_to() as usize + 1).min(self.plan.after.len().saturating_sub(1));
-        let mut out: Vec<RobotId> = self.plan.after[from.min(to)..=to]
+        let mut out: Vec<RobotId> = self
+            .plan
+            .after
+            .get(from.min(to)..=to)
+            .unwrap_or_default()
             .iter()
             .chain(self.plan.turn_after.get(from))
             .flatten()
