@@ -19,7 +19,7 @@ pub mod shape;
 pub use geom::{wrap_angle, Pose, Vec2};
 pub use lattice::{LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest, Stage};
 pub use message::{
-    Channel, Envelope, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
+    Channel, Envelope, Halted, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
 };
 pub use robot::{Footprint, RobotParams};
 pub use rows::{Member, RowAssignment};

@@ -135,29 +135,9 @@ pub enum Message {
         #[serde(default, skip_serializing_if = "is_zero")]
         epoch: u32,
     },
-    /// The lattice planner's re-planning message (ours): `robot` stops
-    /// for a new plan that leaves out the robots in `failed` (sorted);
-    /// once `stopped`, it stands on lattice cell `cell` and sees robots at
-    /// `seen`. With `stays` it takes no part (it stopped off the lattice)
-    /// and is an obstacle. Repeated while the robot lives, like REACHED.
-    Halted {
-        /// The robot.
-        robot: RobotId,
-        /// The robots the new plan leaves out, sorted.
-        failed: Vec<RobotId>,
-        /// The lattice cell it stands on.
-        cell: (i32, i32),
-        /// Where the robots it sees stand (itself too, when it stays),
-        /// mm, sorted.
-        seen: Vec<(i32, i32)>,
-        /// It stays where it is: an obstacle, not a robot to plan for.
-        stays: bool,
-        /// It stands still, and so does every robot it sees: `cell` and
-        /// `seen` are final. Before, it only spreads `failed`.
-        stopped: bool,
-        /// A periodic repeat rather than the news itself.
-        repeat: bool,
-    },
+    /// The lattice planner's re-planning message (ours, [`Halted`]),
+    /// boxed so that it does not make every message larger.
+    Halted(std::sync::Arc<Halted>),
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first
     /// time hands it on while `ttl` lasts.
@@ -232,6 +212,32 @@ pub struct Heartbeat {
     pub loss: f64,
 }
 
+/// The lattice planner's re-planning message (ours): `robot` stops
+/// for a new plan that leaves out the robots in `failed` (sorted);
+/// once `stopped`, it stands on lattice cell `cell` and sees robots at
+/// `seen`. With `stays` it takes no part (it stopped off the lattice)
+/// and is an obstacle. Repeated while the robot lives, like REACHED.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Halted {
+    /// The robot.
+    pub robot: RobotId,
+    /// The robots the new plan leaves out, sorted.
+    pub failed: Vec<RobotId>,
+    /// The lattice cell it stands on.
+    pub cell: (i32, i32),
+    /// Where the robots it sees stand (itself too, when it stays),
+    /// mm, sorted.
+    pub seen: Vec<(i32, i32)>,
+    /// It stays where it is: an obstacle, not a robot to plan for.
+    pub stays: bool,
+    /// It stands still, and so does every robot it sees: `cell` and
+    /// `seen` are final. Before, it only spreads `failed`.
+    pub stopped: bool,
+    /// A periodic repeat rather than the news itself.
+    pub repeat: bool,
+}
+
 fn is_zero(n: &u32) -> bool {
     *n == 0
 }
@@ -248,7 +254,7 @@ impl Message {
             Message::Occupied { .. } => "OCCUPIED",
             Message::Heartbeat(_) => "HEARTBEAT",
             Message::Reached { .. } => "REACHED",
-            Message::Halted { .. } => "HALTED",
+            Message::Halted(_) => "HALTED",
             Message::Relay { msg, .. } => msg.kind(),
         }
     }
@@ -372,6 +378,24 @@ mod tests {
                 ttl: 30,
                 msg: Box::new(Message::RowMoving { row: 2 }),
             },
+            Message::Reached {
+                robot: 3,
+                index: 5,
+                repeat: false,
+                stuck: false,
+                turned: true,
+                left: false,
+                epoch: 2,
+            },
+            Message::Halted(std::sync::Arc::new(Halted {
+                robot: 6,
+                failed: vec![2, 9],
+                cell: (3, -4),
+                seen: vec![(-70, -1408), (250, 0)],
+                stays: false,
+                stopped: true,
+                repeat: true,
+            })),
         ];
         for m in msgs {
             let e = Envelope {

@@ -81,9 +81,8 @@ fn classify(msg: &Message, me: u32) -> Kind {
     match msg {
         Message::Relay { origin, .. } if *origin != me => Kind::Forwarded,
         Message::Relay { msg: inner, .. } => classify(inner, me),
-        Message::Heartbeat(_)
-        | Message::Reached { repeat: true, .. }
-        | Message::Halted { repeat: true, .. } => Kind::Heartbeat,
+        Message::Heartbeat(_) | Message::Reached { repeat: true, .. } => Kind::Heartbeat,
+        Message::Halted(h) if h.repeat => Kind::Heartbeat,
         m => Kind::Logged(m.clone()),
     }
 }

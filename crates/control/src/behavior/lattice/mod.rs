@@ -463,7 +463,7 @@ impl Controller for LatticeRobot {
                         self.heard.insert(robot, (now, stuck));
                     }
                 }
-                m @ Message::Halted { robot, .. } => self.hear_halted(now, *robot, m),
+                Message::Halted(h) => self.hear_halted(now, h),
                 _ => {}
             }
         }

@@ -25,7 +25,7 @@ use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
 use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
-use swarmform_core::{Channel, LatticeCell, Message, Replan, ReplanRequest, RobotId, Vec2};
+use swarmform_core::{Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, RobotId, Vec2};
 
 /// A robot seen this close to the centre of the cell a robot taking part
 /// stands on is that robot, m: parked robots stand within a centimetre
@@ -147,7 +147,7 @@ impl LatticeRobot {
         if grew {
             // Spread the news at once: robots that wait on none of the
             // crashed robots stop only when told.
-            self.rp.last = Some(Message::Halted {
+            self.rp.last = Some(Message::Halted(Arc::new(Halted {
                 robot: self.cfg.id,
                 failed: self.rp.failed.iter().copied().collect(),
                 cell: (0, 0),
@@ -155,7 +155,7 @@ impl LatticeRobot {
                 stays: false,
                 stopped: false,
                 repeat: false,
-            });
+            })));
             self.halt_news = true;
         }
         match &mut self.rp.halt {
@@ -217,19 +217,18 @@ impl LatticeRobot {
         out
     }
 
-    /// Folds in a HALTED from `robot`.
-    pub(super) fn hear_halted(&mut self, now: f64, robot: RobotId, msg: &Message) {
-        let Message::Halted {
+    /// Folds in a HALTED.
+    pub(super) fn hear_halted(&mut self, now: f64, msg: &Halted) {
+        let Halted {
+            robot,
             failed,
             cell,
             seen,
             stays,
             stopped,
             ..
-        } = msg
-        else {
-            return;
-        };
+        } = msg;
+        let robot = *robot;
         if self.rp.planner.is_none() {
             return;
         }
@@ -237,7 +236,7 @@ impl LatticeRobot {
         if failed.iter().any(|r| !self.rp.failed.contains(r)) {
             self.halt_for(now, failed);
         }
-        if !stopped {
+        if !*stopped {
             return;
         }
         if let Some(h) = &mut self.rp.halt {
@@ -426,7 +425,7 @@ impl LatticeRobot {
             seen: seen.clone(),
             stays,
         };
-        self.rp.last = Some(Message::Halted {
+        self.rp.last = Some(Message::Halted(Arc::new(Halted {
             robot: self.cfg.id,
             failed,
             cell,
@@ -434,7 +433,7 @@ impl LatticeRobot {
             stays,
             stopped: true,
             repeat: false,
-        });
+        })));
         if let Some(h) = &mut self.rp.halt {
             h.mine = Some(report);
             h.dirty = true;
@@ -545,25 +544,12 @@ impl LatticeRobot {
     /// Its newest HALTED as a repeat, if it has sent one.
     pub(super) fn halted_repeat(&self) -> Option<(Channel, Message)> {
         match &self.rp.last {
-            Some(Message::Halted {
-                robot,
-                failed,
-                cell,
-                seen,
-                stays,
-                stopped,
-                ..
-            }) => Some((
+            Some(Message::Halted(h)) => Some((
                 Channel::Global,
-                Message::Halted {
-                    robot: *robot,
-                    failed: failed.clone(),
-                    cell: *cell,
-                    seen: seen.clone(),
-                    stays: *stays,
-                    stopped: *stopped,
+                Message::Halted(Arc::new(Halted {
                     repeat: true,
-                },
+                    ..(**h).clone()
+                })),
             )),
             _ => None,
         }

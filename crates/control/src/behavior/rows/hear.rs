@@ -69,7 +69,7 @@ impl RowRobot {
                     }
                 }
                 // Relays are unwrapped by `Relaying` before they get here.
-                Message::Relay { .. } | Message::Reached { .. } | Message::Halted { .. } => {}
+                Message::Relay { .. } | Message::Reached { .. } | Message::Halted(_) => {}
             }
         }
     }
