@@ -5,6 +5,7 @@
 //! minimises the largest single cost by bisection over the sorted costs with
 //! Hopcroft-Karp matching as the feasibility test.
 
+use crate::unreached::{All, Manhattan, Unreached, Visit};
 use swarmform_core::Vec2;
 
 /// `target[i]` is the target index given to robot `i`.
@@ -225,15 +226,46 @@ fn augment(stack: &mut Vec<usize>, j: usize, match_l: &mut [usize], match_r: &mu
 /// Built for large dense instances (10,000 robots by 10,000 targets): the
 /// edges are never stored, only `cost` is asked, and the threshold only
 /// grows. It starts at the largest of the nearest costs (no matching does
-/// better) with a greedy matching, grows the matching by Hopcroft-Karp
-/// phases over the edges under the threshold, and when no augmenting path
-/// is left raises the threshold to the cheapest edge leaving what the
-/// free left nodes reach, keeping the matching it has. Memory is `O(n + m)`.
+/// better) with a greedy matching. Each phase then grows a breadth-first
+/// forest from the free left nodes over the edges under the threshold,
+/// each left node scanning only the right nodes no tree has reached yet,
+/// and augments along the first path each tree finds to a free right
+/// node (the trees are disjoint, so their paths are too); a tree that has
+/// its path stops growing. When no tree finds one, the threshold goes up
+/// to the cheapest edge seen leaving the forest, keeping the matching.
+/// Memory is `O(n + m)`.
 pub fn bottleneck_matching(
     n: usize,
     m: usize,
     unreachable: u32,
     cost: impl Fn(usize, usize) -> u32,
+) -> Option<(u32, Vec<usize>)> {
+    bottleneck_matching_in(n, m, unreachable, cost, &mut All::new(m))
+}
+
+/// [`bottleneck_matching`] of robots on lattice cells `left` to targets on
+/// `right` at Manhattan distances, the targets kept in a k-d tree so that
+/// each robot scans only those near it ([`Manhattan`]).
+pub fn bottleneck_matching_manhattan(
+    left: &[(i32, i32)],
+    right: &[(i32, i32)],
+) -> Option<(u32, Vec<usize>)> {
+    let cost = |i: usize, j: usize| {
+        let (a, b) = (left[i], right[j]);
+        a.0.abs_diff(b.0) + a.1.abs_diff(b.1)
+    };
+    let mut pool = Manhattan::new(left, right);
+    bottleneck_matching_in(left.len(), right.len(), u32::MAX, cost, &mut pool)
+}
+
+/// [`bottleneck_matching`], showing each left node the unreached right
+/// nodes that `pool` gives.
+fn bottleneck_matching_in(
+    n: usize,
+    m: usize,
+    unreachable: u32,
+    cost: impl Fn(usize, usize) -> u32,
+    pool: &mut impl Unreached,
 ) -> Option<(u32, Vec<usize>)> {
     const FREE: usize = usize::MAX;
     if n == 0 {
@@ -242,95 +274,93 @@ pub fn bottleneck_matching(
     if n > m {
         return None;
     }
-    let mut t = 0u32;
+    let mut nearest = Vec::with_capacity(n);
     for i in 0..n {
         let near = (0..m).map(|j| cost(i, j)).min().unwrap_or(unreachable);
         if near >= unreachable {
             return None;
         }
-        t = t.max(near);
+        nearest.push(near);
     }
+    let mut t = nearest.iter().copied().max().unwrap_or(0);
     let mut match_l = vec![FREE; n];
     let mut match_r = vec![FREE; m];
-    // Greedy: each left node, in order, takes its cheapest free right node
-    // under the threshold.
-    for (i, l) in match_l.iter_mut().enumerate() {
+    // Greedy: the left nodes farthest from any right node first, each
+    // taking its cheapest free right node under the threshold.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| (std::cmp::Reverse(nearest[i]), i));
+    for &i in &order {
         let best = (0..m)
             .filter(|&j| match_r[j] == FREE)
             .map(|j| (cost(i, j), j))
             .filter(|&(c, _)| c <= t)
             .min();
         if let Some((_, j)) = best {
-            *l = j;
+            match_l[i] = j;
             match_r[j] = i;
         }
     }
-    let mut dist = vec![usize::MAX; n];
+    // Per left node the root of its tree, per right node the left node
+    // that reached it, per root whether its tree has augmented.
+    let mut root = vec![FREE; n];
+    let mut parent = vec![FREE; m];
+    let mut done = vec![false; n];
     let mut queue = std::collections::VecDeque::new();
-    let mut cursor = vec![0usize; n];
     loop {
-        if match_l.iter().all(|&j| j != FREE) {
+        queue.clear();
+        for i in (0..n).filter(|&i| match_l[i] == FREE) {
+            root[i] = i;
+            done[i] = false;
+            queue.push_back(i);
+        }
+        if queue.is_empty() {
             return Some((t, match_l));
         }
-        // BFS layering from the free left nodes; meanwhile the cheapest
-        // edge above the threshold out of every left node reached.
-        queue.clear();
-        for i in 0..n {
-            dist[i] = if match_l[i] == FREE { 0 } else { usize::MAX };
-            if dist[i] == 0 {
-                queue.push_back(i);
-            }
-        }
-        let mut found = false;
+        pool.refill();
+        let mut augmented = false;
         let mut above = unreachable;
         while let Some(i) = queue.pop_front() {
-            for (j, &k) in match_r.iter().enumerate() {
+            if done[root[i]] {
+                continue;
+            }
+            let mut free = None;
+            pool.scan(i, t, |j| {
                 let c = cost(i, j);
                 if c > t {
                     above = above.min(c);
-                    continue;
+                    return Visit::Keep;
                 }
-                if k == FREE {
-                    found = true;
-                } else if dist[k] == usize::MAX {
-                    dist[k] = dist[i] + 1;
-                    queue.push_back(k);
+                parent[j] = i;
+                let l = match_r[j];
+                if l == FREE {
+                    free = Some(j);
+                    return Visit::Stop;
                 }
+                root[l] = root[i];
+                queue.push_back(l);
+                Visit::Take
+            });
+            // Flip the tree path ending at the free right node.
+            let Some(mut j) = free else { continue };
+            loop {
+                let i = parent[j];
+                let prev = match_l[i];
+                match_l[i] = j;
+                match_r[j] = i;
+                if prev == FREE {
+                    break;
+                }
+                j = prev;
             }
+            done[root[i]] = true;
+            augmented = true;
         }
-        if !found {
-            if above >= unreachable {
+        if !augmented {
+            let next = pool.raise(t, above);
+            if next >= unreachable || next <= t {
                 return None;
             }
-            t = above;
-            continue;
-        }
-        // Depth-first augmentations along the layers.
-        cursor.fill(0);
-        for s in 0..n {
-            if match_l[s] != FREE {
-                continue;
-            }
-            let mut stack = vec![s];
-            while let Some(&i) = stack.last() {
-                if cursor[i] == m {
-                    dist[i] = usize::MAX;
-                    stack.pop();
-                    continue;
-                }
-                let j = cursor[i];
-                cursor[i] += 1;
-                if cost(i, j) > t {
-                    continue;
-                }
-                let k = match_r[j];
-                if k == FREE {
-                    augment(&mut stack, j, &mut match_l, &mut match_r);
-                    break;
-                } else if dist[k] == dist[i] + 1 {
-                    stack.push(k);
-                }
-            }
+            t = next;
         }
     }
 }
@@ -448,6 +478,35 @@ mod tests {
                     assert!(c(i, j) <= t && !used[j], "case {case}");
                     used[j] = true;
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_manhattan_tree_finds_the_same_bottleneck_as_the_flat_scan() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        for case in 0..300 {
+            let n = rng.gen_range(0..40);
+            let m = n + rng.gen_range(0..6);
+            let side = rng.gen_range(1..12);
+            let mut cell = || (rng.gen_range(-side..=side), rng.gen_range(-side..=side));
+            let left: Vec<(i32, i32)> = (0..n).map(|_| cell()).collect();
+            let right: Vec<(i32, i32)> = (0..m).map(|_| cell()).collect();
+            let d = |i: usize, j: usize| {
+                left[i].0.abs_diff(right[j].0) + left[i].1.abs_diff(right[j].1)
+            };
+            let flat = bottleneck_matching(n, m, u32::MAX, d);
+            let tree = bottleneck_matching_manhattan(&left, &right);
+            assert_eq!(
+                flat.as_ref().map(|f| f.0),
+                tree.as_ref().map(|t| t.0),
+                "case {case}"
+            );
+            let (t, matched) = tree.expect("n <= m on an open lattice");
+            let mut used = vec![false; m];
+            for (i, &j) in matched.iter().enumerate() {
+                assert!(d(i, j) <= t && !used[j], "case {case}");
+                used[j] = true;
             }
         }
     }

@@ -11,5 +11,6 @@
 pub mod assignment;
 pub mod lattice;
 pub mod rows;
+pub mod unreached;
 
 pub use assignment::{bottleneck_assignment, min_sum_assignment, Assignment};

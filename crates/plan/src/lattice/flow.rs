@@ -17,7 +17,7 @@
 //! is reachable by `T`, carry no flow and are left out.
 
 use super::grid::{Cell, Grid, FAR};
-use std::collections::VecDeque;
+use super::network::Network;
 
 /// Which moves a step allows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,215 +49,6 @@ pub enum FlowLimit {
     Horizon,
 }
 
-/// A residual network with unit capacities, in compressed rows.
-struct Network {
-    start: Vec<u32>,
-    to: Vec<u32>,
-    rev: Vec<u32>,
-    cap: Vec<bool>,
-    forward: Vec<bool>,
-    /// Per arc slot, its cost (a reverse arc: minus its forward arc's);
-    /// empty when only the flow's size matters.
-    cost: Vec<i32>,
-}
-
-impl Network {
-    /// The network of `arcs`, costing `costs[k]` for arc `k` when
-    /// `costs` is not empty.
-    fn new(nodes: usize, arcs: &[(u32, u32)], costs: &[i32]) -> Network {
-        let mut deg = vec![0u32; nodes + 1];
-        for &(u, v) in arcs {
-            deg[u as usize + 1] += 1;
-            deg[v as usize + 1] += 1;
-        }
-        for i in 0..nodes {
-            deg[i + 1] += deg[i];
-        }
-        let total = deg[nodes] as usize;
-        let mut pos = deg.clone();
-        let mut net = Network {
-            start: deg,
-            to: vec![0; total],
-            rev: vec![0; total],
-            cap: vec![false; total],
-            forward: vec![false; total],
-            cost: if costs.is_empty() {
-                Vec::new()
-            } else {
-                vec![0; total]
-            },
-        };
-        for (k, &(u, v)) in arcs.iter().enumerate() {
-            let a = pos[u as usize] as usize;
-            pos[u as usize] += 1;
-            let b = pos[v as usize] as usize;
-            pos[v as usize] += 1;
-            net.to[a] = v;
-            net.rev[a] = b as u32;
-            net.cap[a] = true;
-            net.forward[a] = true;
-            net.to[b] = u;
-            net.rev[b] = a as u32;
-            if let Some(&c) = costs.get(k) {
-                net.cost[a] = c;
-                net.cost[b] = -c;
-            }
-        }
-        net
-    }
-
-    /// Successive shortest paths (Dijkstra on reduced costs with Johnson
-    /// potentials) from `s` to `t`, stopping at `want` units: of all flows
-    /// of that size, one of least total cost. The network starts with no
-    /// flow and non-negative costs.
-    fn min_cost_flow(&mut self, s: u32, t: u32, want: usize) -> usize {
-        use std::cmp::Reverse;
-        use std::collections::BinaryHeap;
-        let n = self.start.len() - 1;
-        let mut pot = vec![0i64; n];
-        let mut dist = vec![i64::MAX; n];
-        let mut via = vec![u32::MAX; n];
-        let mut heap = BinaryHeap::new();
-        let mut flow = 0;
-        while flow < want {
-            dist.fill(i64::MAX);
-            via.fill(u32::MAX);
-            dist[s as usize] = 0;
-            heap.clear();
-            heap.push(Reverse((0i64, s)));
-            while let Some(Reverse((d, u))) = heap.pop() {
-                if d > dist[u as usize] {
-                    continue;
-                }
-                for a in self.arcs(u) {
-                    if !self.cap[a] {
-                        continue;
-                    }
-                    let v = self.to[a] as usize;
-                    let nd = d + i64::from(self.cost[a]) + pot[u as usize] - pot[v];
-                    if nd < dist[v] {
-                        dist[v] = nd;
-                        via[v] = a as u32;
-                        heap.push(Reverse((nd, v as u32)));
-                    }
-                }
-            }
-            let reach = dist[t as usize];
-            if reach == i64::MAX {
-                break;
-            }
-            for (p, &d) in pot.iter_mut().zip(&dist) {
-                *p += d.min(reach);
-            }
-            let mut v = t;
-            while v != s {
-                let a = via[v as usize] as usize;
-                self.cap[a] = false;
-                let r = self.rev[a] as usize;
-                self.cap[r] = true;
-                v = self.to[r];
-            }
-            flow += 1;
-        }
-        flow
-    }
-
-    /// Sends one unit along the nodes `path` (consecutive nodes joined by
-    /// a forward arc with room); returns `false`, changing nothing, if
-    /// some arc has none.
-    fn push_along(&mut self, path: &[u32]) -> bool {
-        let mut used = Vec::with_capacity(path.len());
-        for w in path.windows(2) {
-            match self
-                .arcs(w[0])
-                .find(|&a| self.forward[a] && self.cap[a] && self.to[a] == w[1])
-            {
-                Some(a) => used.push(a),
-                None => return false,
-            }
-        }
-        for a in used {
-            self.cap[a] = false;
-            self.cap[self.rev[a] as usize] = true;
-        }
-        true
-    }
-
-    fn arcs(&self, u: u32) -> std::ops::Range<usize> {
-        self.start[u as usize] as usize..self.start[u as usize + 1] as usize
-    }
-
-    /// Dinic's algorithm from `s` to `t`, stopping at `want` units.
-    fn max_flow(&mut self, s: u32, t: u32, want: usize) -> usize {
-        let n = self.start.len() - 1;
-        let mut flow = 0;
-        let mut level = vec![-1i32; n];
-        let mut it = vec![0usize; n];
-        let mut q = VecDeque::new();
-        while flow < want {
-            level.fill(-1);
-            level[s as usize] = 0;
-            q.clear();
-            q.push_back(s);
-            while let Some(u) = q.pop_front() {
-                for a in self.arcs(u) {
-                    let v = self.to[a] as usize;
-                    if self.cap[a] && level[v] < 0 {
-                        level[v] = level[u as usize] + 1;
-                        q.push_back(v as u32);
-                    }
-                }
-            }
-            if level[t as usize] < 0 {
-                break;
-            }
-            for (u, i) in it.iter_mut().enumerate() {
-                *i = self.start[u] as usize;
-            }
-            // Depth-first augmentation along the levels, one unit a path.
-            let mut path: Vec<usize> = Vec::new();
-            let mut u = s;
-            while flow < want {
-                if u == t {
-                    for &a in &path {
-                        self.cap[a] = false;
-                        self.cap[self.rev[a] as usize] = true;
-                    }
-                    flow += 1;
-                    path.clear();
-                    u = s;
-                    continue;
-                }
-                let end = self.start[u as usize + 1] as usize;
-                let mut advanced = false;
-                while it[u as usize] < end {
-                    let a = it[u as usize];
-                    let v = self.to[a];
-                    if self.cap[a] && level[v as usize] == level[u as usize] + 1 {
-                        path.push(a);
-                        u = v;
-                        advanced = true;
-                        break;
-                    }
-                    it[u as usize] += 1;
-                }
-                if !advanced {
-                    // A dead end: never enter it again this phase.
-                    level[u as usize] = -1;
-                    match path.pop() {
-                        Some(a) => {
-                            u = self.to[self.rev[a] as usize];
-                            it[u as usize] += 1;
-                        }
-                        None => break,
-                    }
-                }
-            }
-        }
-        flow
-    }
-}
-
 /// A plan of makespan exactly `horizon` moving robots from `starts` onto
 /// distinct cells of `targets`, if one exists; `Err(TooLarge)` when the
 /// graph would have more than `arc_budget` arcs. The robot on `starts[i]`
@@ -279,14 +70,16 @@ pub fn plan_within(
 }
 
 /// One instance, to be expanded in time at any horizon.
-struct Instance<'a> {
-    grid: &'a Grid,
-    starts: &'a [Cell],
-    release: &'a [u32],
+pub(super) struct Instance<'a> {
+    pub(super) grid: &'a Grid,
+    pub(super) starts: &'a [Cell],
     targets: &'a [Cell],
     /// Lattice distances from the nearest start and to the nearest target.
     ds: Vec<u32>,
-    dg: Vec<u32>,
+    pub(super) dg: Vec<u32>,
+    /// Per cell, the step before which no robot moves out of it (a start's
+    /// release; 0 elsewhere).
+    stay_until: Vec<u32>,
     moves: Moves,
     arc_budget: usize,
 }
@@ -300,16 +93,38 @@ impl<'a> Instance<'a> {
         moves: Moves,
         arc_budget: usize,
     ) -> Instance<'a> {
+        let mut stay_until = vec![0u32; grid.len()];
+        for (&s, &r) in starts.iter().zip(release) {
+            stay_until[s as usize] = r;
+        }
         Instance {
             grid,
             starts,
-            release,
             targets,
             ds: grid.distances(starts),
             dg: grid.distances(targets),
+            stay_until,
             moves,
             arc_budget,
         }
+    }
+
+    /// Whether the time-expanded graph of `horizon` has a copy of cell
+    /// `v` at step `t`: some start reaches it by then, and some target
+    /// is reachable from it by the horizon.
+    pub(super) fn exists(&self, v: Cell, t: u32, horizon: u32) -> bool {
+        let (ds, dg) = (self.ds[v as usize], self.dg[v as usize]);
+        ds != FAR && dg != FAR && ds <= t && dg + t <= horizon
+    }
+
+    /// Whether a robot on cell `v` at step `t` may move to a neighbour
+    /// (otherwise it can only stay).
+    pub(super) fn may_move(&self, v: Cell, t: u32) -> bool {
+        t >= self.stay_until[v as usize]
+            && match self.moves {
+                Moves::Following => true,
+                Moves::Alternating => (v % self.grid.w + v / self.grid.w + t).is_multiple_of(2),
+            }
     }
 }
 
@@ -322,14 +137,12 @@ fn within(
     warm: &[Vec<Cell>],
     cheapest: bool,
 ) -> Result<Outcome, FlowLimit> {
-    let (grid, starts, release, targets) = (inst.grid, inst.starts, inst.release, inst.targets);
-    let (ds, dg, moves, arc_budget) = (&inst.ds[..], &inst.dg[..], inst.moves, inst.arc_budget);
+    let (grid, starts, targets) = (inst.grid, inst.starts, inst.targets);
+    let (ds, dg, arc_budget) = (&inst.ds[..], &inst.dg[..], inst.arc_budget);
     let cells = grid.len();
     let t_max = horizon as usize;
     // Which copies exist, numbered densely.
-    let allowed = |v: usize, t: usize| {
-        ds[v] != FAR && dg[v] != FAR && ds[v] as usize <= t && dg[v] as usize + t <= t_max
-    };
+    let allowed = |v: usize, t: usize| inst.exists(v as Cell, t as u32, horizon);
     let mut copies = 0usize;
     for t in 0..=t_max {
         for v in 0..cells {
@@ -357,12 +170,7 @@ fn within(
     let (src, sink) = (0u32, 1u32);
     let node_in = |c: u32| 2 + 2 * c;
     let mut arcs: Vec<(u32, u32)> = Vec::with_capacity(copies * 6 + starts.len() * 2);
-    // The robots with the least slack first, so that the first phase's
-    // greedy paths leave room for them (the 1,024-robot reference: 17
-    // phases instead of 65).
-    let mut by_slack: Vec<Cell> = starts.to_vec();
-    by_slack.sort_by_key(|&s| (std::cmp::Reverse(dg[s as usize]), s));
-    for &s in &by_slack {
+    for &s in starts {
         let c = id[s as usize];
         if c == u32::MAX {
             return Ok(Outcome::Partial(Vec::new()));
@@ -370,11 +178,6 @@ fn within(
         arcs.push((src, node_in(c)));
     }
     let way = general_direction(grid, starts, targets);
-    // The robot on a start cell stays there until its release step.
-    let mut stay_until = vec![0u32; cells];
-    for (&s, &r) in starts.iter().zip(release) {
-        stay_until[s as usize] = r;
-    }
     let mut next: Vec<Cell> = Vec::with_capacity(5);
     // Per arc, 1 for a move and 0 for the rest (filled only when the
     // cheapest flow is wanted; arcs past its end cost 0).
@@ -395,13 +198,7 @@ fn within(
             // first, so that robots go straight and turn late.
             next.clear();
             let v32 = v as Cell;
-            let may_move = t as u32 >= stay_until[v]
-                && match moves {
-                    Moves::Following => true,
-                    Moves::Alternating => {
-                        (v32 % grid.w + v32 / grid.w + t as u32).is_multiple_of(2)
-                    }
-                };
+            let may_move = inst.may_move(v32, t as u32);
             let mut around: Vec<Cell> = grid.neighbours(v32).collect();
             around.sort_by_key(|&u| preference(grid, v32, u, way));
             if may_move {
@@ -473,7 +270,7 @@ fn within(
             }
         }
     }
-    let flow = have + net.max_flow(src, sink, n - have.min(n));
+    let flow = have + net.push_relabel(src, sink);
     Ok(read_off(&net, grid, starts, &id, &cell_of, t_max, flow))
 }
 

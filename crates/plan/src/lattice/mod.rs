@@ -19,8 +19,10 @@
 mod check;
 pub mod flow;
 pub mod grid;
+mod network;
 pub mod onto;
 mod prune;
+mod push_relabel;
 pub mod region;
 pub mod schedule;
 pub mod swap;
@@ -28,7 +30,7 @@ pub mod swap;
 mod tests;
 mod turns;
 
-use crate::assignment::bottleneck_matching;
+use crate::assignment::{bottleneck_matching, bottleneck_matching_manhattan};
 use grid::{Cell, Grid, FAR};
 use onto::Onto;
 use region::Body;
@@ -393,17 +395,15 @@ fn bottleneck(
     targets: &[Cell],
 ) -> Result<(u32, Vec<usize>), LatticeError> {
     let m = targets.len();
-    // Lattice distances: Manhattan on an open grid, breadth-first search
-    // from every target otherwise.
-    let tables: Vec<Vec<u32>> = if grid.open() {
-        Vec::new()
-    } else {
-        targets.iter().map(|&g| grid.distances(&[g])).collect()
-    };
-    let d = |i: usize, j: usize| match tables.get(j) {
-        Some(t) => t[starts[i] as usize],
-        None => grid.manhattan(starts[i], targets[j]),
-    };
+    if grid.open() {
+        // Manhattan distances: the targets in a k-d tree.
+        let cells = |cs: &[Cell]| cs.iter().map(|&c| grid.coords(c)).collect::<Vec<_>>();
+        return bottleneck_matching_manhattan(&cells(starts), &cells(targets))
+            .ok_or(LatticeError::Unreachable { robot: 0 });
+    }
+    // Breadth-first distances from every target.
+    let tables: Vec<Vec<u32>> = targets.iter().map(|&g| grid.distances(&[g])).collect();
+    let d = |i: usize, j: usize| tables[j][starts[i] as usize];
     if let Some(robot) = (0..starts.len()).find(|&i| (0..m).all(|j| d(i, j) == FAR)) {
         return Err(LatticeError::Unreachable { robot });
     }

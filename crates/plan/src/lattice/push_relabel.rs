@@ -1,0 +1,246 @@
+//! Maximum flow by push-relabel (Goldberg and Tarjan, 1988), highest label
+//! first, with the two heuristics that make it fast in practice (Cherkassky
+//! and Goldberg, 1997): global relabelling, a breadth-first search from
+//! the sink that sets every label to its exact distance, and the gap
+//! heuristic, which drops every node above a label no node has any more
+//! (none of them can reach the sink).
+//!
+//! On the time-expanded lattice Dinic's algorithm spends most of its time
+//! in a long tail of phases, each a search of the whole graph that finds a
+//! few longer augmenting paths (the 1,024-robot alternating instance at its
+//! lower bound: 85 phases, 3.1 s); push-relabel finds the same maximum in
+//! 0.3 s.
+
+use super::network::Network;
+use std::collections::VecDeque;
+
+const NONE: u32 = u32::MAX;
+
+/// Labels, excesses and the lists push-relabel keeps.
+struct State {
+    /// Distance-to-sink estimate per node; `dead` once it cannot reach
+    /// the sink.
+    label: Vec<u32>,
+    excess: Vec<i32>,
+    /// Per node, the next arc slot to try.
+    current: Vec<u32>,
+    /// Nodes with excess by label: a stack per label through `next_active`.
+    active: Vec<u32>,
+    next_active: Vec<u32>,
+    /// Every live node by label, doubly linked, for the gap heuristic.
+    first: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    /// The highest label with an active node, and with any node.
+    top: u32,
+    highest: u32,
+    dead: u32,
+}
+
+impl State {
+    fn activate(&mut self, v: u32) {
+        let l = self.label[v as usize];
+        self.next_active[v as usize] = self.active[l as usize];
+        self.active[l as usize] = v;
+        self.top = self.top.max(l);
+    }
+
+    fn link(&mut self, v: u32) {
+        let l = self.label[v as usize] as usize;
+        let f = self.first[l];
+        self.next[v as usize] = f;
+        self.prev[v as usize] = NONE;
+        if f != NONE {
+            self.prev[f as usize] = v;
+        }
+        self.first[l] = v;
+        self.highest = self.highest.max(l as u32);
+    }
+
+    fn unlink(&mut self, v: u32) {
+        let (p, n) = (self.prev[v as usize], self.next[v as usize]);
+        if p == NONE {
+            self.first[self.label[v as usize] as usize] = n;
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
+    /// Gives `v` label `l`, dropping every node above `v`'s old label
+    /// where it was the last one there.
+    fn relabel(&mut self, v: u32, l: u32) {
+        let old = self.label[v as usize];
+        self.unlink(v);
+        if self.first[old as usize] == NONE {
+            for k in old..=self.highest {
+                let mut u = self.first[k as usize];
+                while u != NONE {
+                    self.label[u as usize] = self.dead;
+                    u = self.next[u as usize];
+                }
+                self.first[k as usize] = NONE;
+            }
+            self.highest = old.saturating_sub(1);
+            self.label[v as usize] = self.dead;
+            return;
+        }
+        self.label[v as usize] = l;
+        if l < self.dead {
+            self.link(v);
+        }
+    }
+}
+
+impl Network {
+    /// The maximum flow from `s` to `t`, keeping the flow already in the
+    /// network; returns the units it adds. The excess left on nodes that
+    /// cannot reach `t` goes back toward `s` the way it came, so what is
+    /// left is a flow; that needs the forward arcs to form no cycle, as in
+    /// a time-expanded graph.
+    pub(super) fn push_relabel(&mut self, s: u32, t: u32) -> usize {
+        let n = self.start.len() - 1;
+        let mut st = State {
+            label: vec![0; n],
+            excess: vec![0; n],
+            current: vec![0; n],
+            active: vec![NONE; n + 1],
+            next_active: vec![NONE; n],
+            first: vec![NONE; n + 1],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            top: 0,
+            highest: 0,
+            dead: n as u32,
+        };
+        for a in self.arcs(s) {
+            if self.cap[a] {
+                self.cap[a] = false;
+                self.cap[self.rev[a] as usize] = true;
+                st.excess[self.to[a] as usize] += 1;
+            }
+        }
+        // Work (arcs scanned in relabelling) between global relabels.
+        let every = 6 * n + self.to.len();
+        while self.global_relabel(&mut st, s, t) {
+            let mut work = 0;
+            while work < every {
+                while st.top > 0 && st.active[st.top as usize] == NONE {
+                    st.top -= 1;
+                }
+                let v = st.active[st.top as usize];
+                if v == NONE {
+                    break;
+                }
+                st.active[st.top as usize] = st.next_active[v as usize];
+                if st.label[v as usize] != st.top {
+                    continue; // dropped by a gap
+                }
+                work += self.discharge(&mut st, v, s, t);
+            }
+            if work < every {
+                break;
+            }
+        }
+        self.send_back(&mut st.excess, s, t);
+        st.excess[t as usize].max(0) as usize
+    }
+
+    /// Sets every label to its distance to `t` in the residual graph and
+    /// lists the nodes; whether any node with excess can still reach `t`.
+    fn global_relabel(&self, st: &mut State, s: u32, t: u32) -> bool {
+        st.label.fill(st.dead);
+        st.label[t as usize] = 0;
+        let mut queue = VecDeque::from([t]);
+        while let Some(v) = queue.pop_front() {
+            for a in self.arcs(v) {
+                let u = self.to[a];
+                if u != s && st.label[u as usize] == st.dead && self.cap[self.rev[a] as usize] {
+                    st.label[u as usize] = st.label[v as usize] + 1;
+                    queue.push_back(u);
+                }
+            }
+        }
+        st.active.fill(NONE);
+        st.first.fill(NONE);
+        (st.top, st.highest) = (0, 0);
+        let mut any = false;
+        for v in 0..st.dead {
+            st.current[v as usize] = self.start[v as usize];
+            if st.label[v as usize] < st.dead {
+                st.link(v);
+                if v != t && st.excess[v as usize] > 0 {
+                    st.activate(v);
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    /// Pushes `v`'s excess downhill, relabelling it when it has no
+    /// admissible arc left; returns the arcs scanned in relabelling.
+    fn discharge(&mut self, st: &mut State, v: u32, s: u32, t: u32) -> usize {
+        let vi = v as usize;
+        let mut work = 0;
+        while st.excess[vi] > 0 {
+            let end = self.start[vi + 1];
+            if st.current[vi] == end {
+                let mut low = st.dead;
+                for a in self.arcs(v) {
+                    if self.cap[a] {
+                        low = low.min(st.label[self.to[a] as usize].saturating_add(1));
+                    }
+                }
+                work += (end - self.start[vi]) as usize + 12;
+                st.relabel(v, low.min(st.dead));
+                st.current[vi] = self.start[vi];
+                if st.label[vi] >= st.dead {
+                    return work;
+                }
+                continue;
+            }
+            let a = st.current[vi] as usize;
+            let w = self.to[a];
+            if self.cap[a] && st.label[vi] == st.label[w as usize] + 1 {
+                self.cap[a] = false;
+                self.cap[self.rev[a] as usize] = true;
+                st.excess[vi] -= 1;
+                st.excess[w as usize] += 1;
+                if st.excess[w as usize] == 1 && w != t && w != s {
+                    st.activate(w);
+                }
+            } else {
+                st.current[vi] += 1;
+            }
+        }
+        work
+    }
+
+    /// Returns every unit of excess off `s` and `t` to `s`, each back along
+    /// a forward arc that carries flow into its node.
+    fn send_back(&mut self, excess: &mut [i32], s: u32, t: u32) {
+        let mut stranded: Vec<u32> = (0..excess.len() as u32)
+            .filter(|&v| v != s && v != t && excess[v as usize] > 0)
+            .collect();
+        while let Some(v) = stranded.pop() {
+            while excess[v as usize] > 0 {
+                let Some(b) = self.arcs(v).find(|&b| !self.forward[b] && self.cap[b]) else {
+                    break;
+                };
+                self.cap[b] = false;
+                self.cap[self.rev[b] as usize] = true;
+                excess[v as usize] -= 1;
+                let u = self.to[b];
+                if u != s {
+                    excess[u as usize] += 1;
+                    if excess[u as usize] == 1 {
+                        stranded.push(u);
+                    }
+                }
+            }
+        }
+    }
+}
