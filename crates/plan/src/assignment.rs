@@ -5,7 +5,7 @@
 //! minimises the largest single cost by bisection over the sorted costs with
 //! Hopcroft-Karp matching as the feasibility test.
 
-use crate::unreached::{All, Manhattan, Unreached, Visit};
+use crate::unreached::{All, Euclidean, Manhattan, Unreached, Visit};
 use swarmform_core::Vec2;
 
 /// `target[i]` is the target index given to robot `i`.
@@ -103,35 +103,21 @@ pub fn hungarian(n: usize, m: usize, cost: impl Fn(usize, usize) -> f64) -> Vec<
 }
 
 /// The assignment whose longest robot-to-target distance is smallest
-/// (ties among such assignments broken by the matching order, deterministic).
+/// (ties among such assignments broken by the matching order, deterministic):
+/// [`bottleneck_matching`] on straight-line distances, the targets in a
+/// k-d tree ([`Euclidean`]), so that 10,000 robots need neither the
+/// 10^8 distances stored nor scanned in every phase.
 pub fn bottleneck_assignment(robots: &[Vec2], targets: &[Vec2]) -> Assignment {
     let (n, m) = (robots.len(), targets.len());
     assert!(n <= m, "more robots than targets");
     let cost = |i: usize, j: usize| robots[i].dist(targets[j]);
-    if n == 0 {
-        return summarize(Vec::new(), cost);
-    }
-    let mut all: Vec<f64> = (0..n)
-        .flat_map(|i| (0..m).map(move |j| (i, j)))
-        .map(|(i, j)| cost(i, j))
-        .collect();
-    all.sort_by(f64::total_cmp);
-    all.dedup();
-    // Smallest threshold index at which a perfect matching exists.
-    let (mut lo, mut hi) = (0usize, all.len() - 1);
-    let mut best = hopcroft_karp(n, m, |i, j| cost(i, j) <= all[hi]);
-    while lo < hi {
-        let mid = (lo + hi) / 2;
-        let t = all[mid];
-        let r = hopcroft_karp(n, m, |i, j| cost(i, j) <= t);
-        if r.iter().all(Option::is_some) {
-            hi = mid;
-            best = r;
-        } else {
-            lo = mid + 1;
-        }
-    }
-    let target = best.into_iter().map(|c| c.unwrap_or(0)).collect();
+    let mut pool = Euclidean::new(robots, targets);
+    let bits = |i: usize, j: usize| cost(i, j).to_bits();
+    // Finite distances and n <= m: there is always a matching (none only
+    // for no robots).
+    let target = bottleneck_matching_in(n, m, u64::MAX, bits, &mut pool)
+        .map(|(_, t)| t)
+        .unwrap_or_default();
     summarize(target, cost)
 }
 
@@ -240,6 +226,9 @@ pub fn bottleneck_matching(
     unreachable: u32,
     cost: impl Fn(usize, usize) -> u32,
 ) -> Option<(u32, Vec<usize>)> {
+    if n == 0 {
+        return Some((0, Vec::new()));
+    }
     bottleneck_matching_in(n, m, unreachable, cost, &mut All::new(m))
 }
 
@@ -254,23 +243,23 @@ pub fn bottleneck_matching_manhattan(
         let (a, b) = (left[i], right[j]);
         a.0.abs_diff(b.0) + a.1.abs_diff(b.1)
     };
+    if left.is_empty() {
+        return Some((0, Vec::new()));
+    }
     let mut pool = Manhattan::new(left, right);
     bottleneck_matching_in(left.len(), right.len(), u32::MAX, cost, &mut pool)
 }
 
-/// [`bottleneck_matching`], showing each left node the unreached right
-/// nodes that `pool` gives.
-fn bottleneck_matching_in(
+/// [`bottleneck_matching`] for costs of any order, showing each left node
+/// the unreached right nodes that `pool` gives; `None` for no left node.
+fn bottleneck_matching_in<C: Ord + Copy>(
     n: usize,
     m: usize,
-    unreachable: u32,
-    cost: impl Fn(usize, usize) -> u32,
-    pool: &mut impl Unreached,
-) -> Option<(u32, Vec<usize>)> {
+    unreachable: C,
+    cost: impl Fn(usize, usize) -> C,
+    pool: &mut impl Unreached<C>,
+) -> Option<(C, Vec<usize>)> {
     const FREE: usize = usize::MAX;
-    if n == 0 {
-        return Some((0, Vec::new()));
-    }
     if n > m {
         return None;
     }
@@ -282,7 +271,7 @@ fn bottleneck_matching_in(
         }
         nearest.push(near);
     }
-    let mut t = nearest.iter().copied().max().unwrap_or(0);
+    let mut t = nearest.iter().copied().max()?;
     let mut match_l = vec![FREE; n];
     let mut match_r = vec![FREE; m];
     // Greedy: the left nodes farthest from any right node first, each
@@ -306,8 +295,10 @@ fn bottleneck_matching_in(
     let mut parent = vec![FREE; m];
     let mut done = vec![false; n];
     let mut queue = std::collections::VecDeque::new();
+    let mut forest = Vec::new();
     loop {
         queue.clear();
+        forest.clear();
         for i in (0..n).filter(|&i| match_l[i] == FREE) {
             root[i] = i;
             done[i] = false;
@@ -323,6 +314,7 @@ fn bottleneck_matching_in(
             if done[root[i]] {
                 continue;
             }
+            forest.push(i);
             let mut free = None;
             pool.scan(i, t, |j| {
                 let c = cost(i, j);
@@ -356,7 +348,7 @@ fn bottleneck_matching_in(
             augmented = true;
         }
         if !augmented {
-            let next = pool.raise(t, above);
+            let next = pool.raise(t, above, &forest);
             if next >= unreachable || next <= t {
                 return None;
             }
@@ -506,6 +498,37 @@ mod tests {
             let mut used = vec![false; m];
             for (i, &j) in matched.iter().enumerate() {
                 assert!(d(i, j) <= t && !used[j], "case {case}");
+                used[j] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn the_euclidean_tree_finds_the_same_bottleneck_as_the_flat_scan() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+        for case in 0..300 {
+            let n = rng.gen_range(1..40);
+            let m = n + rng.gen_range(0..6);
+            // Some on a coarse grid, so that distances tie.
+            let coarse = rng.gen_bool(0.5);
+            let mut pt = || {
+                let (x, y) = (rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
+                if coarse {
+                    Vec2::new(f64::round(x), f64::round(y))
+                } else {
+                    Vec2::new(x, y)
+                }
+            };
+            let robots: Vec<Vec2> = (0..n).map(|_| pt()).collect();
+            let targets: Vec<Vec2> = (0..m).map(|_| pt()).collect();
+            let bits = |i: usize, j: usize| robots[i].dist(targets[j]).to_bits();
+            let flat = bottleneck_matching_in(n, m, u64::MAX, bits, &mut All::new(m))
+                .map(|(t, _)| f64::from_bits(t));
+            let tree = bottleneck_assignment(&robots, &targets);
+            assert_eq!(flat, Some(tree.max), "case {case}");
+            let mut used = vec![false; m];
+            for &j in &tree.target {
+                assert!(!used[j], "case {case}");
                 used[j] = true;
             }
         }

@@ -2,13 +2,15 @@
 //! has not reached yet, and how a left node is shown them.
 //!
 //! [`All`] shows every left node every unreached right node. [`Manhattan`]
-//! keeps targets on a lattice in a k-d tree in rotated coordinates
-//! (`u = x + y`, `v = x - y`, where a Manhattan ball is a square), with a
-//! count of the unreached in every subtree, so that a robot is shown only
-//! the unreached targets near its ball. The targets that few robots reach
-//! are left unreached longest, and in a flat list every robot of the
-//! forest scans them all again (4,096 robots: 3.9e9 distances over the
-//! phases of one matching).
+//! and [`Euclidean`] keep the targets in a k-d tree with a count of the
+//! unreached in every subtree, so that a robot is shown only the
+//! unreached targets near its ball (for Manhattan distances the tree is
+//! in rotated coordinates, `u = x + y`, `v = x - y`, where the ball is a
+//! square). The targets that few robots reach stay unreached longest, and
+//! in a flat list every robot of the forest scans them all again (4,096
+//! robots: 3.9e9 distances over the phases of one matching).
+
+use swarmform_core::Vec2;
 
 /// What the scan does with the right node it was shown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,17 +23,19 @@ pub enum Visit {
     Stop,
 }
 
-/// The unreached right nodes of a phase.
-pub trait Unreached {
+/// The unreached right nodes of a phase, for costs of type `C`.
+pub trait Unreached<C> {
     /// Every right node unreached again.
     fn refill(&mut self);
     /// Shows `visit`, in a fixed order, unreached right nodes, among them
     /// every one within `t` of left node `i` (others may be shown too:
     /// `visit` decides).
-    fn scan(&mut self, i: usize, t: u32, visit: impl FnMut(usize) -> Visit);
-    /// The threshold to try after `t` when no tree found a free right
-    /// node, given the cheapest cost above `t` that a scan was shown.
-    fn raise(&self, t: u32, seen: u32) -> u32;
+    fn scan(&mut self, i: usize, t: C, visit: impl FnMut(usize) -> Visit);
+    /// After a phase in which no tree found a free right node: a
+    /// threshold above `t` but no higher than the cheapest cost from a
+    /// left node of `forest` to a right node still unreached. `seen` is
+    /// the cheapest cost above `t` that a scan was shown.
+    fn raise(&mut self, t: C, seen: C, forest: &[usize]) -> C;
 }
 
 /// Every unreached right node, shown to every left node.
@@ -51,13 +55,13 @@ impl All {
     }
 }
 
-impl Unreached for All {
+impl<C> Unreached<C> for All {
     fn refill(&mut self) {
         self.list.clear();
         self.list.extend(0..self.m);
     }
 
-    fn scan(&mut self, _: usize, _: u32, mut visit: impl FnMut(usize) -> Visit) {
+    fn scan(&mut self, _: usize, _: C, mut visit: impl FnMut(usize) -> Visit) {
         let mut k = 0;
         while k < self.list.len() {
             match visit(self.list[k]) {
@@ -73,9 +77,105 @@ impl Unreached for All {
         }
     }
 
-    fn raise(&self, _: u32, seen: u32) -> u32 {
+    fn raise(&mut self, _: C, seen: C, _: &[usize]) -> C {
         // Every unreached node was shown to every left node of the forest.
         seen
+    }
+}
+
+/// Robots on lattice cells and targets on others, at Manhattan distances.
+#[derive(Debug, Clone)]
+pub struct Manhattan {
+    /// Rotated coordinates of the left nodes.
+    left: Vec<(f64, f64)>,
+    tree: Tree,
+}
+
+impl Manhattan {
+    /// Left nodes at lattice cells `left`, right nodes at `right`.
+    pub fn new(left: &[(i32, i32)], right: &[(i32, i32)]) -> Manhattan {
+        let rotate = |&(x, y): &(i32, i32)| (f64::from(x + y), f64::from(x - y));
+        Manhattan {
+            left: left.iter().map(rotate).collect(),
+            tree: Tree::new(right.iter().map(rotate).collect()),
+        }
+    }
+}
+
+impl Unreached<u32> for Manhattan {
+    fn refill(&mut self) {
+        self.tree.refill();
+    }
+
+    fn scan(&mut self, i: usize, t: u32, mut visit: impl FnMut(usize) -> Visit) {
+        let (u, v) = self.left[i];
+        let r = f64::from(t);
+        self.tree.walk(0, (u - r, u + r, v - r, v + r), &mut visit);
+    }
+
+    fn raise(&mut self, t: u32, _: u32, _: &[usize]) -> u32 {
+        // Distances are whole moves: none lies strictly between t and t + 1.
+        t.saturating_add(1)
+    }
+}
+
+/// Robots and targets in the plane, at straight-line distances, each cost
+/// the bits of `a.dist(b)` (for distances, which are never negative, the
+/// order of the bits is the order of the numbers).
+#[derive(Debug, Clone)]
+pub struct Euclidean {
+    left: Vec<Vec2>,
+    right: Vec<Vec2>,
+    tree: Tree,
+}
+
+impl Euclidean {
+    /// Left nodes at `left`, right nodes at `right`.
+    pub fn new(left: &[Vec2], right: &[Vec2]) -> Euclidean {
+        Euclidean {
+            left: left.to_vec(),
+            right: right.to_vec(),
+            tree: Tree::new(right.iter().map(|p| (p.x, p.y)).collect()),
+        }
+    }
+
+    /// The cost of left node `i` to right node `j`.
+    pub fn cost(&self, i: usize, j: usize) -> u64 {
+        self.left[i].dist(self.right[j]).to_bits()
+    }
+}
+
+impl Unreached<u64> for Euclidean {
+    fn refill(&mut self) {
+        self.tree.refill();
+    }
+
+    fn scan(&mut self, i: usize, t: u64, mut visit: impl FnMut(usize) -> Visit) {
+        let p = self.left[i];
+        // A little over the radius: the exact test is `visit`'s.
+        let r = f64::from_bits(t) * (1.0 + 1e-12) + 1e-12;
+        self.tree
+            .walk(0, (p.x - r, p.x + r, p.y - r, p.y + r), &mut visit);
+    }
+
+    fn raise(&mut self, t: u64, seen: u64, forest: &[usize]) -> u64 {
+        let mut best = seen;
+        for &i in forest {
+            let p = self.left[i];
+            let mut bound = f64::from_bits(best);
+            if bound.is_nan() {
+                bound = f64::INFINITY;
+            }
+            let (left, right) = (&self.left, &self.right);
+            self.tree.nearest(0, (p.x, p.y), &mut bound, &mut |j| {
+                let c = left[i].dist(right[j]);
+                (c.to_bits() > t).then_some(c)
+            });
+            if bound.is_finite() {
+                best = best.min(bound.to_bits());
+            }
+        }
+        best
     }
 }
 
@@ -84,61 +184,65 @@ const LEAF: usize = 8;
 
 #[derive(Debug, Clone)]
 struct Node {
-    /// The items' range in `Manhattan::items`.
+    /// The items' range in `Tree::items`.
     lo: u32,
     hi: u32,
-    /// Bounds of the items' rotated coordinates.
-    u: (i32, i32),
-    v: (i32, i32),
+    /// Bounds of the items' coordinates.
+    x: (f64, f64),
+    y: (f64, f64),
     /// Children; `u32::MAX` for a leaf.
     kids: (u32, u32),
     unreached: u32,
 }
 
-/// Left and right nodes on a lattice, at Manhattan distances.
+/// A k-d tree of points that can be taken out, and all put back.
 #[derive(Debug, Clone)]
-pub struct Manhattan {
-    /// Rotated coordinates of the left nodes.
-    left: Vec<(i32, i32)>,
-    /// Right nodes in tree order, with their rotated coordinates.
-    items: Vec<(usize, i32, i32)>,
+struct Tree {
+    /// The points in tree order, with their indices.
+    items: Vec<(usize, f64, f64)>,
     unreached: Vec<bool>,
     nodes: Vec<Node>,
 }
 
-impl Manhattan {
-    /// Left nodes at lattice cells `left`, right nodes at `right`.
-    pub fn new(left: &[(i32, i32)], right: &[(i32, i32)]) -> Manhattan {
-        let rotate = |&(x, y): &(i32, i32)| (x + y, x - y);
-        let mut items: Vec<(usize, i32, i32)> = right
-            .iter()
-            .map(rotate)
+impl Tree {
+    fn new(points: Vec<(f64, f64)>) -> Tree {
+        let mut items: Vec<(usize, f64, f64)> = points
+            .into_iter()
             .enumerate()
-            .map(|(j, (u, v))| (j, u, v))
+            .map(|(j, (x, y))| (j, x, y))
             .collect();
         let mut nodes = Vec::new();
         if !items.is_empty() {
             build(&mut items, 0, &mut nodes);
         }
-        Manhattan {
-            left: left.iter().map(rotate).collect(),
+        Tree {
             unreached: vec![false; items.len()],
             items,
             nodes,
         }
     }
 
-    /// Scans the subtree `k` for items in the square `rect`; returns how
-    /// many it took and whether `visit` stopped.
+    fn refill(&mut self) {
+        self.unreached.fill(true);
+        for n in &mut self.nodes {
+            n.unreached = n.hi - n.lo;
+        }
+    }
+
+    /// Shows `visit` the unreached items of subtree `k` whose box meets
+    /// `rect` (x0, x1, y0, y1); returns how many it took and whether
+    /// `visit` stopped.
     fn walk(
         &mut self,
         k: usize,
-        rect: (i32, i32, i32, i32),
+        rect: (f64, f64, f64, f64),
         visit: &mut impl FnMut(usize) -> Visit,
     ) -> (u32, bool) {
-        let node = &self.nodes[k];
-        let (u0, u1, v0, v1) = rect;
-        if node.unreached == 0 || node.u.1 < u0 || node.u.0 > u1 || node.v.1 < v0 || node.v.0 > v1 {
+        let Some(node) = self.nodes.get(k) else {
+            return (0, false);
+        };
+        let (x0, x1, y0, y1) = rect;
+        if node.unreached == 0 || node.x.1 < x0 || node.x.0 > x1 || node.y.1 < y0 || node.y.0 > y1 {
             return (0, false);
         }
         let (taken, stop) = if node.kids.0 == u32::MAX {
@@ -172,35 +276,70 @@ impl Manhattan {
         self.nodes[k].unreached -= taken;
         (taken, stop)
     }
+
+    /// Lowers `bound` to the least `exact(j)` over the unreached items of
+    /// subtree `k` (`None`: that item does not count), searching only
+    /// boxes nearer `p` than `bound` in straight-line distance.
+    fn nearest(
+        &self,
+        k: usize,
+        p: (f64, f64),
+        bound: &mut f64,
+        exact: &mut impl FnMut(usize) -> Option<f64>,
+    ) {
+        let Some(node) = self.nodes.get(k) else {
+            return;
+        };
+        let gap = |lo: f64, hi: f64, z: f64| (lo - z).max(z - hi).max(0.0);
+        let near = gap(node.x.0, node.x.1, p.0).hypot(gap(node.y.0, node.y.1, p.1));
+        if node.unreached == 0 || near > *bound {
+            return;
+        }
+        if node.kids.0 == u32::MAX {
+            for q in node.lo as usize..node.hi as usize {
+                if self.unreached[q] {
+                    if let Some(c) = exact(self.items[q].0) {
+                        *bound = bound.min(c);
+                    }
+                }
+            }
+            return;
+        }
+        let (a, b) = node.kids;
+        self.nearest(a as usize, p, bound, exact);
+        self.nearest(b as usize, p, bound, exact);
+    }
 }
 
 /// Builds the subtree over `items[..]` (at offset `lo` of the whole) into
 /// `nodes`, splitting at the median of the wider coordinate; returns its
 /// index.
-fn build(items: &mut [(usize, i32, i32)], lo: usize, nodes: &mut Vec<Node>) -> u32 {
-    let bounds = |f: fn(&(usize, i32, i32)) -> i32, items: &[(usize, i32, i32)]| {
+fn build(items: &mut [(usize, f64, f64)], lo: usize, nodes: &mut Vec<Node>) -> u32 {
+    let bounds = |f: fn(&(usize, f64, f64)) -> f64, items: &[(usize, f64, f64)]| {
         items
             .iter()
             .map(f)
-            .fold((i32::MAX, i32::MIN), |(a, b), x| (a.min(x), b.max(x)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+                (a.min(z), b.max(z))
+            })
     };
-    let u = bounds(|p| p.1, items);
-    let v = bounds(|p| p.2, items);
+    let x = bounds(|p| p.1, items);
+    let y = bounds(|p| p.2, items);
     let k = nodes.len() as u32;
     nodes.push(Node {
         lo: lo as u32,
         hi: (lo + items.len()) as u32,
-        u,
-        v,
+        x,
+        y,
         kids: (u32::MAX, u32::MAX),
         unreached: items.len() as u32,
     });
     if items.len() > LEAF {
         let mid = items.len() / 2;
-        if u.1 - u.0 >= v.1 - v.0 {
-            items.select_nth_unstable_by_key(mid, |p| (p.1, p.2, p.0));
+        if x.1 - x.0 >= y.1 - y.0 {
+            items.select_nth_unstable_by(mid, |a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         } else {
-            items.select_nth_unstable_by_key(mid, |p| (p.2, p.1, p.0));
+            items.select_nth_unstable_by(mid, |a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
         }
         let (a, b) = items.split_at_mut(mid);
         let ka = build(a, lo, nodes);
@@ -208,27 +347,4 @@ fn build(items: &mut [(usize, i32, i32)], lo: usize, nodes: &mut Vec<Node>) -> u
         nodes[k as usize].kids = (ka, kb);
     }
     k
-}
-
-impl Unreached for Manhattan {
-    fn refill(&mut self) {
-        self.unreached.fill(true);
-        for n in &mut self.nodes {
-            n.unreached = n.hi - n.lo;
-        }
-    }
-
-    fn scan(&mut self, i: usize, t: u32, mut visit: impl FnMut(usize) -> Visit) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let (u, v) = self.left[i];
-        let r = t.min(i32::MAX as u32 / 4) as i32;
-        self.walk(0, (u - r, u + r, v - r, v + r), &mut visit);
-    }
-
-    fn raise(&self, t: u32, _: u32) -> u32 {
-        // Distances are whole moves: none lies strictly between t and t + 1.
-        t + 1
-    }
 }
