@@ -379,19 +379,48 @@ pub fn optimal(
     if starts.iter().any(|&s| inst.dg[s as usize] == FAR) {
         return Err(FlowLimit::Unreachable);
     }
+    // A plan of one horizon is one of every longer horizon (the robots
+    // wait on their targets), so the shortest is found by galloping up
+    // from the lower bound (1, 2, 4, ... steps past the last horizon
+    // without one) and then halving the gap. Each try starts from the
+    // units the longest horizon without a plan got through, waiting on
+    // their targets for the steps added.
     let mut warm = Vec::new();
-    for horizon in lower..=upper {
+    let mut below: Option<u32> = None;
+    let mut found: Option<(u32, Steps)> = None;
+    let mut horizon = lower;
+    let mut stride = 1;
+    while found.is_none() {
+        if horizon > upper {
+            return Err(FlowLimit::Horizon);
+        }
         match within(&inst, horizon, &warm, false)? {
-            Outcome::Complete(steps) => {
-                // Of the plans of this makespan, one with the fewest moves
-                // (no detour a wait would do), where that is cheap enough.
-                return Ok(match within(&inst, horizon, &[], true)? {
-                    Outcome::Complete(fewer) => (horizon, fewer),
-                    Outcome::Partial(_) => (horizon, steps),
-                });
+            Outcome::Complete(steps) => found = Some((horizon, steps)),
+            Outcome::Partial(paths) => {
+                (warm, below) = (paths, Some(horizon));
+                horizon = if horizon == upper {
+                    upper + 1
+                } else {
+                    (horizon + stride).min(upper)
+                };
+                stride *= 2;
             }
-            Outcome::Partial(paths) => warm = paths,
         }
     }
-    Err(FlowLimit::Horizon)
+    let Some((mut best, mut steps)) = found else {
+        return Err(FlowLimit::Horizon);
+    };
+    while let Some(low) = below.filter(|&low| best - low > 1) {
+        let mid = low + (best - low) / 2;
+        match within(&inst, mid, &warm, false)? {
+            Outcome::Complete(shorter) => (best, steps) = (mid, shorter),
+            Outcome::Partial(paths) => (warm, below) = (paths, Some(mid)),
+        }
+    }
+    // Of the plans of this makespan, one with the fewest moves (no detour
+    // a wait would do), where that is cheap enough.
+    Ok(match within(&inst, best, &[], true)? {
+        Outcome::Complete(fewer) => (best, fewer),
+        Outcome::Partial(_) => (best, steps),
+    })
 }
