@@ -9,8 +9,9 @@ the bound the bottleneck of lattice distances. Planning and reference
 times are wall times on one core.
 
 Usage: cargo build --release && python3 scripts/plans.py [N ...]
-(default 144 400 1024 4096: about 8 minutes, most of it 4,096 robots'
-flow; 10000 adds an instance the flow does not plan in 20 minutes).
+(default 144 400 1024 4096: about a minute, most of it 4,096 robots'
+flow; 10000 adds an instance the flow plans in about 3 minutes and
+0.9 GB).
 """
 import json, os, subprocess, sys, tempfile
 
