@@ -190,7 +190,12 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     if let Some(robot) = starts.iter().position(|&s| grid.blocked(s)) {
         return Err(LatticeError::Unreachable { robot });
     }
-    let (lower_bound, goal) = bottleneck(&grid, &starts, &targets)?;
+    let (lower_bound, mut goal) = bottleneck(&grid, &starts, &targets)?;
+    if input.paths == Paths::Swap {
+        if let Some(fewer) = fewest_moves_within(&grid, &starts, &targets, lower_bound) {
+            goal = fewer;
+        }
+    }
     let body = Body::of(input.footprint);
     let onto = Onto::new(
         input.starts,
@@ -408,4 +413,48 @@ fn bottleneck(
         return Err(LatticeError::Unreachable { robot });
     }
     bottleneck_matching(starts.len(), m, FAR, d).ok_or(LatticeError::Unreachable { robot: 0 })
+}
+
+/// The most work (robots squared times targets) spent on the fewest-moves
+/// assignment among the bottleneck-optimal ones that target swapping
+/// starts from; a larger instance keeps the bottleneck matching's.
+const FEWEST_MOVES_WORK: usize = 100_000_000;
+
+/// Of the assignments none of whose trips is longer than `bound`, one of
+/// the fewest moves in all (the Hungarian method, a trip over the bound
+/// costing more than all the others together), where that is within
+/// [`FEWEST_MOVES_WORK`].
+fn fewest_moves_within(
+    grid: &Grid,
+    starts: &[Cell],
+    targets: &[Cell],
+    bound: u32,
+) -> Option<Vec<usize>> {
+    let (n, m) = (starts.len(), targets.len());
+    if n.saturating_mul(n).saturating_mul(m) > FEWEST_MOVES_WORK || n == 0 {
+        return None;
+    }
+    let tables: Vec<Vec<u32>> = if grid.open() {
+        Vec::new()
+    } else {
+        targets.iter().map(|&g| grid.distances(&[g])).collect()
+    };
+    let d = |i: usize, j: usize| match tables.get(j) {
+        Some(t) => t[starts[i] as usize],
+        None => grid.manhattan(starts[i], targets[j]),
+    };
+    let over = (n as f64 + 1.0) * f64::from(bound.max(1)) * 4.0;
+    let cost = |i: usize, j: usize| {
+        let c = d(i, j);
+        if c <= bound {
+            f64::from(c)
+        } else {
+            over
+        }
+    };
+    let goal = crate::assignment::hungarian(n, m, cost);
+    goal.iter()
+        .enumerate()
+        .all(|(i, &j)| d(i, j) <= bound)
+        .then_some(goal)
 }

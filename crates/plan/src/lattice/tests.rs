@@ -528,3 +528,51 @@ fn measure_plans_at_scale() {
         );
     }
 }
+
+#[test]
+fn target_swapping_starts_from_the_fewest_moves_within_the_bound() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    for case in 0..100 {
+        let n = rng.gen_range(1..7);
+        let mut cells: Vec<(i32, i32)> = (0..6).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
+        for k in (1..cells.len()).rev() {
+            cells.swap(k, rng.gen_range(0..=k));
+        }
+        let obstacles: Vec<(i32, i32)> = cells[n..n + 3].to_vec();
+        let grid = Grid::around(&cells, 1, &obstacles);
+        let at = |c: (i32, i32)| grid.index(c).unwrap_or(0);
+        let starts: Vec<Cell> = cells[..n].iter().map(|&c| at(c)).collect();
+        let targets: Vec<Cell> = cells[n + 3..n + 3 + n + 1].iter().map(|&c| at(c)).collect();
+        let (bound, matched) = bottleneck(&grid, &starts, &targets).expect("reachable");
+        let goal = fewest_moves_within(&grid, &starts, &targets, bound).expect("small");
+        let trips = |g: &[usize]| -> Vec<u32> {
+            g.iter()
+                .enumerate()
+                .map(|(i, &j)| grid.distances(&[targets[j]])[starts[i] as usize])
+                .collect()
+        };
+        let (fewest, first) = (trips(&goal), trips(&matched));
+        assert!(fewest.iter().all(|&d| d <= bound), "case {case}");
+        let sum = |t: &[u32]| t.iter().sum::<u32>();
+        assert!(sum(&fewest) <= sum(&first), "case {case}");
+        // Every assignment of n robots to the n + 1 targets, by brute force.
+        let d: Vec<Vec<u32>> = targets.iter().map(|&g| grid.distances(&[g])).collect();
+        let mut best = u32::MAX;
+        let mut stack = vec![(0usize, 0u64, 0u32)];
+        while let Some((i, used, total)) = stack.pop() {
+            if i == n {
+                best = best.min(total);
+                continue;
+            }
+            for (j, dj) in d.iter().enumerate() {
+                let c = dj[starts[i] as usize];
+                if used & (1 << j) == 0 && c <= bound {
+                    stack.push((i + 1, used | (1 << j), total + c));
+                }
+            }
+        }
+        assert_eq!(sum(&fewest), best, "case {case}");
+        let distinct: BTreeSet<usize> = goal.iter().copied().collect();
+        assert_eq!(distinct.len(), n, "case {case}");
+    }
+}
