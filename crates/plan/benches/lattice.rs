@@ -9,16 +9,19 @@ use swarmform_plan::lattice::{flow::Moves, plan_lattice, LatticeInput, Paths, AR
 
 const CELL: f64 = 0.25;
 
+/// Lattice cells.
+type Cells = Vec<(i32, i32)>;
+
 fn main() {
     divan::main();
 }
 
 /// Start and target cells of `n` robots (`n` a square).
-fn instance(n: usize) -> (Vec<(i32, i32)>, Vec<(i32, i32)>) {
+fn instance(n: usize) -> (Cells, Cells) {
     let side = (n as f64).sqrt().round() as i32;
     // The chevron's factorisation nearest the paper's 4 x 9 arrowhead.
     let (w, h) = (1..=n)
-        .filter(|w| n % w == 0)
+        .filter(|&w| n.is_multiple_of(w))
         .map(|w| (w as i32, (n / w) as i32))
         .min_by(|a, b| {
             let score = |(w, h): (i32, i32)| (f64::from(w) / f64::from(h) / (4.0 / 9.0)).ln().abs();
