@@ -2,8 +2,9 @@
 //!
 //! [`min_sum_assignment`] is the Hungarian method with potentials
 //! (Kuhn-Munkres, O(n^2 m)) on real costs; [`bottleneck_assignment`]
-//! minimises the largest single cost by bisection over the sorted costs with
-//! Hopcroft-Karp matching as the feasibility test.
+//! minimises the largest single cost by [`bottleneck_matching`]'s rising
+//! threshold, its targets in a k-d tree; [`hopcroft_karp`] is maximum
+//! matching.
 
 use crate::unreached::{All, Euclidean, Manhattan, Unreached, Visit};
 use swarmform_core::Vec2;

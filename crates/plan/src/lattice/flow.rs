@@ -70,13 +70,13 @@ pub fn plan_within(
 }
 
 /// One instance, to be expanded in time at any horizon.
-pub(super) struct Instance<'a> {
-    pub(super) grid: &'a Grid,
-    pub(super) starts: &'a [Cell],
+struct Instance<'a> {
+    grid: &'a Grid,
+    starts: &'a [Cell],
     targets: &'a [Cell],
     /// Lattice distances from the nearest start and to the nearest target.
     ds: Vec<u32>,
-    pub(super) dg: Vec<u32>,
+    dg: Vec<u32>,
     /// Per cell, the step before which no robot moves out of it (a start's
     /// release; 0 elsewhere).
     stay_until: Vec<u32>,
@@ -112,14 +112,14 @@ impl<'a> Instance<'a> {
     /// Whether the time-expanded graph of `horizon` has a copy of cell
     /// `v` at step `t`: some start reaches it by then, and some target
     /// is reachable from it by the horizon.
-    pub(super) fn exists(&self, v: Cell, t: u32, horizon: u32) -> bool {
+    fn exists(&self, v: Cell, t: u32, horizon: u32) -> bool {
         let (ds, dg) = (self.ds[v as usize], self.dg[v as usize]);
         ds != FAR && dg != FAR && ds <= t && dg + t <= horizon
     }
 
     /// Whether a robot on cell `v` at step `t` may move to a neighbour
     /// (otherwise it can only stay).
-    pub(super) fn may_move(&self, v: Cell, t: u32) -> bool {
+    fn may_move(&self, v: Cell, t: u32) -> bool {
         t >= self.stay_until[v as usize]
             && match self.moves {
                 Moves::Following => true,

@@ -48,7 +48,7 @@ pub enum Paths {
     /// makespan-optimal within its steps.
     Flow,
     /// Target swapping ([`swap`], TSWAP): milliseconds where the flow
-    /// takes seconds, but 1.8 to 4.5 times the lower bound on the paper's
+    /// takes seconds, but 1.7 to 4.5 times the lower bound on the paper's
     /// and the square-to-chevron instances; the related work's baseline.
     Swap,
 }

@@ -244,3 +244,88 @@ impl Network {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Units by breadth-first augmenting paths (Edmonds-Karp), the reference.
+    fn augmenting(net: &mut Network, s: u32, t: u32) -> usize {
+        let n = net.start.len() - 1;
+        let mut flow = 0;
+        loop {
+            let mut via = vec![u32::MAX; n];
+            let mut queue = VecDeque::from([s]);
+            while let Some(v) = queue.pop_front() {
+                for a in net.arcs(v) {
+                    let w = net.to[a];
+                    if net.cap[a] && w != s && via[w as usize] == u32::MAX {
+                        via[w as usize] = a as u32;
+                        queue.push_back(w);
+                    }
+                }
+            }
+            if via[t as usize] == u32::MAX {
+                return flow;
+            }
+            let mut v = t;
+            while v != s {
+                let a = via[v as usize] as usize;
+                net.cap[a] = false;
+                net.cap[net.rev[a] as usize] = true;
+                v = net.to[net.rev[a] as usize];
+            }
+            flow += 1;
+        }
+    }
+
+    #[test]
+    fn push_relabel_leaves_a_maximum_flow_on_random_acyclic_networks() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for case in 0..300 {
+            // Source 0, sink 1, the rest in layers; arcs only go to a
+            // later layer (as steps go forward in a time-expanded graph).
+            let layers = rng.gen_range(1..6);
+            let width = rng.gen_range(1..6);
+            let node = |l: usize, k: usize| (2 + l * width + k) as u32;
+            let mut arcs = Vec::new();
+            for k in 0..width {
+                if rng.gen_bool(0.7) {
+                    arcs.push((0, node(0, k)));
+                }
+                if rng.gen_bool(0.7) {
+                    arcs.push((node(layers - 1, k), 1));
+                }
+            }
+            for l in 0..layers {
+                for k in 0..width {
+                    for l2 in l + 1..layers {
+                        for k2 in 0..width {
+                            if rng.gen_bool(0.3) {
+                                arcs.push((node(l, k), node(l2, k2)));
+                            }
+                        }
+                    }
+                }
+            }
+            let nodes = 2 + layers * width;
+            let mut pr = Network::new(nodes, &arcs, &[]);
+            let mut reference = Network::new(nodes, &arcs, &[]);
+            let got = pr.push_relabel(0, 1);
+            assert_eq!(got, augmenting(&mut reference, 0, 1), "case {case}");
+            // A flow: what enters every other node leaves it.
+            let mut balance = vec![0i64; nodes];
+            for v in 0..nodes as u32 {
+                for a in pr.arcs(v) {
+                    if pr.forward[a] && !pr.cap[a] {
+                        balance[v as usize] -= 1;
+                        balance[pr.to[a] as usize] += 1;
+                    }
+                }
+            }
+            assert!(balance[2..].iter().all(|&b| b == 0), "case {case}");
+            assert_eq!(balance[1], got as i64, "case {case}");
+        }
+    }
+}
