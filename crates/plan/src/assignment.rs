@@ -219,8 +219,8 @@ fn augment(stack: &mut Vec<usize>, j: usize, match_l: &mut [usize], match_r: &mu
 /// and augments along the first path each tree finds to a free right
 /// node (the trees are disjoint, so their paths are too); a tree that has
 /// its path stops growing. When no tree finds one, the threshold goes up
-/// to the cheapest edge seen leaving the forest, keeping the matching.
-/// Memory is `O(n + m)`.
+/// to the cheapest edge leaving the forest and the forest grows on from
+/// there, keeping the matching. Memory is `O(n + m)`.
 pub fn bottleneck_matching(
     n: usize,
     m: usize,
@@ -296,10 +296,10 @@ fn bottleneck_matching_in<C: Ord + Copy>(
     let mut parent = vec![FREE; m];
     let mut done = vec![false; n];
     let mut queue = std::collections::VecDeque::new();
-    let mut forest = Vec::new();
+    let mut round = Vec::new();
+    let mut heap = std::collections::BinaryHeap::new();
     loop {
         queue.clear();
-        forest.clear();
         for i in (0..n).filter(|&i| match_l[i] == FREE) {
             root[i] = i;
             done[i] = false;
@@ -309,51 +309,80 @@ fn bottleneck_matching_in<C: Ord + Copy>(
             return Some((t, match_l));
         }
         pool.refill();
+        round.clear();
+        heap.clear();
         let mut augmented = false;
-        let mut above = unreachable;
-        while let Some(i) = queue.pop_front() {
-            if done[root[i]] {
-                continue;
+        loop {
+            while let Some(i) = queue.pop_front() {
+                if done[root[i]] {
+                    continue;
+                }
+                round.push(i);
+                let mut free = None;
+                pool.scan(i, t, |j| {
+                    if cost(i, j) > t {
+                        return Visit::Keep;
+                    }
+                    parent[j] = i;
+                    let l = match_r[j];
+                    if l == FREE {
+                        free = Some(j);
+                        return Visit::Stop;
+                    }
+                    root[l] = root[i];
+                    queue.push_back(l);
+                    Visit::Take
+                });
+                // Flip the tree path ending at the free right node.
+                let Some(mut j) = free else { continue };
+                loop {
+                    let i = parent[j];
+                    let prev = match_l[i];
+                    match_l[i] = j;
+                    match_r[j] = i;
+                    if prev == FREE {
+                        break;
+                    }
+                    j = prev;
+                }
+                done[root[i]] = true;
+                augmented = true;
             }
-            forest.push(i);
-            let mut free = None;
-            pool.scan(i, t, |j| {
-                let c = cost(i, j);
-                if c > t {
-                    above = above.min(c);
-                    return Visit::Keep;
-                }
-                parent[j] = i;
-                let l = match_r[j];
-                if l == FREE {
-                    free = Some(j);
-                    return Visit::Stop;
-                }
-                root[l] = root[i];
-                queue.push_back(l);
-                Visit::Take
-            });
-            // Flip the tree path ending at the free right node.
-            let Some(mut j) = free else { continue };
-            loop {
-                let i = parent[j];
-                let prev = match_l[i];
-                match_l[i] = j;
-                match_r[j] = i;
-                if prev == FREE {
-                    break;
-                }
-                j = prev;
+            if augmented {
+                break;
             }
-            done[root[i]] = true;
-            augmented = true;
-        }
-        if !augmented {
-            let next = pool.raise(t, above, &forest);
-            if next >= unreachable || next <= t {
+            // No tree reached a free right node: the threshold rises to
+            // the cheapest edge leaving the forest, and the forest grows
+            // on from the left nodes that edge and its equals leave. The
+            // heap holds every forest node's cheapest edge out, as it was
+            // when last asked: it can only have grown since (the unreached
+            // only shrink), so a popped entry still true is the least.
+            for &i in &round {
+                if let Some(c) = pool.nearest(i, &cost) {
+                    heap.push(std::cmp::Reverse((c, i)));
+                }
+            }
+            round.clear();
+            let (c, i) = loop {
+                let std::cmp::Reverse((c, i)) = heap.pop()?;
+                match pool.nearest(i, &cost) {
+                    Some(now) if now > c => heap.push(std::cmp::Reverse((now, i))),
+                    Some(now) => break (now, i),
+                    None => {}
+                }
+            };
+            if c >= unreachable {
                 return None;
             }
-            t = next;
+            t = t.max(c);
+            queue.push_back(i);
+            while let Some(&std::cmp::Reverse((c, i))) = heap.peek() {
+                if c > t {
+                    break;
+                }
+                heap.pop();
+                queue.push_back(i);
+            }
         }
     }
 }

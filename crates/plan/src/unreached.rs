@@ -31,11 +31,9 @@ pub trait Unreached<C> {
     /// every one within `t` of left node `i` (others may be shown too:
     /// `visit` decides).
     fn scan(&mut self, i: usize, t: C, visit: impl FnMut(usize) -> Visit);
-    /// After a phase in which no tree found a free right node: a
-    /// threshold above `t` but no higher than the cheapest cost from a
-    /// left node of `forest` to a right node still unreached. `seen` is
-    /// the cheapest cost above `t` that a scan was shown.
-    fn raise(&mut self, t: C, seen: C, forest: &[usize]) -> C;
+    /// The cheapest `cost` from left node `i` to a right node still
+    /// unreached; `None` when every one is reached.
+    fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> C) -> Option<C>;
 }
 
 /// Every unreached right node, shown to every left node.
@@ -55,7 +53,7 @@ impl All {
     }
 }
 
-impl<C> Unreached<C> for All {
+impl<C: Ord> Unreached<C> for All {
     fn refill(&mut self) {
         self.list.clear();
         self.list.extend(0..self.m);
@@ -77,9 +75,8 @@ impl<C> Unreached<C> for All {
         }
     }
 
-    fn raise(&mut self, _: C, seen: C, _: &[usize]) -> C {
-        // Every unreached node was shown to every left node of the forest.
-        seen
+    fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> C) -> Option<C> {
+        self.list.iter().map(|&j| cost(i, j)).min()
     }
 }
 
@@ -113,9 +110,13 @@ impl Unreached<u32> for Manhattan {
         self.tree.walk(0, (u - r, u + r, v - r, v + r), &mut visit);
     }
 
-    fn raise(&mut self, t: u32, _: u32, _: &[usize]) -> u32 {
-        // Distances are whole moves: none lies strictly between t and t + 1.
-        t.saturating_add(1)
+    fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> u32) -> Option<u32> {
+        // A Manhattan distance is the largest rotated coordinate difference.
+        let (u, v) = self.left[i];
+        let chebyshev = |p: (f64, f64)| (p.0 - u).abs().max((p.1 - v).abs());
+        self.tree
+            .nearest((u, v), Gap::Chebyshev, chebyshev)
+            .map(|j| cost(i, j))
     }
 }
 
@@ -158,24 +159,12 @@ impl Unreached<u64> for Euclidean {
             .walk(0, (p.x - r, p.x + r, p.y - r, p.y + r), &mut visit);
     }
 
-    fn raise(&mut self, t: u64, seen: u64, forest: &[usize]) -> u64 {
-        let mut best = seen;
-        for &i in forest {
-            let p = self.left[i];
-            let mut bound = f64::from_bits(best);
-            if bound.is_nan() {
-                bound = f64::INFINITY;
-            }
-            let (left, right) = (&self.left, &self.right);
-            self.tree.nearest(0, (p.x, p.y), &mut bound, &mut |j| {
-                let c = left[i].dist(right[j]);
-                (c.to_bits() > t).then_some(c)
-            });
-            if bound.is_finite() {
-                best = best.min(bound.to_bits());
-            }
-        }
-        best
+    fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> u64) -> Option<u64> {
+        let p = self.left[i];
+        let straight = |q: (f64, f64)| p.dist(Vec2::new(q.0, q.1));
+        self.tree
+            .nearest((p.x, p.y), Gap::Straight, straight)
+            .map(|j| cost(i, j))
     }
 }
 
@@ -277,38 +266,57 @@ impl Tree {
         (taken, stop)
     }
 
-    /// Lowers `bound` to the least `exact(j)` over the unreached items of
-    /// subtree `k` (`None`: that item does not count), searching only
-    /// boxes nearer `p` than `bound` in straight-line distance.
+    /// The unreached point nearest `p` by `distance`, whose least value
+    /// over a box is never below `gap`'s.
     fn nearest(
         &self,
-        k: usize,
         p: (f64, f64),
-        bound: &mut f64,
-        exact: &mut impl FnMut(usize) -> Option<f64>,
-    ) {
-        let Some(node) = self.nodes.get(k) else {
-            return;
-        };
-        let gap = |lo: f64, hi: f64, z: f64| (lo - z).max(z - hi).max(0.0);
-        let near = gap(node.x.0, node.x.1, p.0).hypot(gap(node.y.0, node.y.1, p.1));
-        if node.unreached == 0 || near > *bound {
-            return;
-        }
-        if node.kids.0 == u32::MAX {
-            for q in node.lo as usize..node.hi as usize {
-                if self.unreached[q] {
-                    if let Some(c) = exact(self.items[q].0) {
-                        *bound = bound.min(c);
+        gap: Gap,
+        distance: impl Fn((f64, f64)) -> f64,
+    ) -> Option<usize> {
+        let mut best: Option<(f64, usize)> = None;
+        let mut stack = vec![0usize];
+        while let Some(k) = stack.pop() {
+            let Some(node) = self.nodes.get(k) else {
+                continue;
+            };
+            let off = |lo: f64, hi: f64, z: f64| (lo - z).max(z - hi).max(0.0);
+            let (gx, gy) = (off(node.x.0, node.x.1, p.0), off(node.y.0, node.y.1, p.1));
+            let near = match gap {
+                Gap::Chebyshev => gx.max(gy),
+                Gap::Straight => gx.hypot(gy),
+            };
+            // A little slack for rounding: the box's gap must never hide a
+            // nearer point.
+            let beaten = best.is_some_and(|(d, _)| near > d * (1.0 + 1e-12) + 1e-12);
+            if node.unreached == 0 || beaten {
+                continue;
+            }
+            if node.kids.0 == u32::MAX {
+                for q in node.lo as usize..node.hi as usize {
+                    let (j, x, y) = self.items[q];
+                    if self.unreached[q] {
+                        let d = distance((x, y));
+                        if best.is_none_or(|(b, bj)| d < b || (d == b && j < bj)) {
+                            best = Some((d, j));
+                        }
                     }
                 }
+            } else {
+                stack.extend([node.kids.1 as usize, node.kids.0 as usize]);
             }
-            return;
         }
-        let (a, b) = node.kids;
-        self.nearest(a as usize, p, bound, exact);
-        self.nearest(b as usize, p, bound, exact);
+        best.map(|(_, j)| j)
     }
+}
+
+/// How near a box can be to a point.
+#[derive(Debug, Clone, Copy)]
+enum Gap {
+    /// The larger of the per-axis gaps.
+    Chebyshev,
+    /// The straight-line gap.
+    Straight,
 }
 
 /// Builds the subtree over `items[..]` (at offset `lo` of the whole) into
