@@ -91,7 +91,10 @@ pub struct Manhattan {
 impl Manhattan {
     /// Left nodes at lattice cells `left`, right nodes at `right`.
     pub fn new(left: &[(i32, i32)], right: &[(i32, i32)]) -> Manhattan {
-        let rotate = |&(x, y): &(i32, i32)| (f64::from(x + y), f64::from(x - y));
+        let rotate = |&(x, y): &(i32, i32)| {
+            let (x, y) = (f64::from(x), f64::from(y));
+            (x + y, x - y)
+        };
         Manhattan {
             left: left.iter().map(rotate).collect(),
             tree: Tree::new(right.iter().map(rotate).collect()),
@@ -120,13 +123,12 @@ impl Unreached<u32> for Manhattan {
     }
 }
 
-/// Robots and targets in the plane, at straight-line distances, each cost
+/// Robots and targets in the plane, at straight-line distances; a cost is
 /// the bits of `a.dist(b)` (for distances, which are never negative, the
 /// order of the bits is the order of the numbers).
 #[derive(Debug, Clone)]
 pub struct Euclidean {
     left: Vec<Vec2>,
-    right: Vec<Vec2>,
     tree: Tree,
 }
 
@@ -135,14 +137,8 @@ impl Euclidean {
     pub fn new(left: &[Vec2], right: &[Vec2]) -> Euclidean {
         Euclidean {
             left: left.to_vec(),
-            right: right.to_vec(),
             tree: Tree::new(right.iter().map(|p| (p.x, p.y)).collect()),
         }
-    }
-
-    /// The cost of left node `i` to right node `j`.
-    pub fn cost(&self, i: usize, j: usize) -> u64 {
-        self.left[i].dist(self.right[j]).to_bits()
     }
 }
 
