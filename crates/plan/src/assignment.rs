@@ -469,6 +469,21 @@ mod tests {
         }
     }
 
+    /// That `matched` gives every left node a distinct one of `m` right
+    /// nodes, each edge `within`.
+    fn assert_within(
+        matched: &[usize],
+        m: usize,
+        within: impl Fn(usize, usize) -> bool,
+        case: usize,
+    ) {
+        let mut used = vec![false; m];
+        for (i, &j) in matched.iter().enumerate() {
+            assert!(within(i, j) && !used[j], "case {case}");
+            used[j] = true;
+        }
+    }
+
     #[test]
     fn bottleneck_matching_agrees_with_the_threshold_search() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(7);
@@ -495,11 +510,7 @@ mod tests {
             let got = bottleneck_matching(n, m, FAR, c);
             assert_eq!(got.as_ref().map(|g| g.0), want, "case {case}");
             if let Some((t, matched)) = got {
-                let mut used = vec![false; m];
-                for (i, &j) in matched.iter().enumerate() {
-                    assert!(c(i, j) <= t && !used[j], "case {case}");
-                    used[j] = true;
-                }
+                assert_within(&matched, m, |i, j| c(i, j) <= t, case);
             }
         }
     }
@@ -525,11 +536,7 @@ mod tests {
                 "case {case}"
             );
             let (t, matched) = tree.expect("n <= m on an open lattice");
-            let mut used = vec![false; m];
-            for (i, &j) in matched.iter().enumerate() {
-                assert!(d(i, j) <= t && !used[j], "case {case}");
-                used[j] = true;
-            }
+            assert_within(&matched, m, |i, j| d(i, j) <= t, case);
         }
     }
 
@@ -556,11 +563,13 @@ mod tests {
                 .map(|(t, _)| f64::from_bits(t));
             let tree = bottleneck_assignment(&robots, &targets);
             assert_eq!(flat, Some(tree.max), "case {case}");
-            let mut used = vec![false; m];
-            for &j in &tree.target {
-                assert!(!used[j], "case {case}");
-                used[j] = true;
-            }
+            let max = tree.max;
+            assert_within(
+                &tree.target,
+                m,
+                |i, j| robots[i].dist(targets[j]) <= max,
+                case,
+            );
         }
     }
 }
