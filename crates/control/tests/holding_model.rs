@@ -75,6 +75,7 @@ impl Instance {
             moves,
             paths: Paths::Flow,
             follow: true,
+            sight: None,
         })
         .expect("plans");
         Instance {

@@ -85,6 +85,11 @@ pub struct LatticeAssignment {
     /// repeats stay at the paper's load.
     #[serde(default)]
     pub swarm: u32,
+    /// Waits it may also find met by looking (rule S, ours; planned only
+    /// for a local radio, where the robot waited for may have driven out
+    /// of radio range before this one came near enough to hear it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seen: Vec<Sighting>,
 }
 
 impl LatticeAssignment {
@@ -92,6 +97,34 @@ impl LatticeAssignment {
     pub fn target(&self) -> Vec2 {
         self.path.last().copied().unwrap_or(Vec2::ZERO)
     }
+}
+
+/// A wait the robot may find met with its range sensor (rule S, ours):
+/// standing where it waits, it knows how far the robot waited for has got
+/// at least (by news, or by its own entries: `implied`), so if its range
+/// sensor sees no robot along that robot's path from there on, but for the
+/// last few centimetres, that robot has reached the last point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sighting {
+    /// The index of the cell whose entry waits for `wait` (with `turn`,
+    /// the index of the cell where turning on the spot waits for it).
+    pub at: u32,
+    /// A wait of `turn_after`, not of `after`.
+    #[serde(default)]
+    pub turn: bool,
+    /// The wait it meets: always a robot reaching an index.
+    pub wait: Reached,
+    /// The index the robot's own entries imply the one waited for has
+    /// reached (0 where they imply nothing: every robot has reached the
+    /// start of its path).
+    pub implied: u32,
+    /// The index, on the path of the robot waited for, of `route[0]`.
+    pub from: u32,
+    /// The path of the robot waited for, from `from` to the cell waited
+    /// for: its part within the range sensor's reach of where this robot
+    /// waits, m.
+    pub route: Vec<Vec2>,
 }
 
 /// A lattice cell, by column and row.

@@ -17,7 +17,9 @@ pub mod scene;
 pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};
-pub use lattice::{LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest, Stage};
+pub use lattice::{
+    LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest, Sighting, Stage,
+};
 pub use message::{
     Channel, Envelope, Halted, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
 };

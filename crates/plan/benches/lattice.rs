@@ -64,6 +64,7 @@ fn plan(bencher: divan::Bencher, n: usize) {
         moves: Moves::Alternating,
         paths: Paths::Flow,
         follow: true,
+        sight: None,
     };
     bencher.bench_local(|| plan_lattice(&input).map(|p| p.makespan));
 }

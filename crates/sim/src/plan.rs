@@ -206,6 +206,7 @@ pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticeP
         // on a local radio the one ahead may be out of range by then (the
         // back of paper.toml's column fell out of reach at 0.6 m).
         follow: s.radio.global,
+        sight: (!s.radio.global).then_some(swarmform_control::drive::guard::GUARD_RANGE_M),
     })
     .map_err(|e| PlanError {
         key: "planner.kind".into(),

@@ -145,12 +145,14 @@ impl LatticeReplanner {
             moves: s.planner.moves,
             paths: s.planner.paths,
             follow: s.radio.global,
+            sight: (!s.radio.global).then_some(swarmform_control::drive::guard::GUARD_RANGE_M),
         })
         .map_err(|e| e.to_string())?;
         let mut robots: Vec<Option<LatticeAssignment>> = vec![None; request.robots.len()];
         for (&k, mut a) in moving.iter().zip(plan.robots) {
             // The plan names robots by their place among those moving.
-            for w in a.after.iter_mut().chain(a.turn_after.iter_mut()).flatten() {
+            let waits = a.after.iter_mut().chain(a.turn_after.iter_mut()).flatten();
+            for w in waits.chain(a.seen.iter_mut().map(|s| &mut s.wait)) {
                 w.robot = request.robots[moving[w.robot as usize]].0;
             }
             // Repeats and timeouts stay those of the whole swarm.
@@ -165,6 +167,7 @@ impl LatticeReplanner {
                 turn_after: vec![Vec::new(); 3],
                 cell: s.target.cell,
                 swarm: self.swarm,
+                seen: Vec::new(),
             });
         }
         Ok(Arc::new(robots.into_iter().flatten().collect()))

@@ -25,6 +25,9 @@ mod prune;
 mod push_relabel;
 pub mod region;
 pub mod schedule;
+mod sight;
+#[cfg(test)]
+mod sight_tests;
 pub mod swap;
 #[cfg(test)]
 mod tests;
@@ -85,6 +88,10 @@ pub struct LatticeInput<'a> {
     /// same way, drives in as that one drives out (rule H5), rather than
     /// once it has reached its next cell.
     pub follow: bool,
+    /// The range sensor's reach, m, where robots may also find a wait met
+    /// by seeing the way of the robot waited for empty (rule S, for a
+    /// local radio; `None`: by news alone).
+    pub sight: Option<f64>,
 }
 
 /// Why a lattice plan could not be made.
@@ -317,11 +324,15 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             turn_after: turns,
             cell: input.cell,
             swarm: input.starts.len() as u32,
+            seen: Vec::new(),
         });
     }
     check::acyclic(&robots).map_err(LatticeError::Internal)?;
     prune::prune(&mut robots);
     check::acyclic(&robots).map_err(LatticeError::Internal)?;
+    if let Some(reach) = input.sight {
+        sight::add(&mut robots, reach);
+    }
     let sum_of_costs = routes.iter().map(|r| r.cells.len() as u64 - 1).sum();
     Ok(LatticePlan {
         robots,

@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use swarmform_core::{LatticeAssignment, Reached, RobotId, Stage};
 
 /// Progress along a path: an index and the stage there.
-type Progress = (u32, Stage);
+pub(super) type Progress = (u32, Stage);
 
 /// For one robot, for every robot it ever waits for before entering a
 /// cell, the entries (path index, furthest progress waited for up to that
@@ -23,9 +23,9 @@ type Progress = (u32, Stage);
 type Waits = BTreeMap<RobotId, Vec<(u32, Progress)>>;
 
 /// [`Waits`] of every robot.
-type Implied = Vec<Waits>;
+pub(super) type Implied = Vec<Waits>;
 
-fn implied(robots: &[LatticeAssignment]) -> Implied {
+pub(super) fn implied(robots: &[LatticeAssignment]) -> Implied {
     robots
         .iter()
         .map(|r| {
@@ -44,22 +44,38 @@ fn implied(robots: &[LatticeAssignment]) -> Implied {
         .collect()
 }
 
-/// Whether robot `k`, got as far as `at`, must have found `w` true on the
-/// way (it entered every cell up to `at`'s index, and, having left it,
-/// holds the next one).
-fn implies(table: &Implied, k: RobotId, at: Progress, w: &Reached) -> bool {
-    if k == w.robot {
-        return at >= w.progress();
+/// The furthest progress of robot `b` that robot `k`, got as far as `at`,
+/// must have found on the way (it entered every cell up to `at`'s index,
+/// and, having left it, holds the next one): `at` itself for `b = k`.
+pub(super) fn implied_progress(
+    table: &Implied,
+    k: RobotId,
+    at: Progress,
+    b: RobotId,
+) -> Option<Progress> {
+    if k == b {
+        return Some(at);
     }
     let limit = at.0 + u32::from(at.1 == Stage::Left);
-    table
-        .get(k as usize)
-        .and_then(|by| by.get(&w.robot))
-        .and_then(|list| {
-            let n = list.partition_point(|&(m, _)| m <= limit);
-            n.checked_sub(1).map(|i| list[i].1)
-        })
-        .is_some_and(|p| p >= w.progress())
+    let list = table.get(k as usize)?.get(&b)?;
+    let n = list.partition_point(|&(m, _)| m <= limit);
+    n.checked_sub(1).map(|i| list[i].1)
+}
+
+/// The robots `k`, got as far as `at`, waited for on the way, each with
+/// the furthest progress waited for.
+pub(super) fn waited_for(table: &Implied, k: RobotId, at: Progress) -> Vec<(RobotId, Progress)> {
+    table.get(k as usize).map_or_else(Vec::new, |by| {
+        by.keys()
+            .filter_map(|&v| implied_progress(table, k, at, v).map(|p| (v, p)))
+            .collect()
+    })
+}
+
+/// Whether robot `k`, got as far as `at`, must have found `w` true on the
+/// way.
+fn implies(table: &Implied, k: RobotId, at: Progress, w: &Reached) -> bool {
+    implied_progress(table, k, at, w.robot).is_some_and(|p| p >= w.progress())
 }
 
 /// Drops, from every robot's waits, those implied by another wait of the

@@ -15,7 +15,7 @@ fn burger() -> Footprint {
     }
 }
 
-fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> {
+pub(super) fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> {
     LatticeInput {
         starts,
         headings: &UP[..starts.len()],
@@ -30,6 +30,7 @@ fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> LatticeInput<'a> 
         moves: flow::Moves::Following,
         paths: Paths::Flow,
         follow: true,
+        sight: None,
     }
 }
 
@@ -191,7 +192,7 @@ fn rings_become_waits_and_the_cells_stay_filled() {
 /// behind never gains on the one ahead), which the execution models by
 /// letting the one behind arrive only after the one ahead has. Returns
 /// whether every robot reached its last cell.
-fn execute(plan: &LatticePlan, seed: u64) -> bool {
+pub(super) fn execute(plan: &LatticePlan, seed: u64) -> bool {
     #[derive(Clone, Copy, PartialEq)]
     enum Doing {
         Standing,
@@ -316,6 +317,22 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
                 }
             }
         }
+        // Rule S's implications hold: a robot standing where a sighting
+        // is due knows the robot waited for has reached at least `implied`.
+        for (j, r) in plan.robots.iter().enumerate() {
+            let k = at[j];
+            for s in r.seen.iter().filter(|_| doing[j] == Doing::Standing) {
+                if (s.turn && s.at == k) || (!s.turn && s.at == k + 1) {
+                    let b = s.wait.robot as usize;
+                    assert!(
+                        at[b] >= s.implied,
+                        "robot {j} at {k} takes robot {b} (at {}) to have reached {}",
+                        at[b],
+                        s.implied
+                    );
+                }
+            }
+        }
         let space = |j: usize| {
             let p = &plan.robots[j].path;
             let k = at[j] as usize;
@@ -343,7 +360,7 @@ fn execute(plan: &LatticePlan, seed: u64) -> bool {
     }
 }
 
-fn paper() -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
+pub(super) fn paper() -> (Vec<Vec2>, Vec<(i32, i32)>, Vec2) {
     let start = swarmform_core::Shape::builtin("rectangle", Some((6, 6)), 0.25, Vec2::ZERO)
         .unwrap()
         .centred_at(Vec2::new(0.0, -2.0));
@@ -514,6 +531,7 @@ fn measure_plans_at_scale() {
             margin: 4,
             moves,
             follow: true,
+            sight: None,
             ..input(&starts, &targets)
         })
         .unwrap();

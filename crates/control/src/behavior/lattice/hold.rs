@@ -87,6 +87,12 @@ impl Holding {
         }
     }
 
+    /// The furthest index `robot` is known to have reached (`None`: it
+    /// never waits for it).
+    pub fn known_index(&self, robot: RobotId) -> Option<u32> {
+        self.known.get(&robot).map(|k| k.0)
+    }
+
     /// Whether it ever waits for `robot`.
     pub fn waits_on(&self, robot: RobotId) -> bool {
         self.known.contains_key(&robot)

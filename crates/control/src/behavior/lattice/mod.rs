@@ -82,6 +82,25 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 /// (it crashed, or its estimate lags), never in a plan kept.
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
+/// How far short of the cell waited for a robot looking along the way of
+/// the robot it waits for stops looking, m (rule S, [`look`]): that robot
+/// may stand there for good (the cell may be its target), and the cell is
+/// at the edge of the range sensor's reach. Seen nowhere before it, that
+/// robot is within this and the two estimates' error of the cell's
+/// centre, as near as reaching it by its own estimate (half of epsilon
+/// and its error) puts it.
+pub const SIGHT_SHORT_M: f64 = 0.03;
+
+/// How far from the way looked along a robot seen counts as on it, m:
+/// half a cell, more than a robot driving it strays from its line (its
+/// estimate's error and the spacing shift), less than the distance to
+/// the next line of cells.
+pub const SIGHT_HALF_WIDTH_M: f64 = 0.125;
+
+/// How much nearer than the range sensor's reach the way looked along
+/// must lie, m.
+pub const SIGHT_REACH_SLACK_M: f64 = 0.005;
+
 /// How often a robot repeats its newest REACHED, s, in a swarm of up to
 /// 36 ([`repeat_period`]).
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -338,6 +357,79 @@ impl LatticeRobot {
     }
 }
 
+impl LatticeRobot {
+    /// Rule S: standing where it waits, a wait its plan lets it meet by
+    /// looking ([`swarmform_core::Sighting`]) is met once its range sensor
+    /// sees nobody along the way of the robot waited for, from the index
+    /// it knows that robot reached (heard, or implied by its own entries)
+    /// to [`SIGHT_SHORT_M`] short of the cell waited for, and all of that
+    /// way lies within the sensor's reach of where it stands. It then
+    /// knows that robot has reached that cell, as if it had heard it (H2:
+    /// news only grows).
+    fn look(&mut self, neighbours: &[Neighbour]) {
+        if !self.parked || self.run.is_some() || self.plan.seen.is_empty() {
+            return;
+        }
+        let here = self.hold.reached();
+        let mut met = Vec::new();
+        for s in &self.plan.seen {
+            let due = if s.turn {
+                s.at == here
+            } else {
+                s.at == here + 1
+            };
+            let known = self.hold.known_index(s.wait.robot).unwrap_or(0);
+            let Some(start) = known.max(s.implied).checked_sub(s.from) else {
+                continue;
+            };
+            let way = s.route.get(start as usize..).unwrap_or(&[]);
+            if due && way_clear(way, self.estimate.p, neighbours) {
+                met.push(s.wait);
+            }
+        }
+        for w in met {
+            self.hold.hear(w.robot, w.index, Stage::Reached);
+        }
+    }
+}
+
+/// Whether nobody the range sensor sees (`neighbours`, relative to
+/// `here`) is within [`SIGHT_HALF_WIDTH_M`] of `route` up to
+/// [`SIGHT_SHORT_M`] short of its end, and all of that lies within the
+/// sensor's reach of `here` (a route of fewer than two points: no).
+fn way_clear(route: &[Vec2], here: Vec2, neighbours: &[Neighbour]) -> bool {
+    let [.., prev, last] = route else {
+        return false;
+    };
+    let leg = *last - *prev;
+    let len = leg.norm();
+    if len <= SIGHT_SHORT_M {
+        return false;
+    }
+    let end = *last - leg * (SIGHT_SHORT_M / len);
+    let reach = crate::drive::guard::GUARD_RANGE_M - SIGHT_REACH_SLACK_M;
+    let mut points: Vec<Vec2> = route[..route.len() - 1].to_vec();
+    points.push(end);
+    if points.iter().any(|q| q.dist(here) > reach) {
+        return false;
+    }
+    let legs = points.len() - 1;
+    neighbours.iter().all(|nb| {
+        let q = here + nb.rel_pos;
+        !points.windows(2).enumerate().any(|(k, seg)| {
+            let (a, d) = (seg[0], seg[1] - seg[0]);
+            let l2 = d.norm_sq();
+            let t = if l2 > 0.0 { (q - a).dot(d) / l2 } else { 0.0 };
+            // The last leg ends flat at `end`: a robot standing on the
+            // cell waited for, or past it, is not on the way.
+            if k + 1 == legs && t > 1.0 {
+                return false;
+            }
+            (a + d * t.clamp(0.0, 1.0)).dist(q) < SIGHT_HALF_WIDTH_M
+        })
+    })
+}
+
 fn leg_of(dir: Vec2) -> Leg {
     if dir.x.abs() > dir.y.abs() {
         Leg::X
@@ -488,6 +580,9 @@ impl Controller for LatticeRobot {
         if self.left() {
             news |= self.hold.leave();
         }
+        // Before it counts a silent robot against the wait: it may see
+        // that robot's way empty (it has just parked where it waits).
+        self.look(inputs.neighbours);
         self.give_up_if_waiting_in_vain(now);
         let silent = self.silent_on_the_way(now);
         if !silent.is_empty() {

@@ -1,4 +1,4 @@
-//! Unit tests of a lattice robot's repeats and failure timeout.
+//! Unit tests of a lattice robot's repeats, failure timeout and looking (rule S).
 
 use super::*;
 use crate::behavior::DriveKind;
@@ -39,6 +39,7 @@ fn waiting_robot(swarm: u32) -> LatticeRobot {
         turn_after: vec![Vec::new(), Vec::new()],
         cell: 0.25,
         swarm,
+        seen: Vec::new(),
     };
     LatticeRobot::new(cfg, plan)
 }
@@ -94,4 +95,90 @@ fn a_large_swarm_repeats_less_often_and_waits_as_many_repeats_before_giving_up()
             "{swarm}: gave up at {t}, timeout {timeout}"
         );
     }
+}
+
+/// [`waiting_robot`] with rule S: robot 1 stands on the cell robot 0
+/// waits to enter and is waited for at the cell beyond it.
+fn looking_robot() -> LatticeRobot {
+    let mut r = waiting_robot(36);
+    let wait = r.plan.after[1][0];
+    r.plan.seen = vec![swarmform_core::Sighting {
+        at: 1,
+        turn: false,
+        wait,
+        implied: 0,
+        from: 0,
+        route: vec![Vec2::new(0.25, 0.0), Vec2::new(0.5, 0.0)],
+    }];
+    r
+}
+
+/// Whether robot 0 comes to hold its next cell within two seconds, its
+/// range sensor seeing `seen` (relative positions), never hearing robot 1.
+fn enters_seeing(r: &mut LatticeRobot, seen: &[Vec2]) -> bool {
+    let neighbours: Vec<Neighbour> = seen
+        .iter()
+        .map(|&rel_pos| Neighbour {
+            rel_pos,
+            vel: Vec2::ZERO,
+        })
+        .collect();
+    (0..100).any(|k| {
+        r.step(&Inputs {
+            now: k as f64 * 0.02,
+            dt: 0.02,
+            sensors: Sensors::default(),
+            inbox: &[],
+            neighbours: &neighbours,
+        });
+        r.hold.may_enter(1)
+    })
+}
+
+#[test]
+fn a_robot_that_sees_the_way_empty_knows_the_robot_waited_for_went_through() {
+    // Nobody seen: robot 1 has gone on.
+    assert!(enters_seeing(&mut looking_robot(), &[]));
+    // Robot 1 stands on the cell waited for, or beyond it, or a robot
+    // stands in the next line of cells: none of them is on the way.
+    assert!(enters_seeing(&mut looking_robot(), &[Vec2::new(0.5, 0.0)]));
+    assert!(enters_seeing(
+        &mut looking_robot(),
+        &[Vec2::new(0.49, 0.02)]
+    ));
+    assert!(enters_seeing(
+        &mut looking_robot(),
+        &[Vec2::new(0.35, 0.25)]
+    ));
+    // A robot on the way, or within the last centimetres the sensor
+    // looks at: it waits (and without a plan's sighting it always does).
+    for on in [
+        Vec2::new(0.25, 0.0),
+        Vec2::new(0.4, 0.05),
+        Vec2::new(0.46, 0.0),
+    ] {
+        assert!(!enters_seeing(&mut looking_robot(), &[on]), "{on:?}");
+    }
+    assert!(!enters_seeing(&mut waiting_robot(36), &[]));
+}
+
+#[test]
+fn a_way_partly_out_of_reach_or_not_yet_known_to_be_entered_is_not_looked_at() {
+    let here = Vec2::ZERO;
+    let near = [Vec2::new(0.25, 0.0), Vec2::new(0.5, 0.0)];
+    assert!(way_clear(&near, here, &[]));
+    // The sensor would not see a robot near the far end.
+    assert!(!way_clear(
+        &[Vec2::new(0.25, 0.0), Vec2::new(0.75, 0.0)],
+        here,
+        &[]
+    ));
+    assert!(!way_clear(&near, Vec2::new(-0.03, 0.0), &[]));
+    assert!(!way_clear(&near[..1], here, &[]));
+    // Known only to have reached a point before the way the plan lists:
+    // robot 1 may still be short of it, out of sight.
+    let mut r = looking_robot();
+    r.plan.seen[0].from = 1;
+    r.plan.seen[0].route = vec![Vec2::new(0.5, 0.0), Vec2::new(0.75, 0.0)];
+    assert!(!enters_seeing(&mut r, &[]));
 }

@@ -1,0 +1,58 @@
+//! Rule S's sightings on plans for a local radio: well formed, and
+//! implied by the robot's own entries in every order of execution tried.
+
+use super::tests::{execute, input, paper};
+use super::*;
+use rand::{Rng, SeedableRng};
+use swarmform_core::Stage;
+
+#[test]
+fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (starts, targets, _) = paper();
+    let mut instances = vec![(starts, targets)];
+    for _ in 0..30 {
+        let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
+        let mut pool = cells.clone();
+        let n = rng.gen_range(2..12);
+        let mut take =
+            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+        let starts = (0..n)
+            .map(|_| {
+                let (c, r) = take(&mut rng);
+                Vec2::new(c as f64 * 0.25 + 0.1, r as f64 * 0.25 - 0.05)
+            })
+            .collect();
+        instances.push((starts, (0..n).map(|_| take(&mut rng)).collect()));
+    }
+    let mut implied = 0;
+    for (trial, (starts, targets)) in instances.iter().enumerate() {
+        let local = LatticeInput {
+            follow: false,
+            sight: Some(0.5),
+            ..input(starts, targets)
+        };
+        let plan = plan_lattice(&local).unwrap();
+        for (i, r) in plan.robots.iter().enumerate() {
+            for s in &r.seen {
+                let list = if s.turn { &r.turn_after } else { &r.after };
+                assert!(
+                    list[s.at as usize].contains(&s.wait),
+                    "trial {trial} robot {i}"
+                );
+                assert_eq!(s.wait.progress().1, Stage::Reached);
+                assert!(s.implied < s.wait.index && s.from >= s.implied);
+                let other = &plan.robots[s.wait.robot as usize].path;
+                assert_eq!(s.route, other[s.from as usize..=s.wait.index as usize]);
+                let stand = r.path[s.at as usize - usize::from(!s.turn)];
+                assert!(s.route.iter().all(|q| q.dist(stand) <= 0.5 + 1e-9));
+                implied += usize::from(s.implied > 0);
+            }
+        }
+        for seed in 0..5 {
+            assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
+        }
+    }
+    // Some implications are not trivial (index 0 is).
+    assert!(implied > 20, "{implied}");
+}
