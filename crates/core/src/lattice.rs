@@ -102,8 +102,8 @@ impl LatticeAssignment {
 /// A wait the robot may find met with its range sensor (rule S, ours):
 /// standing where it waits, it knows how far the robot waited for has got
 /// at least (by news, or by its own entries: `implied`), so if its range
-/// sensor sees no robot along that robot's path from there on, but for the
-/// last few centimetres, that robot has reached the last point.
+/// sensor sees no robot along that robot's way from there to the end of
+/// `route`, that robot has got as far as the wait asks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sighting {
@@ -113,7 +113,7 @@ pub struct Sighting {
     /// A wait of `turn_after`, not of `after`.
     #[serde(default)]
     pub turn: bool,
-    /// The wait it meets: always a robot reaching an index.
+    /// The wait it meets: a robot reaching an index, or leaving it.
     pub wait: Reached,
     /// The index the robot's own entries imply the one waited for has
     /// reached (0 where they imply nothing: every robot has reached the
@@ -121,9 +121,10 @@ pub struct Sighting {
     pub implied: u32,
     /// The index, on the path of the robot waited for, of `route[0]`.
     pub from: u32,
-    /// The path of the robot waited for, from `from` to the cell waited
-    /// for: its part within the range sensor's reach of where this robot
-    /// waits, m.
+    /// The way of the robot waited for, within the range sensor's reach of
+    /// where this robot waits: its path from `from` on, ending where
+    /// looking stops (a few centimetres short of the cell it is waited for
+    /// to reach, or past the one it is waited for to leave), m.
     pub route: Vec<Vec2>,
 }
 

@@ -202,10 +202,11 @@ pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticeP
         arc_budget: ARC_BUDGET,
         moves,
         paths,
-        // Following needs the robot behind to hear the one ahead leave;
-        // on a local radio the one ahead may be out of range by then (the
-        // back of paper.toml's column fell out of reach at 0.6 m).
-        follow: s.radio.global,
+        follow: true,
+        // On a local radio the robot waited for may be out of range by the
+        // time a robot comes to where it waits (before rule S, the back of
+        // paper.toml's column fell out of reach at 0.6 m, and with
+        // following at 0.5 m no run completed): it may look instead.
         sight: (!s.radio.global).then_some(swarmform_control::drive::guard::GUARD_RANGE_M),
     })
     .map_err(|e| PlanError {

@@ -144,7 +144,7 @@ impl LatticeReplanner {
             arc_budget: ARC_BUDGET,
             moves: s.planner.moves,
             paths: s.planner.paths,
-            follow: s.radio.global,
+            follow: true,
             sight: (!s.radio.global).then_some(swarmform_control::drive::guard::GUARD_RANGE_M),
         })
         .map_err(|e| e.to_string())?;

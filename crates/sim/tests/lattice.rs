@@ -106,7 +106,8 @@ fn half_the_messages_lost_delay_but_never_break_the_order() {
 /// At 0.5 m two robots two cells apart on a line are at the edge of
 /// radio range, and a robot often comes to where it waits only once the
 /// robot it waits for has driven out of range: it sees that robot's way
-/// empty instead (rule S). Before rule S, 31 runs of 100 completed.
+/// empty instead (rule S). Before rule S, 31 runs of 100 completed, and
+/// none with following (H5), which is now on with every radio.
 #[test]
 fn a_local_only_radio_of_half_a_metre_with_relays_is_enough() {
     check(

@@ -15,13 +15,29 @@
 //! it while it stands waiting.
 
 use super::prune::{self, Progress};
-use swarmform_core::{LatticeAssignment, RobotId, Sighting, Stage};
+use swarmform_core::{LatticeAssignment, Reached, RobotId, Sighting, Stage, Vec2};
+
+/// How far short of the cell a robot is waited for to reach looking along
+/// its way stops, m: that robot may stand there for good (the cell may be
+/// its target), at the edge of the range sensor's reach. Seen nowhere
+/// before, it is within this and the looking robot's estimate's error of
+/// the cell's centre: about as near as reaching the cell by its own
+/// estimate (half of epsilon, and that estimate's error) puts it.
+pub(super) const SIGHT_SHORT_M: f64 = 0.03;
+
+/// How far past the centre of a cell a robot is waited for to have left
+/// (driving on, rule H5) looking along its way stops, m: seen nowhere
+/// before, it is at least this less the looking robot's estimate's error
+/// past the centre, about where leaving the cell by its own estimate
+/// (half of epsilon past it) puts it.
+pub(super) const SIGHT_PAST_M: f64 = 0.05;
 
 /// Adds to every robot's plan the waits it may meet by looking: those on a
-/// robot reaching an index whose cell before it lies within `reach` of
-/// the cell where it waits, each with the end of that robot's path within
-/// reach and the index its own entries imply that robot has reached.
-/// Returns how many.
+/// robot reaching an index, or leaving one driving on, whose last leg up
+/// to where looking stops ([`SIGHT_SHORT_M`], [`SIGHT_PAST_M`]) lies
+/// within `reach` of the cell where it waits, each with the end of that
+/// robot's way within reach and the index its own entries imply that
+/// robot has reached. Returns how many.
 pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
     let table = prune::implied(robots);
     let mut found: Vec<Vec<Sighting>> = vec![Vec::new(); robots.len()];
@@ -42,7 +58,7 @@ pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
             let through = prune::waited_for(&table, me, own);
             for w in list
                 .iter()
-                .filter(|w| w.robot != me && w.progress().1 == Stage::Reached)
+                .filter(|w| w.robot != me && w.progress().1 != Stage::Turned)
             {
                 let Some(other) = robots.get(w.robot as usize) else {
                     continue;
@@ -54,15 +70,15 @@ pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
                     .iter()
                     .filter_map(|&(v, p)| prune::implied_progress(&table, v, p, w.robot))
                     .max();
-                let implied = best.map_or(0, |(k, _)| k);
-                if (implied, Stage::Reached) >= w.progress() {
+                if best.is_some_and(|p| p >= w.progress()) {
                     continue;
                 }
-                // The end of its path within reach: from the last point
-                // out of reach on (never before what is implied).
-                let Some(way) = other.path.get(..=w.index as usize) else {
+                let implied = best.map_or(0, |(k, _)| k);
+                let Some(way) = way_to(&other.path, w) else {
                     continue;
                 };
+                // The end of its way within reach: from the last point out
+                // of reach on (never before what is implied).
                 let from = way
                     .iter()
                     .rposition(|q| q.dist(stand) > reach + 1e-9)
@@ -88,4 +104,29 @@ pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
         r.seen = seen;
     }
     n
+}
+
+/// The path of the robot waited for in `w` up to where looking along it
+/// stops: [`SIGHT_SHORT_M`] short of the cell it is waited for to reach,
+/// or, waited for to have left a cell driving on, [`SIGHT_PAST_M`] past
+/// that cell's centre.
+fn way_to(path: &[Vec2], w: &Reached) -> Option<Vec<Vec2>> {
+    let j = w.index as usize;
+    let (a, b) = if w.left {
+        (*path.get(j)?, *path.get(j + 1)?)
+    } else {
+        (*path.get(j.checked_sub(1)?)?, *path.get(j)?)
+    };
+    let leg = b - a;
+    let len = leg.norm();
+    if len <= SIGHT_SHORT_M.max(SIGHT_PAST_M) {
+        return None;
+    }
+    let (mut way, end) = if w.left {
+        (path[..=j].to_vec(), a + leg * (SIGHT_PAST_M / len))
+    } else {
+        (path[..j].to_vec(), b - leg * (SIGHT_SHORT_M / len))
+    };
+    way.push(end);
+    Some(way)
 }

@@ -1,6 +1,7 @@
 //! Rule S's sightings on plans for a local radio: well formed, and
 //! implied by the robot's own entries in every order of execution tried.
 
+use super::sight::{SIGHT_PAST_M, SIGHT_SHORT_M};
 use super::tests::{execute, input, paper};
 use super::*;
 use rand::{Rng, SeedableRng};
@@ -26,9 +27,11 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
         instances.push((starts, (0..n).map(|_| take(&mut rng)).collect()));
     }
     let mut implied = 0;
-    for (trial, (starts, targets)) in instances.iter().enumerate() {
+    let mut kinds = (0, 0);
+    let cases = instances.iter().flat_map(|i| [(i, false), (i, true)]);
+    for (trial, ((starts, targets), follow)) in cases.enumerate() {
         let local = LatticeInput {
-            follow: false,
+            follow,
             sight: Some(0.5),
             ..input(starts, targets)
         };
@@ -40,10 +43,27 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
                     list[s.at as usize].contains(&s.wait),
                     "trial {trial} robot {i}"
                 );
-                assert_eq!(s.wait.progress().1, Stage::Reached);
-                assert!(s.implied < s.wait.index && s.from >= s.implied);
+                let (j, f) = (s.wait.index as usize, s.from as usize);
                 let other = &plan.robots[s.wait.robot as usize].path;
-                assert_eq!(s.route, other[s.from as usize..=s.wait.index as usize]);
+                // The way: its path from `from` on, ending where looking
+                // stops on its last leg.
+                let (leg, end) = if s.wait.left {
+                    kinds.1 += 1;
+                    assert!(s.implied as usize <= j && f <= j);
+                    let (a, b) = (other[j], other[j + 1]);
+                    ((a, b), a + (b - a) * (SIGHT_PAST_M / a.dist(b)))
+                } else {
+                    kinds.0 += 1;
+                    assert_eq!(s.wait.progress().1, Stage::Reached);
+                    assert!((s.implied as usize) < j && f < j);
+                    let (a, b) = (other[j - 1], other[j]);
+                    ((a, b), b - (b - a) * (SIGHT_SHORT_M / a.dist(b)))
+                };
+                assert!(f >= s.implied as usize);
+                assert!(leg.0.dist(leg.1) > SIGHT_PAST_M);
+                let (last, path) = s.route.split_last().unwrap();
+                assert_eq!(path, &other[f..j + usize::from(s.wait.left)]);
+                assert!(last.dist(end) < 1e-9, "{last:?} {end:?}");
                 let stand = r.path[s.at as usize - usize::from(!s.turn)];
                 assert!(s.route.iter().all(|q| q.dist(stand) <= 0.5 + 1e-9));
                 implied += usize::from(s.implied > 0);
@@ -53,6 +73,8 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
             assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
         }
     }
-    // Some implications are not trivial (index 0 is).
+    // Some implications are not trivial (index 0 is), and both kinds of
+    // wait are looked for.
     assert!(implied > 20, "{implied}");
+    assert!(kinds.0 > 100 && kinds.1 > 20, "{kinds:?}");
 }

@@ -82,15 +82,6 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 /// (it crashed, or its estimate lags), never in a plan kept.
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
-/// How far short of the cell waited for a robot looking along the way of
-/// the robot it waits for stops looking, m (rule S, [`look`]): that robot
-/// may stand there for good (the cell may be its target), and the cell is
-/// at the edge of the range sensor's reach. Seen nowhere before it, that
-/// robot is within this and the two estimates' error of the cell's
-/// centre, as near as reaching it by its own estimate (half of epsilon
-/// and its error) puts it.
-pub const SIGHT_SHORT_M: f64 = 0.03;
-
 /// How far from the way looked along a robot seen counts as on it, m:
 /// half a cell, more than a robot driving it strays from its line (its
 /// estimate's error and the spacing shift), less than the distance to
@@ -362,10 +353,10 @@ impl LatticeRobot {
     /// looking ([`swarmform_core::Sighting`]) is met once its range sensor
     /// sees nobody along the way of the robot waited for, from the index
     /// it knows that robot reached (heard, or implied by its own entries)
-    /// to [`SIGHT_SHORT_M`] short of the cell waited for, and all of that
-    /// way lies within the sensor's reach of where it stands. It then
-    /// knows that robot has reached that cell, as if it had heard it (H2:
-    /// news only grows).
+    /// to where looking stops, and all of that way lies within the
+    /// sensor's reach of where it stands. It then knows that robot has got
+    /// as far as the wait asks, as if it had heard it (H2: news only
+    /// grows).
     fn look(&mut self, neighbours: &[Neighbour]) {
         if !self.parked || self.run.is_some() || self.plan.seen.is_empty() {
             return;
@@ -388,40 +379,32 @@ impl LatticeRobot {
             }
         }
         for w in met {
-            self.hold.hear(w.robot, w.index, Stage::Reached);
+            self.hold.hear(w.robot, w.index, w.progress().1);
         }
     }
 }
 
 /// Whether nobody the range sensor sees (`neighbours`, relative to
-/// `here`) is within [`SIGHT_HALF_WIDTH_M`] of `route` up to
-/// [`SIGHT_SHORT_M`] short of its end, and all of that lies within the
-/// sensor's reach of `here` (a route of fewer than two points: no).
+/// `here`) is within [`SIGHT_HALF_WIDTH_M`] of `route`, which ends flat,
+/// and all of it lies within the sensor's reach of `here` (a route of
+/// fewer than two points: no).
 fn way_clear(route: &[Vec2], here: Vec2, neighbours: &[Neighbour]) -> bool {
-    let [.., prev, last] = route else {
-        return false;
-    };
-    let leg = *last - *prev;
-    let len = leg.norm();
-    if len <= SIGHT_SHORT_M {
+    if route.len() < 2 {
         return false;
     }
-    let end = *last - leg * (SIGHT_SHORT_M / len);
     let reach = crate::drive::guard::GUARD_RANGE_M - SIGHT_REACH_SLACK_M;
-    let mut points: Vec<Vec2> = route[..route.len() - 1].to_vec();
-    points.push(end);
-    if points.iter().any(|q| q.dist(here) > reach) {
+    if route.iter().any(|q| q.dist(here) > reach) {
         return false;
     }
-    let legs = points.len() - 1;
+    let legs = route.len() - 1;
     neighbours.iter().all(|nb| {
         let q = here + nb.rel_pos;
-        !points.windows(2).enumerate().any(|(k, seg)| {
+        !route.windows(2).enumerate().any(|(k, seg)| {
             let (a, d) = (seg[0], seg[1] - seg[0]);
             let l2 = d.norm_sq();
             let t = if l2 > 0.0 { (q - a).dot(d) / l2 } else { 0.0 };
-            // The last leg ends flat at `end`: a robot standing on the
-            // cell waited for, or past it, is not on the way.
+            // The last leg ends flat: a robot past where looking stops
+            // (on the cell waited for, say) is not on the way.
             if k + 1 == legs && t > 1.0 {
                 return false;
             }

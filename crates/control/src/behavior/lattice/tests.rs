@@ -108,7 +108,7 @@ fn looking_robot() -> LatticeRobot {
         wait,
         implied: 0,
         from: 0,
-        route: vec![Vec2::new(0.25, 0.0), Vec2::new(0.5, 0.0)],
+        route: vec![Vec2::new(0.25, 0.0), Vec2::new(0.47, 0.0)],
     }];
     r
 }
@@ -165,7 +165,7 @@ fn a_robot_that_sees_the_way_empty_knows_the_robot_waited_for_went_through() {
 #[test]
 fn a_way_partly_out_of_reach_or_not_yet_known_to_be_entered_is_not_looked_at() {
     let here = Vec2::ZERO;
-    let near = [Vec2::new(0.25, 0.0), Vec2::new(0.5, 0.0)];
+    let near = [Vec2::new(0.25, 0.0), Vec2::new(0.47, 0.0)];
     assert!(way_clear(&near, here, &[]));
     // The sensor would not see a robot near the far end.
     assert!(!way_clear(
@@ -179,6 +179,6 @@ fn a_way_partly_out_of_reach_or_not_yet_known_to_be_entered_is_not_looked_at() {
     // robot 1 may still be short of it, out of sight.
     let mut r = looking_robot();
     r.plan.seen[0].from = 1;
-    r.plan.seen[0].route = vec![Vec2::new(0.5, 0.0), Vec2::new(0.75, 0.0)];
+    r.plan.seen[0].route = vec![Vec2::new(0.5, 0.0), Vec2::new(0.72, 0.0)];
     assert!(!enters_seeing(&mut r, &[]));
 }
