@@ -47,6 +47,8 @@ LATTICE_FAULTS = [
     ("radio loss 50 %", ["radio.loss=0.5"]),
     ("local radio only, 0.6 m, relayed", ["radio.global=false", "radio.local_range=0.6"]),
     ("local radio only, 0.5 m, relayed", ["radio.global=false", "radio.local_range=0.5"]),
+    ("local radio only, 0.4 m, relayed", ["radio.global=false", "radio.local_range=0.4"]),
+    ("local radio only, 0.3 m, relayed", ["radio.global=false", "radio.local_range=0.3"]),
     ("duplicated 20 %, reordered 20 %", ["radio.duplicate=0.2", "radio.reorder=0.2"]),
     ("complementary filter (the paper's)", ["sensors.estimator=complementary"]),
 ]
