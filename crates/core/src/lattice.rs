@@ -113,7 +113,8 @@ pub struct Sighting {
     /// A wait of `turn_after`, not of `after`.
     #[serde(default)]
     pub turn: bool,
-    /// The wait it meets: a robot reaching an index, or leaving it.
+    /// The wait it meets: a robot reaching an index, or turning there or
+    /// leaving it.
     pub wait: Reached,
     /// The index the robot's own entries imply the one waited for has
     /// reached (0 where they imply nothing: every robot has reached the

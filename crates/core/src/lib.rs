@@ -21,7 +21,7 @@ pub use lattice::{
     LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest, Sighting, Stage,
 };
 pub use message::{
-    Channel, Envelope, Halted, Heartbeat, Message, Progress, RobotId, Side, PROTOCOL_VERSION,
+    Channel, Envelope, Halted, Heartbeat, Message, News, Progress, RobotId, Side, PROTOCOL_VERSION,
 };
 pub use robot::{Footprint, RobotParams};
 pub use rows::{Member, RowAssignment};

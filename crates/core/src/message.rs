@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 7;
+pub const PROTOCOL_VERSION: u32 = 8;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -138,6 +138,11 @@ pub enum Message {
     /// The lattice planner's re-planning message (ours, [`Halted`]),
     /// boxed so that it does not make every message larger.
     Halted(std::sync::Arc<Halted>),
+    /// What a lattice robot on a local-only radio has heard of others
+    /// (ours, [`News`]): repeated with its REACHED, so that news travels
+    /// on with the robots that heard it, not only while a chain of robots
+    /// in range carries the message itself.
+    News(std::sync::Arc<News>),
     /// A message flooded over the local channel (ours): `origin` sent it with
     /// its own sequence number `seq`; every robot hearing it for the first
     /// time hands it on while `ttl` lasts.
@@ -212,6 +217,21 @@ pub struct Heartbeat {
     pub loss: f64,
 }
 
+/// NEWS (ours): the furthest each of some robots was heard to have got
+/// in plan `epoch`, as a REACHED of its own would say it (`Reached`: the
+/// robot, its index, and whether it had turned or left there). Every
+/// entry is something that robot announced, so a robot folds it in as if
+/// it had heard it (H2: news only grows).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct News {
+    /// The plan the indices are in (REACHED's `epoch`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub epoch: u32,
+    /// The robots heard of, by id.
+    pub of: Vec<crate::lattice::Reached>,
+}
+
 /// The lattice planner's re-planning message (ours): `robot` stops
 /// for a new plan that leaves out the robots in `failed` (sorted);
 /// once `stopped`, it stands on lattice cell `cell` and sees robots at
@@ -255,6 +275,7 @@ impl Message {
             Message::Heartbeat(_) => "HEARTBEAT",
             Message::Reached { .. } => "REACHED",
             Message::Halted(_) => "HALTED",
+            Message::News(_) => "NEWS",
             Message::Relay { msg, .. } => msg.kind(),
         }
     }

@@ -33,7 +33,7 @@ pub(super) const SIGHT_SHORT_M: f64 = 0.03;
 pub(super) const SIGHT_PAST_M: f64 = 0.05;
 
 /// Adds to every robot's plan the waits it may meet by looking: those on a
-/// robot reaching an index, or leaving one driving on, whose last leg up
+/// robot reaching an index, or turning there or leaving it, whose last leg up
 /// to where looking stops ([`SIGHT_SHORT_M`], [`SIGHT_PAST_M`]) lies
 /// within `reach` of the cell where it waits, each with the end of that
 /// robot's way within reach and the index its own entries imply that
@@ -56,10 +56,7 @@ pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
                 continue;
             };
             let through = prune::waited_for(&table, me, own);
-            for w in list
-                .iter()
-                .filter(|w| w.robot != me && w.progress().1 != Stage::Turned)
-            {
+            for w in list.iter().filter(|w| w.robot != me) {
                 let Some(other) = robots.get(w.robot as usize) else {
                     continue;
                 };
@@ -108,11 +105,14 @@ pub(super) fn add(robots: &mut [LatticeAssignment], reach: f64) -> usize {
 
 /// The path of the robot waited for in `w` up to where looking along it
 /// stops: [`SIGHT_SHORT_M`] short of the cell it is waited for to reach,
-/// or, waited for to have left a cell driving on, [`SIGHT_PAST_M`] past
-/// that cell's centre.
+/// or, waited for to have turned at a cell or left it driving on,
+/// [`SIGHT_PAST_M`] past that cell's centre on its next leg.
 fn way_to(path: &[Vec2], w: &Reached) -> Option<Vec<Vec2>> {
     let j = w.index as usize;
-    let (a, b) = if w.left {
+    // Turned there: seen gone past it on its next leg, it has left it, so
+    // turned before.
+    let on = w.progress().1 != Stage::Reached;
+    let (a, b) = if on {
         (*path.get(j)?, *path.get(j + 1)?)
     } else {
         (*path.get(j.checked_sub(1)?)?, *path.get(j)?)
@@ -122,7 +122,7 @@ fn way_to(path: &[Vec2], w: &Reached) -> Option<Vec<Vec2>> {
     if len <= SIGHT_SHORT_M.max(SIGHT_PAST_M) {
         return None;
     }
-    let (mut way, end) = if w.left {
+    let (mut way, end) = if on {
         (path[..=j].to_vec(), a + leg * (SIGHT_PAST_M / len))
     } else {
         (path[..j].to_vec(), b - leg * (SIGHT_SHORT_M / len))

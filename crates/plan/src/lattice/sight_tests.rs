@@ -47,7 +47,8 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
                 let other = &plan.robots[s.wait.robot as usize].path;
                 // The way: its path from `from` on, ending where looking
                 // stops on its last leg.
-                let (leg, end) = if s.wait.left {
+                let on = s.wait.progress().1 != Stage::Reached;
+                let (leg, end) = if on {
                     kinds.1 += 1;
                     assert!(s.implied as usize <= j && f <= j);
                     let (a, b) = (other[j], other[j + 1]);
@@ -62,7 +63,7 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
                 assert!(f >= s.implied as usize);
                 assert!(leg.0.dist(leg.1) > SIGHT_PAST_M);
                 let (last, path) = s.route.split_last().unwrap();
-                assert_eq!(path, &other[f..j + usize::from(s.wait.left)]);
+                assert_eq!(path, &other[f..j + usize::from(on)]);
                 assert!(last.dist(end) < 1e-9, "{last:?} {end:?}");
                 let stand = r.path[s.at as usize - usize::from(!s.turn)];
                 assert!(s.route.iter().all(|q| q.dist(stand) <= 0.5 + 1e-9));

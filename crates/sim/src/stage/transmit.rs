@@ -83,6 +83,7 @@ fn classify(msg: &Message, me: u32) -> Kind {
         Message::Relay { msg: inner, .. } => classify(inner, me),
         Message::Heartbeat(_) | Message::Reached { repeat: true, .. } => Kind::Heartbeat,
         Message::Halted(h) if h.repeat => Kind::Heartbeat,
+        Message::News(_) => Kind::Heartbeat,
         m => Kind::Logged(m.clone()),
     }
 }

@@ -25,7 +25,9 @@ use hold::Holding;
 use replan::Replanning;
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use swarmform_core::{Channel, LatticeAssignment, Message, Pose, Replan, RobotId, Stage, Vec2};
+use swarmform_core::{
+    Channel, LatticeAssignment, Message, News, Pose, Reached, Replan, RobotId, Stage, Vec2,
+};
 
 /// Gain on the distance to the cell it stops on, 1/s (the axis
 /// controller's default is 1.5): the stopping profile's deceleration
@@ -92,6 +94,9 @@ pub const SIGHT_HALF_WIDTH_M: f64 = 0.125;
 /// must lie, m.
 pub const SIGHT_REACH_SLACK_M: f64 = 0.005;
 
+/// The most robots one NEWS tells of (rule N).
+pub const NEWS_WINDOW: usize = 64;
+
 /// How often a robot repeats its newest REACHED, s, in a swarm of up to
 /// 36 ([`repeat_period`]).
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -134,6 +139,12 @@ pub struct LatticeRobot {
     rp: Replanning,
     /// It has a new HALTED to send.
     halt_news: bool,
+    /// On a local-only radio, the furthest every robot was heard to have
+    /// got in the plan it drives (by its REACHED, or by another robot's
+    /// NEWS), which it repeats in NEWS (rule N).
+    news_of: BTreeMap<RobotId, (u32, Stage)>,
+    /// Repeats of NEWS sent, to pick each one's window of robots.
+    news_sent: u32,
 }
 
 impl LatticeRobot {
@@ -153,6 +164,8 @@ impl LatticeRobot {
         LatticeRobot {
             rp: Replanning::new(planner, plan.swarm),
             halt_news: false,
+            news_of: BTreeMap::new(),
+            news_sent: 0,
             hold: Holding::new(cfg.id, plan.after.clone(), plan.turn_after.clone()),
             loc: Localizer::new(&cfg),
             axis: {
@@ -480,6 +493,9 @@ impl LatticeRobot {
         } else if now >= self.next_repeat {
             outbox.extend(self.halted_repeat());
         }
+        if !news && now >= self.next_repeat {
+            outbox.extend(self.news().map(|m| (Channel::Global, m)));
+        }
         if news || now >= self.next_repeat {
             outbox.push((
                 Channel::Global,
@@ -496,6 +512,42 @@ impl LatticeRobot {
             self.next_repeat = now + self.repeat_every;
         }
         Outputs { cmd, outbox }
+    }
+}
+
+impl LatticeRobot {
+    /// Rule N: on a local-only radio, keeps the furthest `robot` is heard
+    /// to have got, to repeat it.
+    fn note(&mut self, robot: RobotId, at: (u32, Stage)) {
+        if self.cfg.radio_range.is_none() || robot == self.cfg.id {
+            return;
+        }
+        let e = self.news_of.entry(robot).or_insert(at);
+        *e = (*e).max(at);
+    }
+
+    /// Rule N: the NEWS to repeat with its REACHED, on a local-only radio:
+    /// what it heard of at most [`NEWS_WINDOW`] robots, a different window
+    /// each time in a swarm that has more.
+    fn news(&mut self) -> Option<Message> {
+        if self.news_of.is_empty() {
+            return None;
+        }
+        let windows = self.news_of.len().div_ceil(NEWS_WINDOW);
+        let k = self.news_sent as usize % windows;
+        self.news_sent = self.news_sent.wrapping_add(1);
+        let of = (self.news_of.iter().skip(k * NEWS_WINDOW).take(NEWS_WINDOW))
+            .map(|(&robot, &(index, stage))| Reached {
+                robot,
+                index,
+                turned: stage >= Stage::Turned,
+                left: stage == Stage::Left,
+            })
+            .collect();
+        Some(Message::News(Arc::new(News {
+            epoch: self.rp.epoch,
+            of,
+        })))
     }
 }
 
@@ -528,6 +580,9 @@ impl Controller for LatticeRobot {
                     ..
                 } => {
                     self.rp.heard_from(robot, now);
+                    if epoch == self.rp.epoch {
+                        self.note(robot, (index, Stage::of(turned, left)));
+                    }
                     // Only news of robots it waits for, in the plan it
                     // drives, is kept: with a global channel everyone
                     // hears everyone.
@@ -539,6 +594,16 @@ impl Controller for LatticeRobot {
                     }
                 }
                 Message::Halted(h) => self.hear_halted(now, h),
+                Message::News(n) if n.epoch == self.rp.epoch => {
+                    for w in &n.of {
+                        if w.robot != self.cfg.id {
+                            self.note(w.robot, w.progress());
+                            if self.hold.waits_on(w.robot) {
+                                self.hold.hear(w.robot, w.index, w.progress().1);
+                            }
+                        }
+                    }
+                }
                 _ => {}
             }
         }

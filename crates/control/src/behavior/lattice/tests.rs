@@ -4,7 +4,7 @@ use super::*;
 use crate::behavior::DriveKind;
 use crate::estimation::{EkfNoise, EstimatorKind};
 use crate::Sensors;
-use swarmform_core::{Reached, RobotParams};
+use swarmform_core::{Channel, Envelope, Message, News, Reached, RobotParams};
 
 /// Robot 0 on the first of two cells, waiting for robot 1 to have left
 /// the second, in a plan of `swarm` robots.
@@ -181,4 +181,83 @@ fn a_way_partly_out_of_reach_or_not_yet_known_to_be_entered_is_not_looked_at() {
     r.plan.seen[0].from = 1;
     r.plan.seen[0].route = vec![Vec2::new(0.5, 0.0), Vec2::new(0.72, 0.0)];
     assert!(!enters_seeing(&mut r, &[]));
+}
+
+/// One step of `r` at `now` with `inbox`; the messages it sends.
+fn hear(r: &mut LatticeRobot, now: f64, inbox: &[Message]) -> Vec<Message> {
+    let inbox: Vec<Envelope> = inbox
+        .iter()
+        .map(|m| Envelope {
+            from: 9,
+            channel: Channel::Local,
+            msg: m.clone(),
+        })
+        .collect();
+    let out = r.step(&Inputs {
+        now,
+        dt: 0.02,
+        sensors: Sensors::default(),
+        inbox: &inbox,
+        neighbours: &[],
+    });
+    out.outbox.into_iter().map(|(_, m)| m).collect()
+}
+
+#[test]
+fn on_a_local_radio_news_travels_on_with_the_robots_that_heard_it() {
+    let reached = |robot, index| Message::Reached {
+        robot,
+        index,
+        repeat: false,
+        stuck: false,
+        turned: true,
+        left: false,
+        epoch: 0,
+    };
+    let news = |epoch, robot, index| {
+        Message::News(Arc::new(News {
+            epoch,
+            of: vec![Reached {
+                robot,
+                index,
+                turned: false,
+                left: false,
+            }],
+        }))
+    };
+    let local = |mut r: LatticeRobot| {
+        r.cfg.radio_range = Some(0.5);
+        r
+    };
+    // It hears of robot 5, which it never waits for, and repeats that in
+    // a NEWS with its REACHED; with a global channel it repeats nothing.
+    let mut r = local(waiting_robot(36));
+    hear(&mut r, 0.0, &[reached(5, 3)]);
+    let sent = hear(&mut r, 0.6, &[]);
+    let told: Vec<_> = sent
+        .iter()
+        .filter_map(|m| match m {
+            Message::News(n) => Some(n.of.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(told.len(), 1, "{sent:?}");
+    assert_eq!(
+        (told[0][0].robot, told[0][0].index, told[0][0].turned),
+        (5, 3, true)
+    );
+    let mut g = waiting_robot(36);
+    hear(&mut g, 0.0, &[reached(5, 3)]);
+    assert!(!hear(&mut g, 0.6, &[])
+        .iter()
+        .any(|m| matches!(m, Message::News(_))));
+    // NEWS of the robot it waits for lets it in, as a REACHED would; news
+    // of another plan does not.
+    let mut r = local(waiting_robot(36));
+    hear(&mut r, 0.0, &[news(1, 1, 1)]);
+    assert!(!r.hold.may_enter(1));
+    hear(&mut r, 0.02, &[news(0, 1, 0)]);
+    assert!(!r.hold.may_enter(1));
+    hear(&mut r, 0.04, &[news(0, 1, 1)]);
+    assert!(r.hold.may_enter(1));
 }

@@ -69,7 +69,10 @@ impl RowRobot {
                     }
                 }
                 // Relays are unwrapped by `Relaying` before they get here.
-                Message::Relay { .. } | Message::Reached { .. } | Message::Halted(_) => {}
+                Message::Relay { .. }
+                | Message::Reached { .. }
+                | Message::Halted(_)
+                | Message::News(_) => {}
             }
         }
     }
