@@ -12,7 +12,7 @@ use swarmform_sim::Plan;
 fn run_twice(name: &str, set: &[&str]) {
     let mut outs = Vec::new();
     for k in 0..2 {
-        let dir = common::temp_dir(&format!("det-{name}-{k}"));
+        let dir = common::temp_dir(&format!("det-{name}-{}-{k}", set.len()));
         run_to_dir(common::load(name, set), name, &dir, &mut |_| {}).expect("run");
         outs.push(dir);
     }
@@ -57,6 +57,19 @@ fn rows_with_noise_and_loss_is_bit_identical() {
 #[test]
 fn lattice_with_noise_and_loss_is_bit_identical() {
     run_twice("lattice", &["radio.loss=0.2", "seed=3"]);
+}
+
+#[test]
+fn lattice_on_a_local_radio_with_its_news_and_sightings_is_bit_identical() {
+    run_twice(
+        "lattice",
+        &[
+            "radio.global=false",
+            "radio.local_range=0.4",
+            "radio.loss=0.1",
+            "seed=3",
+        ],
+    );
 }
 
 #[test]
