@@ -1,5 +1,6 @@
 //! Unit tests of a lattice robot's repeats, failure timeout and looking (rule S).
 
+use super::local::way_clear;
 use super::*;
 use crate::behavior::DriveKind;
 use crate::estimation::{EkfNoise, EstimatorKind};
