@@ -51,6 +51,24 @@ impl Vec2 {
         (self - o).norm()
     }
 
+    /// Where this point projects onto the line through `a` and `b`, as a
+    /// fraction of the way from `a` (0) to `b` (1), unclamped; 0 if the
+    /// two coincide.
+    pub fn along(self, a: Vec2, b: Vec2) -> f64 {
+        let ab = b - a;
+        let len_sq = ab.norm_sq();
+        if len_sq == 0.0 {
+            0.0
+        } else {
+            (self - a).dot(ab) / len_sq
+        }
+    }
+
+    /// Distance from this point to the segment from `a` to `b`.
+    pub fn dist_to_segment(self, a: Vec2, b: Vec2) -> f64 {
+        self.dist(a + (b - a) * self.along(a, b).clamp(0.0, 1.0))
+    }
+
     /// This vector scaled to unit length, or zero if it is zero.
     pub fn normalized(self) -> Vec2 {
         let n = self.norm();
@@ -162,6 +180,20 @@ pub fn wrap_angle(a: f64) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_point_projects_onto_a_segment_and_measures_its_distance() {
+        let (a, b) = (Vec2::new(1.0, 0.0), Vec2::new(3.0, 0.0));
+        assert_eq!(Vec2::new(2.0, 1.0).along(a, b), 0.5);
+        assert_eq!(Vec2::new(4.0, 0.0).along(a, b), 1.5);
+        assert_eq!(Vec2::new(2.0, 1.0).dist_to_segment(a, b), 1.0);
+        // Past an end: the distance to that end.
+        assert_eq!(Vec2::new(4.0, 0.0).dist_to_segment(a, b), 1.0);
+        assert_eq!(Vec2::new(0.0, 0.0).dist_to_segment(a, b), 1.0);
+        // A segment of one point.
+        assert_eq!(Vec2::new(1.0, 2.0).along(a, a), 0.0);
+        assert_eq!(Vec2::new(1.0, 2.0).dist_to_segment(a, a), 2.0);
+    }
 
     #[test]
     fn wrap_angle_range() {

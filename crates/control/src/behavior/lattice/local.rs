@@ -74,15 +74,10 @@ pub(super) fn way_clear(route: &[Vec2], here: Vec2, neighbours: &[Neighbour]) ->
     neighbours.iter().all(|nb| {
         let q = here + nb.rel_pos;
         !route.windows(2).enumerate().any(|(k, seg)| {
-            let (a, d) = (seg[0], seg[1] - seg[0]);
-            let l2 = d.norm_sq();
-            let t = if l2 > 0.0 { (q - a).dot(d) / l2 } else { 0.0 };
             // The last leg ends flat: a robot past where looking stops
             // (on the cell waited for, say) is not on the way.
-            if k + 1 == legs && t > 1.0 {
-                return false;
-            }
-            (a + d * t.clamp(0.0, 1.0)).dist(q) < SIGHT_HALF_WIDTH_M
+            let past_end = k + 1 == legs && q.along(seg[0], seg[1]) > 1.0;
+            !past_end && q.dist_to_segment(seg[0], seg[1]) < SIGHT_HALF_WIDTH_M
         })
     })
 }

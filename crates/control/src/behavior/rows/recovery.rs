@@ -62,7 +62,7 @@ impl RowRobot {
         way.windows(2).any(|seg| {
             obstacles
                 .iter()
-                .any(|&o| dist_to_segment(o, seg[0], seg[1]) < BLOCK_CLEARANCE_M)
+                .any(|&o| o.dist_to_segment(seg[0], seg[1]) < BLOCK_CLEARANCE_M)
         })
     }
 
@@ -103,7 +103,7 @@ impl RowRobot {
         for &w in way.iter().chain(std::iter::once(&self.target_pos)) {
             if obstacles
                 .iter()
-                .any(|&o| dist_to_segment(o, from, w) < BLOCK_CLEARANCE_M)
+                .any(|&o| o.dist_to_segment(from, w) < BLOCK_CLEARANCE_M)
             {
                 return None;
             }
@@ -158,7 +158,7 @@ impl RowRobot {
         let clear = self
             .obstacles()
             .iter()
-            .all(|&o| dist_to_segment(o, self.estimate.p, to) >= BLOCK_CLEARANCE_M);
+            .all(|&o| o.dist_to_segment(self.estimate.p, to) >= BLOCK_CLEARANCE_M);
         clear.then_some(h)
     }
 
@@ -269,15 +269,4 @@ impl Watchdog {
         let since = *self.held_since.get_or_insert(now);
         now - since >= GUARD_GIVE_UP_S
     }
-}
-
-/// Distance from `p` to the segment `a`-`b`.
-fn dist_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
-    let ab = b - a;
-    let len_sq = ab.norm_sq();
-    if len_sq == 0.0 {
-        return p.dist(a);
-    }
-    let t = ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0);
-    p.dist(a + ab * t)
 }
