@@ -2,9 +2,9 @@
 //! implied by the robot's own entries in every order of execution tried.
 
 use super::sight::{SIGHT_PAST_M, SIGHT_SHORT_M};
-use super::tests::{execute, input, paper};
+use super::tests::{execute, input, paper, random_instance};
 use super::*;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use swarmform_core::Stage;
 
 #[test]
@@ -12,20 +12,7 @@ fn what_a_robot_may_meet_by_looking_is_implied_by_its_own_entries() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let (starts, targets, _) = paper();
     let mut instances = vec![(starts, targets)];
-    for _ in 0..30 {
-        let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
-        let mut pool = cells.clone();
-        let n = rng.gen_range(2..12);
-        let mut take =
-            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
-        let starts = (0..n)
-            .map(|_| {
-                let (c, r) = take(&mut rng);
-                Vec2::new(c as f64 * 0.25 + 0.1, r as f64 * 0.25 - 0.05)
-            })
-            .collect();
-        instances.push((starts, (0..n).map(|_| take(&mut rng)).collect()));
-    }
+    instances.extend((0..30).map(|_| random_instance(&mut rng)));
     let mut implied = 0;
     let mut kinds = (0, 0);
     let cases = instances.iter().flat_map(|i| [(i, false), (i, true)]);

@@ -395,22 +395,27 @@ fn the_paper_is_planned_at_its_lattice_lower_bound() {
     }
 }
 
+/// A random instance on a 7 x 6 grid: 2 to 11 robots off the lattice
+/// (a shift of (0.1, -0.05) m), and as many target cells.
+pub(super) fn random_instance(rng: &mut rand_chacha::ChaCha8Rng) -> (Vec<Vec2>, Vec<(i32, i32)>) {
+    let mut pool: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
+    let n = rng.gen_range(2..12);
+    let mut take = |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
+    let starts = (0..n)
+        .map(|_| {
+            let (c, r) = take(rng);
+            Vec2::new(c as f64 * 0.25 + 0.1, r as f64 * 0.25 - 0.05)
+        })
+        .collect();
+    let targets = (0..n).map(|_| take(rng)).collect();
+    (starts, targets)
+}
+
 #[test]
 fn random_instances_execute_in_any_order_without_sharing_a_cell() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     for trial in 0..30 {
-        let cells: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
-        let mut pool = cells.clone();
-        let n = rng.gen_range(2..12);
-        let mut take =
-            |rng: &mut rand_chacha::ChaCha8Rng| pool.remove(rng.gen_range(0..pool.len()));
-        let starts: Vec<Vec2> = (0..n)
-            .map(|_| {
-                let (c, r) = take(&mut rng);
-                Vec2::new(c as f64 * 0.25 + 0.1, r as f64 * 0.25 - 0.05)
-            })
-            .collect();
-        let targets: Vec<(i32, i32)> = (0..n).map(|_| take(&mut rng)).collect();
+        let (starts, targets) = random_instance(&mut rng);
         let plan = plan_lattice(&input(&starts, &targets)).unwrap();
         for seed in 0..5 {
             assert!(execute(&plan, seed), "trial {trial} seed {seed} deadlocked");
