@@ -395,8 +395,7 @@ fn the_paper_is_planned_at_its_lattice_lower_bound() {
     }
 }
 
-/// A random instance on a 7 x 6 grid: 2 to 11 robots off the lattice
-/// (a shift of (0.1, -0.05) m), and as many target cells.
+/// A random instance on a 7 x 6 grid: 2 to 11 robots, shifted off it, and their targets.
 pub(super) fn random_instance(rng: &mut rand_chacha::ChaCha8Rng) -> (Vec<Vec2>, Vec<(i32, i32)>) {
     let mut pool: Vec<(i32, i32)> = (0..7).flat_map(|c| (0..6).map(move |r| (c, r))).collect();
     let n = rng.gen_range(2..12);
