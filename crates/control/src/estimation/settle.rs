@@ -23,6 +23,12 @@ use swarmform_core::{Pose, Vec2};
 /// (ours): 10 s at 10 Hz, where odometry has not moved at all.
 pub const SETTLE_MAX_FIXES: usize = 100;
 
+/// An odometry step that moves the robot's centre less than this is a turn
+/// on the spot, m (ours): four encoder ticks of difference between the
+/// wheels' opposite turns, where a step of the slowest drive moves it 0.3
+/// mm.
+pub const TURN_ON_THE_SPOT_DS_M: f64 = 1e-4;
+
 /// The mean of the recent corrections of dead reckoning.
 #[derive(Debug, Clone)]
 pub struct Settle {
@@ -33,7 +39,8 @@ pub struct Settle {
     offsets: VecDeque<Vec2>,
     /// Fixes since the robot last moved.
     still: usize,
-    /// The last odometry step moved the robot.
+    /// The last odometry step moved the robot's centre (a turn on the
+    /// spot does not).
     moving: bool,
 }
 
@@ -56,7 +63,9 @@ impl Settle {
     /// Folds in one odometry increment.
     pub fn predict(&mut self, s: OdometryStep) {
         self.dead_reckoning = s.apply(self.dead_reckoning);
-        self.moving = s.ds != 0.0 || s.dtheta != 0.0;
+        // A turn on the spot leaves the robot where it stood: the fixes
+        // before it still tell where that is.
+        self.moving = s.ds.abs() > TURN_ON_THE_SPOT_DS_M;
         if self.moving {
             self.still = 0;
         }

@@ -32,6 +32,12 @@ pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 /// corrections are where the estimate's noise is as large as the error.
 pub const SETTLE_RADIUS_FACTOR: f64 = 2.0;
 
+/// Settling: on the final approach along its target's line, a robot
+/// within half of epsilon of the target along the line arrives if it is
+/// within this many epsilons of it across the line (ours): within epsilon
+/// of the target overall, as the paper asks.
+pub const CROSS_TOLERANCE_FACTOR: f64 = 0.85;
+
 /// Slack on the departure spacing, s (ours): a robot may start turning
 /// to leave once the robot of the slot before has been heard to leave at
 /// least `DEPART_STAGGER_S - ALIGN_ALLOWANCE_S - DEPART_SLACK_S` ago, so it
@@ -122,6 +128,45 @@ impl RowRobot {
         } else {
             Twist::default()
         }
+    }
+
+    /// (ours, settling) The final approach. A robot on its target's line
+    /// (within epsilon of it across the line) drives along the line,
+    /// steering back onto it on the way, and arrives within epsilon of the
+    /// target facing along the line: it never turns on the spot beside
+    /// parked neighbours to correct a few centimetres across the line, as
+    /// the paper's Y-then-X controller would on a noisy estimate. Off its
+    /// line, or with settling off, the paper's controller drives.
+    fn approach(&mut self) -> (Twist, bool) {
+        let goal = self.target_pos;
+        let err = goal - self.estimate.p;
+        let eps = self.cfg.epsilon;
+        let tol = 0.5 * eps;
+        let leg = if !self.loc.settling() {
+            None
+        } else if err.y.abs() <= eps && err.x.abs() > tol {
+            Some(Leg::X)
+        } else if err.x.abs() <= eps && err.y.abs() > tol {
+            Some(Leg::Y)
+        } else {
+            None
+        };
+        let Some(leg) = leg else {
+            return self.axis.command(self.estimate, goal);
+        };
+        let (c, along_done) = self.axis.command_along(self.estimate, goal, leg, tol);
+        if !along_done {
+            return (c, false);
+        }
+        let across = match leg {
+            Leg::X => err.y,
+            Leg::Y => err.x,
+        };
+        if across.abs() <= CROSS_TOLERANCE_FACTOR * eps {
+            return self.axis.align(self.estimate, leg);
+        }
+        // Too far across after all: the paper's controller corrects it.
+        self.axis.command(self.estimate, goal)
     }
 
     /// Everyone who stages has staged `step`, or failed or gave up. Each
@@ -301,7 +346,7 @@ impl RowRobot {
                     }
                 }
                 State::ToTarget => {
-                    let (c, arrived) = self.axis.command(self.estimate, self.target_pos);
+                    let (c, arrived) = self.approach();
                     let c = self.unless_unsettled(c, self.target_pos);
                     if arrived {
                         self.finish(out);
