@@ -179,4 +179,40 @@ mod tests {
         }
         assert!(s.steady());
     }
+
+    #[test]
+    fn a_turn_on_the_spot_keeps_the_robot_standing() {
+        // Deployed (steady), it turns a quarter turn on the spot in steps
+        // whose wheel ticks differ by a tick or two: still steady, and the
+        // fixes it had still count. Then it drives one step of 1 mm: not.
+        let mut s = Settle::new(Pose::default(), 10);
+        for _ in 0..40 {
+            s.predict(OdometryStep {
+                ds: 2.5e-5,
+                dtheta: 0.04,
+            });
+            assert!(s.steady());
+        }
+        for _ in 0..20 {
+            s.fix(Vec2::new(0.01, 0.0));
+        }
+        let before = s.pose(Pose::default()).p;
+        s.predict(OdometryStep {
+            ds: 0.0,
+            dtheta: 0.04,
+        });
+        s.fix(Vec2::new(0.01, 0.0));
+        assert!(s.steady());
+        assert!(
+            s.offsets.len() > 10,
+            "the window shrank: {}",
+            s.offsets.len()
+        );
+        assert!(s.pose(Pose::default()).p.dist(before) < 1e-3);
+        s.predict(OdometryStep {
+            ds: 0.001,
+            dtheta: 0.0,
+        });
+        assert!(!s.steady());
+    }
 }
