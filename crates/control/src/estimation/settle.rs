@@ -83,8 +83,8 @@ impl Settle {
         }
     }
 
-    /// Whether the robot stands still and has for at least `k` fixes: its
-    /// position is then known from them all.
+    /// Whether the robot stands still (turning on the spot counts) and has
+    /// for at least `k` fixes: its position is then known from them all.
     pub fn steady(&self) -> bool {
         !self.moving && self.still >= self.k
     }
