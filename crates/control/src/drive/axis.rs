@@ -63,6 +63,9 @@ pub struct AxisAligned {
     /// lattice moves between close neighbours); `None` aims at the goal's
     /// distance along the leg (at least 0.1 m), as the paper's robots do.
     pub lookahead: Option<f64>,
+    /// With `lookahead` `None`, aim at most this far ahead, m (ours):
+    /// `None` aims at the goal's distance however far it is.
+    pub lookahead_cap: Option<f64>,
     /// Largest heading offset used to steer back onto the leg's line, rad.
     pub max_steer: f64,
     /// Never turn on the spot while driving a leg (ours, for lattice
@@ -90,6 +93,7 @@ impl AxisAligned {
             turn_in_place: 0.15,
             square_up: false,
             lookahead: None,
+            lookahead_cap: None,
             max_steer: MAX_STEER,
             no_pivot: false,
         }
@@ -243,7 +247,10 @@ impl AxisAligned {
             }
         });
         let straight = axis * along.signum();
-        let ahead = self.lookahead.unwrap_or(along.abs().max(0.1));
+        let ahead = self.lookahead.unwrap_or_else(|| {
+            let a = along.abs().max(0.1);
+            self.lookahead_cap.map_or(a, |c| a.min(c))
+        });
         let aim = straight * ahead + axis.perp() * (line - axis.perp().dot(pose.p));
         let steer =
             wrap_angle(aim.angle() - straight.angle()).clamp(-self.max_steer, self.max_steer);
@@ -344,5 +351,36 @@ mod tests {
         assert!(pose.p.dist(Vec2::new(-0.3, 0.0)) <= 0.05);
         assert!(pose.theta.abs() < 0.2, "turned around: {}", pose.theta);
         assert!(path.iter().all(|q| q.y.abs() < 0.01));
+    }
+
+    /// The widest a robot strays from its line over a 4 m leg along x when
+    /// the heading it believes is 0.05 rad off the true one (dead
+    /// reckoning's heading, which the complementary filter never
+    /// corrects), seen from its true position.
+    fn stray(cap: Option<f64>) -> f64 {
+        let p = RobotParams::turtlebot3_burger();
+        let mut c = AxisAligned::new(&p, 0.1, AxisOrder::XThenY);
+        c.lookahead_cap = cap;
+        let bias = 0.05;
+        let goal = Vec2::new(4.0, 0.0);
+        let mut pose = Pose::new(0.0, 0.0, bias);
+        let mut widest: f64 = 0.0;
+        for _ in 0..20_000 {
+            let seen = Pose::new(pose.p.x, pose.p.y, pose.theta - bias);
+            let (t, done) = c.command(seen, goal);
+            if done {
+                return widest;
+            }
+            pose = pose.advanced(t.v * 0.02, t.w * 0.02);
+            widest = widest.max(pose.p.y.abs());
+        }
+        panic!("did not arrive: {pose:?}");
+    }
+
+    #[test]
+    fn a_capped_lookahead_holds_the_line_against_a_heading_bias() {
+        let (paper, capped) = (stray(None), stray(Some(0.25)));
+        assert!(paper > 0.04, "aiming at the goal: {paper}");
+        assert!(capped < 0.02, "aiming a cell ahead: {capped}");
     }
 }

@@ -278,9 +278,9 @@ impl RowRobot {
         let gossip = vec![Gossip(0); plan.roster.len()];
         RowRobot {
             loc: Localizer::new(&cfg),
-            axis: axis_within(&cfg, 1.0),
-            stage_axis: axis_within(&cfg, STAGE_TOLERANCE_FACTOR),
-            route_axis: axis_within(&cfg, ROUTE_TOLERANCE_FACTOR),
+            axis: axis_within(&cfg, 1.0, plan.cell),
+            stage_axis: axis_within(&cfg, STAGE_TOLERANCE_FACTOR, plan.cell),
+            route_axis: axis_within(&cfg, ROUTE_TOLERANCE_FACTOR, plan.cell),
             estimate: cfg.initial,
             // Rows 1 and 2 have no row n - 2 to wait for.
             can_my_row_move: plan.row <= 2,
@@ -386,9 +386,15 @@ impl rules::Knows for RowRobot {
     }
 }
 
-/// The axis-aligned controller, Y first, to within `factor` epsilons.
-fn axis_within(cfg: &RobotConfig, factor: f64) -> AxisAligned {
-    AxisAligned::new(&cfg.params, factor * cfg.epsilon, AxisOrder::YThenX)
+/// The axis-aligned controller, Y first, to within `factor` epsilons;
+/// with settling on, it holds its line aiming at most a cell ahead
+/// (`docs/protocol.md`, settling rule 5).
+fn axis_within(cfg: &RobotConfig, factor: f64, cell: f64) -> AxisAligned {
+    let mut a = AxisAligned::new(&cfg.params, factor * cfg.epsilon, AxisOrder::YThenX);
+    if cfg.settle_fixes > 0 {
+        a.lookahead_cap = Some(cell);
+    }
+    a
 }
 
 impl Controller for RowRobot {
