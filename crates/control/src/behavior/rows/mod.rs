@@ -243,6 +243,8 @@ pub struct RowRobot {
     /// Settling: a small correction decided on a steady estimate is under
     /// way.
     correcting: bool,
+    /// Settling: arrived along its target's line, squaring up on it.
+    squaring: Option<Leg>,
     /// Phase 1 waypoints still to drive (the plan's, until a detour).
     route: Vec<Vec2>,
     detours: u32,
@@ -323,6 +325,7 @@ impl RowRobot {
             last_news: 0.0,
             now: 0.0,
             correcting: false,
+            squaring: None,
             route: plan.route.clone(),
             detours: 0,
             loss: detector::LossEstimate::prior(),

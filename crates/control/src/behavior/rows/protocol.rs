@@ -144,6 +144,11 @@ impl RowRobot {
         let tol = 0.5 * eps;
         let leg = if !self.loc.settling() {
             None
+        } else if let Some(leg) = self.squaring {
+            // Arrived along the line: square up on it, nothing else.
+            let (c, aligned) = self.axis.align(self.estimate, leg);
+            self.squaring = (!aligned).then_some(leg);
+            return (c, aligned);
         } else if err.y.abs() <= eps && err.x.abs() > tol {
             Some(Leg::X)
         } else if err.x.abs() <= eps && err.y.abs() > tol {
@@ -163,7 +168,9 @@ impl RowRobot {
             Leg::Y => err.x,
         };
         if across.abs() <= CROSS_TOLERANCE_FACTOR * eps {
-            return self.axis.align(self.estimate, leg);
+            let (c, aligned) = self.axis.align(self.estimate, leg);
+            self.squaring = (!aligned).then_some(leg);
+            return (c, aligned);
         }
         // Too far across after all: the paper's controller corrects it.
         self.axis.command(self.estimate, goal)
