@@ -62,15 +62,34 @@ impl Plan {
     /// Plans `s` with the planner it names.
     pub fn of(s: &Scenario) -> Result<Plan, PlanError> {
         let (starts, targets) = positions(s);
-        let planned = match s.planner.kind {
+        // The bound is independent of the plan: it is found beside it
+        // (at 10,000 robots it takes a third of the lattice plan's time).
+        let (planned, lower_bound) = std::thread::scope(|scope| {
+            let bound = scope.spawn(|| bottleneck_assignment(&starts, &targets).max);
+            let planned = Self::planned(s, &starts, &targets);
+            (planned, bound.join())
+        });
+        let lower_bound_s = match lower_bound {
+            Ok(max) => max / s.robot.v_max,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        Ok(Plan {
+            planned: planned?,
+            lower_bound_s,
+        })
+    }
+
+    /// The planner's decision alone.
+    fn planned(s: &Scenario, starts: &[Vec2], targets: &[Vec2]) -> Result<Planned, PlanError> {
+        Ok(match s.planner.kind {
             PlannerKind::Direct => {
-                let a = min_sum_assignment(&starts, &targets);
+                let a = min_sum_assignment(starts, targets);
                 Planned::Direct(a.target.into_iter().map(|t| targets[t]).collect())
             }
             PlannerKind::Rows => Planned::Rows(
                 plan_rows(&RowsInput {
-                    starts: &starts,
-                    targets: &targets,
+                    starts,
+                    targets,
                     row_size: s.planner.row_size,
                     cell: s.target.cell,
                     epsilon: s.epsilon,
@@ -83,11 +102,6 @@ impl Plan {
             PlannerKind::Lattice => {
                 Planned::Lattice(lattice_plan(s, s.planner.moves, s.planner.paths)?)
             }
-        };
-        let lower_bound_s = bottleneck_assignment(&starts, &targets).max / s.robot.v_max;
-        Ok(Plan {
-            planned,
-            lower_bound_s,
         })
     }
 

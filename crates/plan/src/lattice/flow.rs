@@ -157,16 +157,37 @@ fn within(
     if cheapest && copies.saturating_mul(7).saturating_mul(starts.len()) > CHEAPEST_WORK {
         return Ok(Outcome::Partial(Vec::new()));
     }
+    // A copy that can only be entered by waiting and only be left by
+    // waiting (with alternating steps, every copy off its cell's colour)
+    // is no node of its own for the maximum flow: the wait arc skips it
+    // (half the nodes). The cheapest flow keeps every copy, so that its
+    // choice among plans of equal cost is the one it always made.
+    let pass = |v: usize, t: usize| {
+        !cheapest
+            && t > 0
+            && t < t_max
+            && !inst.may_move(v as Cell, t as u32)
+            && allowed(v, t - 1)
+            && allowed(v, t + 1)
+            && grid
+                .neighbours(v as Cell)
+                .all(|u| !(allowed(u as usize, t - 1) && inst.may_move(u, t as u32 - 1)))
+    };
     let mut id = vec![u32::MAX; cells * (t_max + 1)];
     let mut cell_of: Vec<Cell> = Vec::with_capacity(copies);
     for t in 0..=t_max {
         for v in 0..cells {
             if allowed(v, t) {
-                id[t * cells + v] = cell_of.len() as u32;
-                cell_of.push(v as Cell);
+                id[t * cells + v] = if pass(v, t) {
+                    PASS
+                } else {
+                    cell_of.push(v as Cell);
+                    cell_of.len() as u32 - 1
+                };
             }
         }
     }
+    let copies = cell_of.len();
     let (src, sink) = (0u32, 1u32);
     let node_in = |c: u32| 2 + 2 * c;
     let mut arcs: Vec<(u32, u32)> = Vec::with_capacity(copies * 6 + starts.len() * 2);
@@ -185,7 +206,7 @@ fn within(
     for t in 0..=t_max {
         for v in 0..cells {
             let c = id[t * cells + v];
-            if c == u32::MAX {
+            if c == u32::MAX || c == PASS {
                 continue;
             }
             arcs.push((node_in(c), node_in(c) + 1));
@@ -221,7 +242,15 @@ fn within(
                 }));
             }
             for &u in &next {
-                let d = id[(t + 1) * cells + u as usize];
+                let mut after = t + 1;
+                while id[after * cells + u as usize] == PASS {
+                    after += 1;
+                }
+                let d = id[after * cells + u as usize];
+                debug_assert!(
+                    u == v32 || after == t + 1,
+                    "a move into a copy that only waits"
+                );
                 if d != u32::MAX {
                     if cheapest {
                         costs.resize(arcs.len(), 0);
@@ -257,6 +286,9 @@ fn within(
         for t in 0..=t_max {
             let v = path.get(t).or(path.last()).copied().unwrap_or(0);
             let c = id[t * cells + v as usize];
+            if c == PASS {
+                continue;
+            }
             if c == u32::MAX {
                 nodes.clear();
                 break;
@@ -300,7 +332,12 @@ fn read_off(
                 let mut path = vec![s];
                 for t in 0..t_max {
                     let v = *path.last().unwrap_or(&s);
-                    let out = node_in(id[t * cells + v as usize]) + 1;
+                    let c = id[t * cells + v as usize];
+                    if c == PASS {
+                        path.push(v);
+                        continue;
+                    }
+                    let out = node_in(c) + 1;
                     let next = net
                         .arcs(out)
                         .find(|&a| net.forward[a] && !net.cap[a] && net.to[a] != sink)
@@ -326,6 +363,10 @@ fn read_off(
 /// makespan, one with the fewest moves; a larger instance keeps the first
 /// plan found.
 pub const CHEAPEST_WORK: usize = 400_000_000;
+
+/// The mark of a copy that only waits (entered and left by waiting
+/// alone), which has no node: a wait arc runs past it.
+const PASS: u32 = u32::MAX - 1;
 
 /// What one horizon gave.
 enum Outcome {
@@ -359,6 +400,22 @@ fn preference(grid: &Grid, v: Cell, u: Cell, way: (f64, f64)) -> (i64, u32) {
     (-(along * 1e6).round() as i64, u)
 }
 
+/// Where the line through two horizons without a plan and their units
+/// reaches `n` units; one step past the last without two, and twice the
+/// last stride past it where the units did not grow.
+fn secant(below: Option<(u32, usize)>, before: Option<(u32, usize)>, n: usize) -> u32 {
+    match (below, before) {
+        (Some((h, f)), Some((h0, f0))) if f > f0 && h > h0 => {
+            let per_step = (f - f0) as f64 / f64::from(h - h0);
+            h + (n.saturating_sub(f) as f64 / per_step).ceil().max(1.0) as u32
+        }
+        // No more units than before: gallop.
+        (Some((h, _)), Some((h0, _))) => h + 2 * h.saturating_sub(h0).max(1),
+        (Some((h, _)), None) => h + 1,
+        (None, _) => 0,
+    }
+}
+
 /// The smallest horizon from `lower` up to `upper` with a plan, and the
 /// plan.
 #[allow(clippy::too_many_arguments)]
@@ -380,43 +437,54 @@ pub fn optimal(
         return Err(FlowLimit::Unreachable);
     }
     // A plan of one horizon is one of every longer horizon (the robots
-    // wait on their targets), so the shortest is found by galloping up
-    // from the lower bound (1, 2, 4, ... steps past the last horizon
-    // without one) and then halving the gap. Each try starts from the
-    // units the longest horizon without a plan got through, waiting on
-    // their targets for the steps added.
+    // wait on their targets), so the shortest is searched for from the
+    // lower bound up. The units that get through grow about linearly with
+    // the horizon (as many more per step as the way into the targets
+    // admits), so each next try is where the line through the last two
+    // horizons without a plan reaches every robot (the secant), kept
+    // inside the bracket once a horizon with a plan is known (halving it
+    // after two tries in a row with a plan, which the line overshot). Each try
+    // starts from the units the longest horizon without a plan got
+    // through, waiting on their targets for the steps added.
+    let n = starts.len();
     let mut warm = Vec::new();
-    let mut below: Option<u32> = None;
+    // The longest horizon without a plan and its units, and the one
+    // before it.
+    let mut below: Option<(u32, usize)> = None;
+    let mut before: Option<(u32, usize)> = None;
     let mut found: Option<(u32, Steps)> = None;
+    let mut plans_in_a_row = 0;
     let mut horizon = lower;
-    let mut stride = 1;
-    while found.is_none() {
-        if horizon > upper {
-            return Err(FlowLimit::Horizon);
-        }
+    loop {
         match within(&inst, horizon, &warm, false)? {
-            Outcome::Complete(steps) => found = Some((horizon, steps)),
+            Outcome::Complete(steps) => {
+                found = Some((horizon, steps));
+                plans_in_a_row += 1;
+            }
             Outcome::Partial(paths) => {
-                (warm, below) = (paths, Some(horizon));
-                horizon = if horizon == upper {
-                    upper + 1
-                } else {
-                    (horizon + stride).min(upper)
-                };
-                stride *= 2;
+                plans_in_a_row = 0;
+                before = below;
+                below = Some((horizon, paths.len()));
+                warm = paths;
             }
         }
+        let low = below.map_or(lower, |(h, _)| h + 1);
+        if found.as_ref().is_some_and(|&(h, _)| low >= h) {
+            break;
+        }
+        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
+        if low > upper {
+            return Err(FlowLimit::Horizon);
+        }
+        horizon = if plans_in_a_row >= 2 {
+            low + (high - low) / 2
+        } else {
+            secant(below, before, n).clamp(low, high.max(low))
+        };
     }
-    let Some((mut best, mut steps)) = found else {
+    let Some((best, steps)) = found else {
         return Err(FlowLimit::Horizon);
     };
-    while let Some(low) = below.filter(|&low| best - low > 1) {
-        let mid = low + (best - low) / 2;
-        match within(&inst, mid, &warm, false)? {
-            Outcome::Complete(shorter) => (best, steps) = (mid, shorter),
-            Outcome::Partial(paths) => (warm, below) = (paths, Some(mid)),
-        }
-    }
     // Of the plans of this makespan, one with the fewest moves (no detour
     // a wait would do), where that is cheap enough.
     Ok(match within(&inst, best, &[], true)? {

@@ -21,6 +21,8 @@ pub mod flow;
 pub mod grid;
 mod network;
 pub mod onto;
+#[cfg(test)]
+mod oracle_tests;
 mod prune;
 mod push_relabel;
 pub mod region;
