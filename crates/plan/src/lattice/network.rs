@@ -7,6 +7,8 @@ pub(super) struct Network {
     pub(super) start: Vec<u32>,
     pub(super) to: Vec<u32>,
     pub(super) rev: Vec<u32>,
+    /// Per arc slot, whether it has room; of an arc and its reverse
+    /// exactly one has (unit capacities, no flow to start with).
     pub(super) cap: Vec<bool>,
     pub(super) forward: Vec<bool>,
     /// Per arc slot, its cost (a reverse arc: minus its forward arc's);

@@ -12,7 +12,6 @@
 //! 0.3 s.
 
 use super::network::Network;
-use std::collections::VecDeque;
 
 const NONE: u32 = u32::MAX;
 
@@ -153,13 +152,19 @@ impl Network {
     fn global_relabel(&self, st: &mut State, s: u32, t: u32) -> bool {
         st.label.fill(st.dead);
         st.label[t as usize] = 0;
-        let mut queue = VecDeque::from([t]);
-        while let Some(v) = queue.pop_front() {
+        // Breadth first from `t` over the arcs into each node with room:
+        // an arc's reverse has room exactly when it has none (unit
+        // capacities, [`Network`]), so the search reads only its own slots.
+        let mut queue = vec![t];
+        let mut head = 0;
+        while let Some(&v) = queue.get(head) {
+            head += 1;
+            let next = st.label[v as usize] + 1;
             for a in self.arcs(v) {
                 let u = self.to[a];
-                if u != s && st.label[u as usize] == st.dead && self.cap[self.rev[a] as usize] {
-                    st.label[u as usize] = st.label[v as usize] + 1;
-                    queue.push_back(u);
+                if !self.cap[a] && u != s && st.label[u as usize] == st.dead {
+                    st.label[u as usize] = next;
+                    queue.push(u);
                 }
             }
         }
@@ -249,6 +254,7 @@ impl Network {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+    use std::collections::VecDeque;
 
     /// Units by breadth-first augmenting paths (Edmonds-Karp), the reference.
     fn augmenting(net: &mut Network, s: u32, t: u32) -> usize {
@@ -325,6 +331,9 @@ mod tests {
                 }
             }
             assert!(balance[2..].iter().all(|&b| b == 0), "case {case}");
+            // Of an arc and its reverse, exactly one has room (what the
+            // global relabelling reads).
+            assert!((0..pr.to.len()).all(|a| pr.cap[a] != pr.cap[pr.rev[a] as usize]));
             assert_eq!(balance[1], got as i64, "case {case}");
         }
     }
