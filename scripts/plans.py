@@ -6,12 +6,12 @@ and on scenarios/lattice.toml, with the flow's paths (the default) and
 with target swapping (`planner.paths=swap`, TSWAP), in moves; the
 reference is the makespan-optimal plan with following allowed (max-flow),
 the bound the bottleneck of lattice distances. Planning and reference
-times are wall times on one core.
+times are wall times; planning finds the scenario's straight-line bound
+(`lower_bound_s`) on a second thread beside the plan.
 
 Usage: cargo build --release && python3 scripts/plans.py [N ...]
 (default 144 400 1024 4096: about a minute, most of it 4,096 robots'
-flow; 10000 adds an instance the flow plans in about 3 minutes and
-0.9 GB).
+flow; 10000 adds an instance the flow plans in about 45 s and 0.9 GB).
 """
 import json, os, subprocess, sys, tempfile
 
