@@ -159,8 +159,10 @@ fn within(
     }
     // A copy that can only be entered by waiting and only be left by
     // waiting (with alternating steps, every copy off its cell's colour)
-    // is no node of its own for the maximum flow: the wait arc skips it
-    // (half the nodes). The cheapest flow keeps every copy, so that its
+    // needs no split for the maximum flow: one node (a quarter of the
+    // nodes fewer). Running the wait arc past it instead (half the nodes)
+    // made push-relabel's labels favour waiting, whose plans ran 5 % slower
+    // at 1,024 robots. The cheapest flow splits every copy, so that its
     // choice among plans of equal cost is the one it always made.
     let pass = |v: usize, t: usize| {
         !cheapest
@@ -174,22 +176,21 @@ fn within(
                 .all(|u| !(allowed(u as usize, t - 1) && inst.may_move(u, t as u32 - 1)))
     };
     let mut id = vec![u32::MAX; cells * (t_max + 1)];
-    let mut cell_of: Vec<Cell> = Vec::with_capacity(copies);
+    let mut nodes = Nodes {
+        cell_of: Vec::with_capacity(copies),
+        first: Vec::with_capacity(copies),
+        copy_of: vec![u32::MAX, u32::MAX],
+    };
     for t in 0..=t_max {
         for v in 0..cells {
             if allowed(v, t) {
-                id[t * cells + v] = if pass(v, t) {
-                    PASS
-                } else {
-                    cell_of.push(v as Cell);
-                    cell_of.len() as u32 - 1
-                };
+                id[t * cells + v] = nodes.add(v as Cell, !pass(v, t));
             }
         }
     }
-    let copies = cell_of.len();
+    let copies = nodes.cell_of.len();
     let (src, sink) = (0u32, 1u32);
-    let node_in = |c: u32| 2 + 2 * c;
+    let (node_in, node_out) = (|c: u32| nodes.node_in(c), |c: u32| nodes.node_out(c));
     let mut arcs: Vec<(u32, u32)> = Vec::with_capacity(copies * 6 + starts.len() * 2);
     for &s in starts {
         let c = id[s as usize];
@@ -206,10 +207,12 @@ fn within(
     for t in 0..=t_max {
         for v in 0..cells {
             let c = id[t * cells + v];
-            if c == u32::MAX || c == PASS {
+            if c == u32::MAX {
                 continue;
             }
-            arcs.push((node_in(c), node_in(c) + 1));
+            if node_in(c) != node_out(c) {
+                arcs.push((node_in(c), node_out(c)));
+            }
             if t == t_max {
                 continue;
             }
@@ -242,21 +245,13 @@ fn within(
                 }));
             }
             for &u in &next {
-                let mut after = t + 1;
-                while id[after * cells + u as usize] == PASS {
-                    after += 1;
-                }
-                let d = id[after * cells + u as usize];
-                debug_assert!(
-                    u == v32 || after == t + 1,
-                    "a move into a copy that only waits"
-                );
+                let d = id[(t + 1) * cells + u as usize];
                 if d != u32::MAX {
                     if cheapest {
                         costs.resize(arcs.len(), 0);
                         costs.push(i32::from(u != v32));
                     }
-                    arcs.push((node_in(c) + 1, node_in(d)));
+                    arcs.push((node_out(c), node_in(d)));
                 }
             }
         }
@@ -264,46 +259,46 @@ fn within(
     for &g in targets {
         let c = id[t_max * cells + g as usize];
         if c != u32::MAX {
-            arcs.push((node_in(c) + 1, sink));
+            arcs.push((node_out(c), sink));
         }
     }
     if cheapest {
         costs.resize(arcs.len(), 0);
     }
-    let mut net = Network::new(2 + 2 * copies, &arcs, &costs);
+    let mut net = Network::new(nodes.copy_of.len(), &arcs, &costs);
     drop(arcs);
     drop(costs);
     let n = starts.len();
     if cheapest {
         let flow = net.min_cost_flow(src, sink, n);
-        return Ok(read_off(&net, grid, starts, &id, &cell_of, t_max, flow));
+        return Ok(read_off(&net, grid, starts, &id, &nodes, t_max, flow));
     }
     // Warm start: the units of a shorter horizon's flow, each waiting on
     // its target for the steps added.
     let mut have = 0;
     for path in warm {
-        let mut nodes = vec![src];
+        let mut along = vec![src];
         for t in 0..=t_max {
             let v = path.get(t).or(path.last()).copied().unwrap_or(0);
             let c = id[t * cells + v as usize];
-            if c == PASS {
-                continue;
-            }
             if c == u32::MAX {
-                nodes.clear();
+                along.clear();
                 break;
             }
-            nodes.extend([node_in(c), node_in(c) + 1]);
+            along.push(node_in(c));
+            if node_out(c) != node_in(c) {
+                along.push(node_out(c));
+            }
         }
-        if !nodes.is_empty() {
-            nodes.push(sink);
-            if net.push_along(&nodes) {
+        if !along.is_empty() {
+            along.push(sink);
+            if net.push_along(&along) {
                 have += 1;
             }
         }
     }
     let flow = have + net.push_relabel(src, sink);
-    Ok(read_off(&net, grid, starts, &id, &cell_of, t_max, flow))
+    Ok(read_off(&net, grid, starts, &id, &nodes, t_max, flow))
 }
 
 /// The units' paths read off a flow of `flow` units: every used copy
@@ -313,13 +308,12 @@ fn read_off(
     grid: &Grid,
     starts: &[Cell],
     id: &[u32],
-    cell_of: &[Cell],
+    nodes: &Nodes,
     t_max: usize,
     flow: usize,
 ) -> Outcome {
     let cells = grid.len();
     let (src, sink) = (0u32, 1u32);
-    let node_in = |c: u32| 2 + 2 * c;
     let n = starts.len();
     let paths: Vec<Vec<Cell>> = starts
         .iter()
@@ -327,21 +321,18 @@ fn read_off(
             let first = id[s as usize];
             let used = net
                 .arcs(src)
-                .any(|a| net.to[a] == node_in(first) && !net.cap[a]);
+                .any(|a| net.to[a] == nodes.node_in(first) && !net.cap[a]);
             used.then(|| {
                 let mut path = vec![s];
                 for t in 0..t_max {
                     let v = *path.last().unwrap_or(&s);
-                    let c = id[t * cells + v as usize];
-                    if c == PASS {
-                        path.push(v);
-                        continue;
-                    }
-                    let out = node_in(c) + 1;
+                    let out = nodes.node_out(id[t * cells + v as usize]);
                     let next = net
                         .arcs(out)
                         .find(|&a| net.forward[a] && !net.cap[a] && net.to[a] != sink)
-                        .map_or(v, |a| cell_of[((net.to[a] - 2) / 2) as usize]);
+                        .map_or(v, |a| {
+                            nodes.cell_of[nodes.copy_of[net.to[a] as usize] as usize]
+                        });
                     path.push(next);
                 }
                 path
@@ -364,9 +355,40 @@ fn read_off(
 /// plan found.
 pub const CHEAPEST_WORK: usize = 400_000_000;
 
-/// The mark of a copy that only waits (entered and left by waiting
-/// alone), which has no node: a wait arc runs past it.
-const PASS: u32 = u32::MAX - 1;
+/// The nodes of the copies: a copy is an in-node and an out-node joined
+/// by an arc of capacity one, or, where it can only be entered and left
+/// by waiting, one node (its one arc in already carries at most one unit).
+struct Nodes {
+    /// Per copy, its cell and its first node.
+    cell_of: Vec<Cell>,
+    first: Vec<u32>,
+    /// Per node, its copy (the source and the sink: none).
+    copy_of: Vec<u32>,
+}
+
+impl Nodes {
+    /// A copy of `cell`, split in two nodes or not; returns its number.
+    fn add(&mut self, cell: Cell, split: bool) -> u32 {
+        let c = self.cell_of.len() as u32;
+        self.cell_of.push(cell);
+        self.first.push(self.copy_of.len() as u32);
+        self.copy_of.push(c);
+        if split {
+            self.copy_of.push(c);
+        }
+        c
+    }
+
+    fn node_in(&self, c: u32) -> u32 {
+        self.first[c as usize]
+    }
+
+    fn node_out(&self, c: u32) -> u32 {
+        let next = self.first.get(c as usize + 1).copied();
+        let end = next.unwrap_or(self.copy_of.len() as u32);
+        end - 1
+    }
+}
 
 /// What one horizon gave.
 enum Outcome {
