@@ -75,7 +75,8 @@ pub(crate) fn run_world(
     // A second link for the stop below, should the fleet not come up: it
     // is the first frame on the control key either way.
     let mut spare = link.clone();
-    let mut fleet = match RemoteFleet::connect(session, link, &plan.specs(&scenario), opts, up) {
+    let (specs, replan) = (plan.specs(&scenario), plan.replan_setup(&scenario));
+    let mut fleet = match RemoteFleet::connect(session, link, (&specs, replan.as_ref()), opts, up) {
         Ok(f) => f,
         Err(e) => {
             // The robots that did come up are not left waiting.

@@ -360,6 +360,41 @@ fn the_lattice_planner_runs_distributed_byte_for_byte() {
     }
 }
 
+/// A robot crashes mid-way: the lattice robots, each a process with its
+/// own planner from its `Assign` frame, stop, agree and re-plan around it
+/// over Zenoh, and make the same run as in-process, where they share one.
+#[test]
+fn lattice_robot_processes_re_plan_around_a_crash_as_in_process() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let set = [
+        "--set",
+        "planner.kind=lattice",
+        "--set",
+        "sensors.estimator=ekf",
+        "--set",
+        "faults=[{kind=\"crash\",robot=14,at=6}]",
+    ];
+    let local = run_in_process("replan-local", &set);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(local.join("metrics.json")).unwrap())
+            .unwrap();
+    // Re-planned: only the crashed robot's target stays unfilled (4 do
+    // when the robots give up instead).
+    assert_eq!(m["targets_filled"], 35, "{m}");
+    let dist = temp("replan-dist");
+    let (run, port) = (format!("rep{}", std::process::id()), free_port());
+    let mut child = launch(&dist, &run, port, &set);
+    let stderr = await_up(&mut child);
+    let status = child.wait().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(status.success(), "{stderr}");
+    no_orphans(&run, port);
+    assert_same_run(&local, &dist);
+    for d in [local, dist] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 #[test]
 fn ctrl_c_stops_every_process() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());

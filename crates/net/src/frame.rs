@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use swarmform_control::spec::RobotSpec;
 use swarmform_control::{Neighbour, Outputs, Phase, Sensors, Status};
 use swarmform_core::{Envelope, PROTOCOL_VERSION};
+use swarmform_plan::lattice::replan::ReplanSetup;
 
 /// One frame on a swarm key.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,6 +30,10 @@ pub enum Frame {
         /// Everything its controller is built from (boxed: it is far
         /// larger than the other frames).
         spec: Box<RobotSpec>,
+        /// What it re-plans around crashed robots with, if it does (a
+        /// lattice robot with `planner.replan` on and the global channel).
+        #[serde(default)]
+        replan: Option<Box<ReplanSetup>>,
     },
     /// The world to one robot: everything its controller gets this step.
     Step {

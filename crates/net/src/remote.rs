@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 use swarmform_control::fleet::{crashed, Batch, Fleet};
 use swarmform_control::spec::RobotSpec;
 use swarmform_control::{Outputs, Status, Twist};
+use swarmform_plan::lattice::replan::ReplanSetup;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
@@ -172,11 +173,12 @@ pub struct RemoteFleet {
 impl RemoteFleet {
     /// Waits until the process of every robot in `specs` has said hello
     /// (reporting `k` of `n` to `up`), answers a hello from an id the run
-    /// does not have with a Stop, and hands every robot its spec.
+    /// does not have with a Stop, and hands every robot its spec and what
+    /// it re-plans with (`replan`).
     pub fn connect(
         session: &Session,
         mut link: Link,
-        specs: &[RobotSpec],
+        (specs, replan): (&[RobotSpec], Option<&ReplanSetup>),
         opts: FleetOptions,
         up: &mut dyn FnMut(usize, usize),
     ) -> Result<RemoteFleet, NetError> {
@@ -222,6 +224,7 @@ impl RemoteFleet {
             let assign = Frame::Assign {
                 robot: i as u32,
                 spec: Box::new(spec.clone()),
+                replan: replan.map(|r| Box::new(r.clone())),
             };
             publisher
                 .put(link.seal(&key, &assign))

@@ -10,9 +10,11 @@ use crate::frame::{Frame, Telemetry};
 use crate::keys;
 use crate::ros::{self, TwistKind};
 use crate::seal::{Dropped, Link};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use swarmform_control::{Controller, Inputs};
-use swarmform_core::PROTOCOL_VERSION;
+use swarmform_core::{Replan, PROTOCOL_VERSION};
+use swarmform_plan::lattice::replan::Replanner;
 use zenoh::qos::CongestionControl;
 use zenoh::{Session, Wait};
 
@@ -160,10 +162,17 @@ pub fn run_robot(
         last_frame = Instant::now();
         let (step, now, dt, sensors, inbox, neighbours) =
             match link.open(&sensors_key, &sample.payload().to_bytes()) {
-                Ok(Frame::Assign { robot, spec })
-                    if robot == id && spec.config.id == id && ctrl.is_none() =>
-                {
-                    ctrl = Some(spec.build());
+                Ok(Frame::Assign {
+                    robot,
+                    spec,
+                    replan,
+                }) if robot == id && spec.config.id == id && ctrl.is_none() => {
+                    // It plans anew around crashed robots itself, as every
+                    // other robot does: the same request gives all the
+                    // same plan.
+                    let replanner =
+                        replan.map(|setup| Arc::new(Replanner::new(*setup)) as Arc<dyn Replan>);
+                    ctrl = Some(spec.build_with(replanner));
                     continue;
                 }
                 Ok(Frame::Step {

@@ -64,8 +64,25 @@ fn samples() -> Vec<Frame> {
         Frame::Assign {
             robot: 7,
             spec: Box::new(paper_spec(7)),
+            replan: None,
         },
+        lattice_assign(7),
     ]
+}
+
+/// Robot `id`'s share of the paper's experiment planned on the lattice,
+/// with what it re-plans with, as the world sends it.
+fn lattice_assign(id: u32) -> Frame {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/lattice.toml");
+    let s = swarmform_sim::Scenario::load(std::path::Path::new(file), &[]).unwrap();
+    let plan = swarmform_sim::Plan::of(&s).unwrap();
+    let replan = plan.replan_setup(&s).map(Box::new);
+    assert!(replan.is_some(), "lattice.toml re-plans");
+    Frame::Assign {
+        robot: id,
+        spec: Box::new(plan.spec(&s, id)),
+        replan,
+    }
 }
 
 /// Robot `id`'s share of the paper's rows plan, as the world sends it.
@@ -81,6 +98,7 @@ fn a_robot_built_from_its_assign_frame_is_the_planned_one() {
     let bytes = Frame::Assign {
         robot: 7,
         spec: Box::new(spec.clone()),
+        replan: None,
     }
     .encode("r", 1);
     let Ok((1, Frame::Assign { spec: got, .. })) = Frame::decode(&bytes, "r") else {

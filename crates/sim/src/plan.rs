@@ -7,7 +7,6 @@
 //! distributed world (which sends every robot process its [`RobotSpec`])
 //! and the scene all read the same [`Plan`].
 
-use crate::replan::LatticeReplanner;
 use crate::scenario::{Moves, Paths, PlannerKind, Scenario};
 use std::sync::Arc;
 use swarmform_control::behavior::RobotConfig;
@@ -16,6 +15,7 @@ use swarmform_control::spec::{Behavior, RobotSpec};
 use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
 use swarmform_core::{Replan, Vec2};
+use swarmform_plan::lattice::replan::{ReplanSetup, Replanner};
 use swarmform_plan::lattice::{plan_lattice, LatticeInput, LatticePlan, ARC_BUDGET};
 use swarmform_plan::rows::{plan_rows, RowsInput, RowsPlan};
 use swarmform_plan::{bottleneck_assignment, min_sum_assignment};
@@ -144,6 +144,17 @@ impl Plan {
         (0..s.start.len() as u32).map(|i| self.spec(s, i)).collect()
     }
 
+    /// What the robots re-plan around crashed robots with, if they do:
+    /// lattice robots with `planner.replan` on and the global channel.
+    pub fn replan_setup(&self, s: &Scenario) -> Option<ReplanSetup> {
+        match &self.planned {
+            Planned::Lattice(_) if s.planner.replan && s.radio.global => {
+                Some(crate::replan::setup(s))
+            }
+            _ => None,
+        }
+    }
+
     /// One controller per robot, in id order, built from its share.
     pub fn controllers(&self, s: &Scenario) -> Vec<Box<dyn Controller>> {
         // Lattice robots share one planner to re-plan around crashed
@@ -151,12 +162,9 @@ impl Plan {
         // Re-planning needs every robot to hear every other: on a local
         // radio silence may be distance, not a crash (a swarm split in
         // two would take each half for crashed).
-        let replanner: Option<Arc<dyn Replan>> = match &self.planned {
-            Planned::Lattice(_) if s.planner.replan && s.radio.global => {
-                Some(Arc::new(LatticeReplanner::new(s)))
-            }
-            _ => None,
-        };
+        let replanner: Option<Arc<dyn Replan>> = self
+            .replan_setup(s)
+            .map(|setup| Arc::new(Replanner::new(setup)) as Arc<dyn Replan>);
         (0..s.start.len() as u32)
             .map(|i| self.spec(s, i).build_with(replanner.clone()))
             .collect()

@@ -20,7 +20,8 @@ use super::grid::{Cell, Grid, FAR};
 use super::network::Network;
 
 /// Which moves a step allows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Moves {
     /// Yu and LaValle's model: a robot may enter a cell in the step its
     /// occupant leaves it (trains of robots move as one).

@@ -26,6 +26,7 @@ mod oracle_tests;
 mod prune;
 mod push_relabel;
 pub mod region;
+pub mod replan;
 pub mod schedule;
 mod sight;
 #[cfg(test)]
@@ -47,7 +48,8 @@ use turns::Turns;
 pub const ARC_BUDGET: usize = 120_000_000;
 
 /// How the paths are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Paths {
     /// Maximum flow on the time-expanded lattice ([`flow`]):
     /// makespan-optimal within its steps.
