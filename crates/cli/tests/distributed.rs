@@ -333,6 +333,21 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     }
 }
 
+/// `swarmform launch` of paper.toml with `set`, into a fresh folder
+/// named by `tag`, checked to be the in-process run `local` byte for byte.
+fn launch_same_as(local: &Path, tag: &str, set: &[&str]) {
+    let dist = temp(tag);
+    let (run, port) = (format!("{tag}{}", std::process::id()), free_port());
+    let mut child = launch(&dist, &run, port, set);
+    let stderr = await_up(&mut child);
+    let status = child.wait().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(status.success(), "{stderr}");
+    no_orphans(&run, port);
+    assert_same_run(local, &dist);
+    let _ = std::fs::remove_dir_all(dist);
+}
+
 /// The lattice planner's robots, each a process built from its `Assign`
 /// frame and holding cells by REACHED over Zenoh, make the same run as
 /// in-process.
@@ -346,18 +361,8 @@ fn the_lattice_planner_runs_distributed_byte_for_byte() {
         "sensors.estimator=ekf",
     ];
     let local = run_in_process("lattice-local", &set);
-    let dist = temp("lattice-dist");
-    let (run, port) = (format!("lat{}", std::process::id()), free_port());
-    let mut child = launch(&dist, &run, port, &set);
-    let stderr = await_up(&mut child);
-    let status = child.wait().unwrap();
-    let stderr = stderr.join().unwrap();
-    assert!(status.success(), "{stderr}");
-    no_orphans(&run, port);
-    assert_same_run(&local, &dist);
-    for d in [local, dist] {
-        let _ = std::fs::remove_dir_all(d);
-    }
+    launch_same_as(&local, "lat", &set);
+    let _ = std::fs::remove_dir_all(local);
 }
 
 /// A robot crashes mid-way: the lattice robots, each a process with its
@@ -381,18 +386,8 @@ fn lattice_robot_processes_re_plan_around_a_crash_as_in_process() {
     // Re-planned: only the crashed robot's target stays unfilled (4 do
     // when the robots give up instead).
     assert_eq!(m["targets_filled"], 35, "{m}");
-    let dist = temp("replan-dist");
-    let (run, port) = (format!("rep{}", std::process::id()), free_port());
-    let mut child = launch(&dist, &run, port, &set);
-    let stderr = await_up(&mut child);
-    let status = child.wait().unwrap();
-    let stderr = stderr.join().unwrap();
-    assert!(status.success(), "{stderr}");
-    no_orphans(&run, port);
-    assert_same_run(&local, &dist);
-    for d in [local, dist] {
-        let _ = std::fs::remove_dir_all(d);
-    }
+    launch_same_as(&local, "rep", &set);
+    let _ = std::fs::remove_dir_all(local);
 }
 
 #[test]
