@@ -333,6 +333,14 @@ fn launch_matches_the_in_process_run_byte_for_byte_despite_rogue_frames() {
     }
 }
 
+/// The lattice planner with the EKF.
+const LATTICE: [&str; 4] = [
+    "--set",
+    "planner.kind=lattice",
+    "--set",
+    "sensors.estimator=ekf",
+];
+
 /// `swarmform launch` of paper.toml with `set`, into a fresh folder
 /// named by `tag`, checked to be the in-process run `local` byte for byte.
 fn launch_same_as(local: &Path, tag: &str, set: &[&str]) {
@@ -354,14 +362,8 @@ fn launch_same_as(local: &Path, tag: &str, set: &[&str]) {
 #[test]
 fn the_lattice_planner_runs_distributed_byte_for_byte() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let set = [
-        "--set",
-        "planner.kind=lattice",
-        "--set",
-        "sensors.estimator=ekf",
-    ];
-    let local = run_in_process("lattice-local", &set);
-    launch_same_as(&local, "lat", &set);
+    let local = run_in_process("lattice-local", &LATTICE);
+    launch_same_as(&local, "lat", &LATTICE);
     let _ = std::fs::remove_dir_all(local);
 }
 
@@ -371,14 +373,8 @@ fn the_lattice_planner_runs_distributed_byte_for_byte() {
 #[test]
 fn lattice_robot_processes_re_plan_around_a_crash_as_in_process() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let set = [
-        "--set",
-        "planner.kind=lattice",
-        "--set",
-        "sensors.estimator=ekf",
-        "--set",
-        "faults=[{kind=\"crash\",robot=14,at=6}]",
-    ];
+    let crash = ["--set", "faults=[{kind=\"crash\",robot=14,at=6}]"];
+    let set = [&LATTICE[..], &crash].concat();
     let local = run_in_process("replan-local", &set);
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(local.join("metrics.json")).unwrap())
