@@ -71,6 +71,7 @@ impl Instance {
             origin: Vec2::ZERO,
             margin: 0,
             obstacles: &[],
+            cells: None,
             arc_budget: ARC_BUDGET,
             moves,
             paths: Paths::Flow,

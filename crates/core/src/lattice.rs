@@ -133,17 +133,39 @@ pub struct Sighting {
 pub type LatticeCell = (i32, i32);
 
 /// What a halted swarm re-plans from (ours, re-planning around crashed
-/// robots): every robot that takes part, by id, on the cell it stands on,
-/// and where robots were seen that take no part. Every robot that takes
-/// part builds the same request from the same messages, so all of them
-/// get the same plan.
+/// robots): every robot that takes part, by id, on the cell it stands on
+/// or where it stopped on its way onto the lattice, and where robots were
+/// seen that take no part. Every robot that takes part builds the same
+/// request from the same messages, so all of them get the same plan.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ReplanRequest {
-    /// The robots to plan for, sorted by id, each on its cell.
-    pub robots: Vec<(RobotId, LatticeCell)>,
+    /// The robots to plan for, sorted by id.
+    pub robots: Vec<ReplanRobot>,
     /// Where robots that will not move again were seen, mm, sorted: the
     /// planner keeps every robot clear of them.
     pub others: Vec<(i32, i32)>,
+}
+
+/// One robot a re-plan is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ReplanRobot {
+    /// The robot.
+    pub robot: RobotId,
+    /// The cell it stands on (off the lattice: the nearest).
+    pub cell: LatticeCell,
+    /// Off the lattice, still on its way onto it: where it stands, mm,
+    /// and its heading, mrad (HALTED's `pose`).
+    pub pose: Option<[i32; 3]>,
+}
+
+impl ReplanRobot {
+    /// Where it stands, m: its pose, or its cell's centre.
+    pub fn at(&self, centre: impl Fn(LatticeCell) -> Vec2) -> Vec2 {
+        match self.pose {
+            Some([x, y, _]) => Vec2::new(f64::from(x), f64::from(y)) * 1e-3,
+            None => centre(self.cell),
+        }
+    }
 }
 
 /// The planner a lattice robot calls to re-plan (ours). It lives outside

@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 8;
+pub const PROTOCOL_VERSION: u32 = 9;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -235,8 +235,10 @@ pub struct News {
 /// The lattice planner's re-planning message (ours): `robot` stops
 /// for a new plan that leaves out the robots in `failed` (sorted);
 /// once `stopped`, it stands on lattice cell `cell` and sees robots at
-/// `seen`. With `stays` it takes no part (it stopped off the lattice)
-/// and is an obstacle. Repeated while the robot lives, like REACHED.
+/// `seen`. With `stays` it takes no part (it stopped between two
+/// points of its path) and is an obstacle; with `pose` it stopped on its
+/// way onto the lattice and takes part from there. Repeated while the
+/// robot lives, like REACHED.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Halted {
@@ -251,6 +253,11 @@ pub struct Halted {
     pub seen: Vec<(i32, i32)>,
     /// It stays where it is: an obstacle, not a robot to plan for.
     pub stays: bool,
+    /// Stopped on its way onto the lattice, off every cell: where it
+    /// stands, mm, and its heading, mrad. The new plan moves it onto the
+    /// lattice from there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<[i32; 3]>,
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
@@ -414,8 +421,19 @@ mod tests {
                 cell: (3, -4),
                 seen: vec![(-70, -1408), (250, 0)],
                 stays: false,
+                pose: None,
                 stopped: true,
                 repeat: true,
+            })),
+            Message::Halted(std::sync::Arc::new(Halted {
+                robot: 12,
+                failed: vec![0],
+                cell: (1, -4),
+                seen: vec![(-630, -1372)],
+                stays: false,
+                pose: Some([-573, -1880, -1570]),
+                stopped: true,
+                repeat: false,
             })),
         ];
         for m in msgs {

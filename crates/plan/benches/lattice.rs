@@ -60,6 +60,7 @@ fn plan(bencher: divan::Bencher, n: usize) {
         origin: Vec2::ZERO,
         margin: 4,
         obstacles: &[],
+        cells: None,
         arc_budget: ARC_BUDGET,
         moves: Moves::Alternating,
         paths: Paths::Flow,

@@ -50,6 +50,27 @@ fn two_crashes_leave_two_targets_unfilled() {
 }
 
 #[test]
+fn a_crash_while_moving_onto_the_lattice_is_replanned() {
+    // scenarios/paper-faults.toml: robot 0 dies at 1 s, before it leaves
+    // its start; the robots of its column have made their x legs and wait
+    // to move up into the cells it overlaps. They say where they stand
+    // (HALTED's pose) and the new plan moves them down onto the lattice
+    // instead; robot 4 stalls through the stop and stays, on a target.
+    for seed in 1..=4 {
+        let seed_s = format!("seed={seed}");
+        let set = [
+            seed_s.as_str(),
+            "planner.kind=lattice",
+            "output.trajectory_dt=10000",
+        ];
+        let (m, _) = run_in_memory(common::load("paper-faults", &set)).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert_eq!(m.targets_filled, m.targets - 1, "{what}");
+    }
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

@@ -27,6 +27,8 @@ mod prune;
 mod push_relabel;
 pub mod region;
 pub mod replan;
+#[cfg(test)]
+mod replan_tests;
 pub mod schedule;
 mod sight;
 #[cfg(test)]
@@ -82,6 +84,11 @@ pub struct LatticeInput<'a> {
     pub margin: u32,
     /// Blocked cells, lattice coordinates.
     pub obstacles: &'a [(i32, i32)],
+    /// Each robot's first lattice cell, where the caller chose them (when
+    /// re-planning, robots stopped on their way onto the lattice take
+    /// cells clear of the robots that will not move); `None`: the cells of
+    /// the smallest rigid shift.
+    pub cells: Option<&'a [(i32, i32)]>,
     /// Largest time-expanded graph the optimal planner may build, arcs.
     pub arc_budget: usize,
     /// Which moves a step of the plan allows.
@@ -160,7 +167,8 @@ pub enum LatticeError {
 pub struct LatticePlan {
     /// Every robot's share, by id.
     pub robots: Vec<LatticeAssignment>,
-    /// The rigid shift onto the lattice, m.
+    /// The rigid shift onto the lattice, m (zero where the caller chose
+    /// the first cells).
     pub shift: Vec2,
     /// Moves on the lattice of the longest route (the shift not counted).
     pub makespan: u32,
@@ -191,7 +199,16 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             need,
         });
     }
-    let (start_cells, shift) = snap(input)?;
+    let (start_cells, shift) = match input.cells {
+        Some(cells) if cells.len() == n => (cells.to_vec(), Vec2::ZERO),
+        Some(cells) => {
+            return Err(LatticeError::Internal(format!(
+                "{} first cells for {n} robots",
+                cells.len()
+            )))
+        }
+        None => snap(input)?,
+    };
     let mut all = start_cells.clone();
     all.extend_from_slice(input.targets);
     let grid = Grid::around(&all, input.margin, input.obstacles);
@@ -208,10 +225,26 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         }
     }
     let body = Body::of(input.footprint);
+    // Each robot's own shift where the caller chose its cell; a robot
+    // already on its cell has none (not a rounding error's worth).
+    let own = |p: Vec2, (c, r): (i32, i32)| {
+        let d = input.origin + Vec2::new(c as f64 * input.cell, r as f64 * input.cell) - p;
+        let keep = |v: f64| if v.abs() < 1e-9 { 0.0 } else { v };
+        Vec2::new(keep(d.x), keep(d.y))
+    };
+    let shifts: Vec<Vec2> = match input.cells {
+        Some(_) => input
+            .starts
+            .iter()
+            .zip(&start_cells)
+            .map(|(&p, &c)| own(p, c))
+            .collect(),
+        None => vec![shift; n],
+    };
     let onto = Onto::new(
         input.starts,
         input.headings,
-        shift,
+        &shifts,
         body,
         input.clearance,
         input.follow,
@@ -286,7 +319,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     };
     // Target swapping's steps follow (a robot may enter as another leaves).
     let following = input.moves == flow::Moves::Following || paths == Paths::Swap;
-    let lattice_turns = Turns::of(&routes, &grid, shift, following);
+    let lattice_turns = Turns::of(&routes, &grid, &shifts, following);
     let mut robots = Vec::with_capacity(n);
     for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
         let p = input.starts[i];

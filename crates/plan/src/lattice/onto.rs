@@ -92,19 +92,20 @@ fn parallel(a: Vec2, b: Vec2) -> bool {
 
 impl Onto {
     /// The move onto the lattice of robots deployed at `starts` facing
-    /// `headings`, shifted by `shift`; `follow`: a leg may follow the leg
+    /// `headings`, each shifted by its `shifts` (one rigid shift, or, when
+    /// re-planning, each robot's own); `follow`: a leg may follow the leg
     /// ahead of it on its line (rule H5).
     pub fn new(
         starts: &[Vec2],
         headings: &[f64],
-        shift: Vec2,
+        shifts: &[Vec2],
         body: Body,
         margin: f64,
         follow: bool,
     ) -> Onto {
         let mut states = Vec::with_capacity(starts.len());
         let mut points = Vec::with_capacity(starts.len());
-        for (i, (&p, &th)) in starts.iter().zip(headings).enumerate() {
+        for (i, ((&p, &th), &shift)) in starts.iter().zip(headings).zip(shifts).enumerate() {
             let id = i as u32;
             let x = p + Vec2::new(shift.x, 0.0);
             let s = x + Vec2::new(0.0, shift.y);

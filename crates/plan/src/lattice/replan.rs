@@ -92,30 +92,35 @@ impl Replanner {
         out
     }
 
+    /// How near a robot that will not move again a robot may stand and
+    /// drive, m: an axis-aligned robot beside one at any heading (the
+    /// Burger's half length and its turning radius).
+    fn standing_reach(&self) -> f64 {
+        let f = self.setup.footprint;
+        0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + self.setup.clearance
+    }
+
     fn plan(&self, request: &ReplanRequest) -> Answer {
         let s = &self.setup;
+        let robots = &request.robots;
+        let at = |k: usize| robots[k].at(|c| self.centre(c));
         // A robot taking part that stands nearer a robot that will not
         // move again than an axis-aligned robot beside one turning may
-        // (the Burger's half width and its turning radius) stays where it
-        // is too: the others plan round it, and the target it stands on,
-        // if any, is filled.
-        let f = s.footprint;
-        let too_near = 0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + s.clearance;
-        let others: Vec<Vec2> = request
-            .others
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
-        let (mut fixed, mut moving): (Vec<usize>, Vec<usize>) = (0..request.robots.len())
-            .partition(|&k| {
-                let here = self.centre(request.robots[k].1);
-                others.iter().any(|q| q.dist(here) < too_near)
-            });
-        let near = self.blocked(&request.others);
+        // stays where it is too: the others plan round it, and the target
+        // it stands on, if any, is filled.
+        let too_near = self.standing_reach();
+        let seen = |q: &(i32, i32)| Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
+        let (mut fixed, mut moving): (Vec<usize>, Vec<usize>) = (0..robots.len()).partition(|&k| {
+            request
+                .others
+                .iter()
+                .any(|q| seen(q).dist(at(k)) < too_near)
+        });
         // Robots that will not move again may stand on more targets than
         // crashed: then as many robots as there are targets move, and
         // those farthest from any target left stay where they are.
-        let cell_of = |k: usize| request.robots[k].1;
+        let cell_of = |k: usize| robots[k].cell;
+        let near = self.blocked(&self.obstacles(request, &fixed));
         let free: Vec<LatticeCell> = s
             .targets
             .iter()
@@ -136,19 +141,55 @@ impl Replanner {
             moving.sort_unstable();
             fixed.sort_unstable();
         }
-        let mut blocked = near;
-        for &k in &fixed {
-            blocked.insert(cell_of(k));
-        }
-        for &k in &moving {
-            blocked.remove(&cell_of(k));
-        }
-        let obstacles: Vec<LatticeCell> = blocked.iter().copied().collect();
-        let starts: Vec<Vec2> = moving
+        // Robots stopped on their way onto the lattice take cells clear of
+        // everything that stays. Those with no such cell of their own
+        // stay too, and so do all of them where no choice suits them all.
+        let mut off: Vec<usize> = moving
             .iter()
-            .map(|&k| self.centre(request.robots[k].1))
+            .copied()
+            .filter(|&k| robots[k].pose.is_some())
             .collect();
-        let headings = vec![0.0; starts.len()];
+        let (blocked, onto) = loop {
+            let blocked = self.blocked_cells(request, &fixed, &moving);
+            let taken: BTreeSet<LatticeCell> = moving
+                .iter()
+                .filter(|&&k| robots[k].pose.is_none())
+                .map(|&k| cell_of(k))
+                .chain(blocked.iter().copied())
+                .collect();
+            let obstacles = self.obstacles(request, &fixed);
+            let positions: Vec<Vec2> = off.iter().map(|&k| at(k)).collect();
+            if let Some(onto) = self.onto_cells(&positions, &taken, &obstacles) {
+                break (blocked, onto);
+            }
+            let mut stay: Vec<usize> = off
+                .iter()
+                .copied()
+                .filter(|&k| self.onto_cells(&[at(k)], &taken, &obstacles).is_none())
+                .collect();
+            if stay.is_empty() {
+                stay = off.clone();
+            }
+            fixed.extend_from_slice(&stay);
+            fixed.sort_unstable();
+            moving.retain(|k| !stay.contains(k));
+            off.retain(|k| !stay.contains(k));
+        };
+        let (mut starts, mut headings, mut cells) = (Vec::new(), Vec::new(), Vec::new());
+        for &k in &moving {
+            let (start, cell) = match off.iter().position(|&o| o == k) {
+                Some(j) if j < onto.len() => onto[j],
+                _ => (self.centre(cell_of(k)), cell_of(k)),
+            };
+            starts.push(start);
+            cells.push(cell);
+            headings.push(
+                robots[k]
+                    .pose
+                    .map_or(0.0, |[_, _, th]| f64::from(th) * 1e-3),
+            );
+        }
+        let obstacle_cells: Vec<LatticeCell> = blocked.iter().copied().collect();
         let targets: Vec<LatticeCell> = s
             .targets
             .iter()
@@ -164,7 +205,8 @@ impl Replanner {
             cell: s.cell,
             origin: s.origin,
             margin: s.margin,
-            obstacles: &obstacles,
+            obstacles: &obstacle_cells,
+            cells: Some(&cells),
             arc_budget: ARC_BUDGET,
             moves: s.moves,
             paths: s.paths,
@@ -172,21 +214,20 @@ impl Replanner {
             sight: s.sight,
         })
         .map_err(|e| e.to_string())?;
-        let mut robots: Vec<Option<LatticeAssignment>> = vec![None; request.robots.len()];
+        let mut out: Vec<Option<LatticeAssignment>> = vec![None; robots.len()];
         for (&k, mut a) in moving.iter().zip(plan.robots) {
             // The plan names robots by their place among those moving.
             let waits = a.after.iter_mut().chain(a.turn_after.iter_mut()).flatten();
             for w in waits.chain(a.seen.iter_mut().map(|s| &mut s.wait)) {
-                w.robot = request.robots[moving[w.robot as usize]].0;
+                w.robot = robots[moving[w.robot as usize]].robot;
             }
             // Repeats and timeouts stay those of the whole swarm.
             a.swarm = s.swarm;
-            robots[k] = Some(a);
+            out[k] = Some(a);
         }
         for &k in &fixed {
-            let here = self.centre(request.robots[k].1);
-            robots[k] = Some(LatticeAssignment {
-                path: vec![here; 3],
+            out[k] = Some(LatticeAssignment {
+                path: vec![at(k); 3],
                 after: vec![Vec::new(); 3],
                 turn_after: vec![Vec::new(); 3],
                 cell: s.cell,
@@ -194,7 +235,116 @@ impl Replanner {
                 seen: Vec::new(),
             });
         }
-        Ok(Arc::new(robots.into_iter().flatten().collect()))
+        Ok(Arc::new(out.into_iter().flatten().collect()))
+    }
+
+    /// Where robots that will not move again stand, mm: those seen, and
+    /// those of `fixed` stopped off the lattice.
+    fn obstacles(&self, request: &ReplanRequest, fixed: &[usize]) -> Vec<(i32, i32)> {
+        let mut out = request.others.clone();
+        out.extend(
+            fixed
+                .iter()
+                .filter_map(|&k| request.robots[k].pose.map(|[x, y, _]| (x, y))),
+        );
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The cells no robot of `moving` may enter: those near a robot that
+    /// will not move again, and the cells of `fixed` (less those of
+    /// `moving`'s robots on the lattice).
+    fn blocked_cells(
+        &self,
+        request: &ReplanRequest,
+        fixed: &[usize],
+        moving: &[usize],
+    ) -> BTreeSet<LatticeCell> {
+        let robots = &request.robots;
+        let mut blocked = self.blocked(&self.obstacles(request, fixed));
+        for &k in fixed {
+            if robots[k].pose.is_none() {
+                blocked.insert(robots[k].cell);
+            }
+        }
+        for &k in moving {
+            if robots[k].pose.is_none() {
+                blocked.remove(&robots[k].cell);
+            }
+        }
+        blocked
+    }
+
+    /// For robots stopped on their way onto the lattice at `positions`,
+    /// m: where each starts its legs onto the lattice and the cell it ends
+    /// on, or `None` where no choice keeps them apart and clear of
+    /// `taken` and of the robots at `obstacles` (mm). Each axis within a
+    /// tenth of a cell of a lattice line is on it (no leg); along the
+    /// others all of them round the same way, as a rigid shift does, so
+    /// that the order of the move onto the lattice applies as at the
+    /// start. Of the four ways, the one with the shortest legs in all
+    /// that keeps them clear.
+    fn onto_cells(
+        &self,
+        positions: &[Vec2],
+        taken: &BTreeSet<LatticeCell>,
+        obstacles: &[(i32, i32)],
+    ) -> Option<Vec<(Vec2, LatticeCell)>> {
+        const ON_LINE: f64 = 0.1;
+        let s = &self.setup;
+        let f = s.footprint;
+        let turning = f.length.hypot(f.width) + s.clearance;
+        let standing = self.standing_reach();
+        let obstacles: Vec<Vec2> = obstacles
+            .iter()
+            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .collect();
+        // Per axis of every robot: the lattice line it is on, or the two
+        // it stands between.
+        let axis = |v: f64| {
+            let r = v.round();
+            if (v - r).abs() <= ON_LINE {
+                (r, r)
+            } else {
+                (v.floor(), v.ceil())
+            }
+        };
+        let ways = [(-1, -1), (-1, 1), (1, -1), (1, 1)];
+        let mut best: Option<(f64, Vec<(Vec2, LatticeCell)>)> = None;
+        for (wx, wy) in ways {
+            let pick = |(lo, hi): (f64, f64), w: i32| if w < 0 { lo } else { hi };
+            let mut out = Vec::with_capacity(positions.len());
+            let mut legs = 0.0;
+            let mut cells = BTreeSet::new();
+            let mut clear = true;
+            for &p in positions {
+                let q = (p - s.origin) * (1.0 / s.cell);
+                let (ax, ay) = (axis(q.x), axis(q.y));
+                let (c, r) = (pick(ax, wx), pick(ay, wy));
+                let cell = (c as i32, r as i32);
+                let end = self.centre(cell);
+                // On a lattice line: start on it.
+                let start = Vec2::new(
+                    if ax.0 == ax.1 { end.x } else { p.x },
+                    if ay.0 == ay.1 { end.y } else { p.y },
+                );
+                let corner = Vec2::new(end.x, start.y);
+                let turns = start.dist(corner) > 1e-9 && corner.dist(end) > 1e-9;
+                clear &= !taken.contains(&cell) && cells.insert(cell);
+                clear &= obstacles.iter().all(|o| {
+                    o.dist_to_segment(start, corner) >= standing
+                        && o.dist_to_segment(corner, end) >= standing
+                        && (!turns || o.dist(corner) >= turning)
+                });
+                legs += start.dist(corner) + corner.dist(end);
+                out.push((start, cell));
+            }
+            if clear && best.as_ref().is_none_or(|(l, _)| legs < *l - 1e-9) {
+                best = Some((legs, out));
+            }
+        }
+        best.map(|(_, out)| out)
     }
 }
 

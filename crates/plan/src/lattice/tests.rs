@@ -26,6 +26,7 @@ pub(super) fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> Lattic
         origin: Vec2::ZERO,
         margin: 2,
         obstacles: &[],
+        cells: None,
         arc_budget: ARC_BUDGET,
         moves: flow::Moves::Following,
         paths: Paths::Flow,
@@ -319,6 +320,7 @@ fn target_swapping_fills_every_target_and_executes_in_any_order() {
             let swap = LatticeInput {
                 paths: Paths::Swap,
                 obstacles: &obstacles,
+                cells: None,
                 moves,
                 ..input(&starts, &targets)
             };

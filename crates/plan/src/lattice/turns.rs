@@ -21,19 +21,27 @@ impl Turns {
     /// `chains`: whether a robot may enter a cell in the step its occupant
     /// leaves (then two departures in one step may depend on each other,
     /// and only strictly earlier ones are waited for).
-    pub(super) fn of(routes: &[schedule::Route], grid: &Grid, shift: Vec2, chains: bool) -> Turns {
+    /// `shifts`: each robot's shift onto the lattice.
+    pub(super) fn of(
+        routes: &[schedule::Route],
+        grid: &Grid,
+        shifts: &[Vec2],
+        chains: bool,
+    ) -> Turns {
         let dir = |a: Cell, b: Cell| {
             let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
             (bx - ax, by - ay)
         };
         // Heading when the robot arrives on the lattice: along its last
         // leg onto it (y, else x), or as deployed (unknown: assume a turn).
-        let arrive = if shift.y != 0.0 {
-            Some((0, 1))
-        } else if shift.x != 0.0 {
-            Some((1, 0))
-        } else {
-            None
+        let arrive = |shift: Vec2| {
+            if shift.y != 0.0 {
+                Some((0, 1))
+            } else if shift.x != 0.0 {
+                Some((1, 0))
+            } else {
+                None
+            }
         };
         let parallel = |a: (i32, i32), b: (i32, i32)| a.0 * b.1 == a.1 * b.0;
         // Every turn: (cell, robot, route index, entered, left).
@@ -42,7 +50,7 @@ impl Turns {
             for k in 0..r.cells.len().saturating_sub(1) {
                 let out = dir(r.cells[k], r.cells[k + 1]);
                 let came = if k == 0 {
-                    arrive
+                    shifts.get(i).and_then(|&s| arrive(s))
                 } else {
                     Some(dir(r.cells[k - 1], r.cells[k]))
                 };

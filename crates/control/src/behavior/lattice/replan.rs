@@ -17,15 +17,19 @@
 //! drives its part of it under the new epoch (the size of the set):
 //! news of another epoch's plan is never mixed in. A robot silent while
 //! the others wait for its HALTED is taken for crashed too, and the swarm
-//! stops again for the larger set. A robot that stopped off the lattice
-//! (still moving onto it) takes no part: it stays, and its cells are
-//! obstacles.
+//! stops again for the larger set. A robot that stopped on its way onto
+//! the lattice, where its path has it stand, says where it stands and
+//! which way it faces, and the new plan moves it onto the lattice from
+//! there; one that stopped between two points of its path takes no part:
+//! it stays, and its cells are obstacles.
 
 use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
 use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
-use swarmform_core::{Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, RobotId, Vec2};
+use swarmform_core::{
+    Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot, RobotId, Vec2,
+};
 
 /// A robot seen this close to the centre of the cell a robot taking part
 /// stands on is that robot, m: parked robots stand within a centimetre
@@ -38,6 +42,11 @@ pub const SAME_ROBOT_M: f64 = 0.06;
 /// a robot that crashed between two cells may find neither the cell ahead
 /// nor the one behind free.
 pub const STOP_TIMEOUT_S: f64 = 10.0;
+
+/// A robot that coasted past the point it stopped on drives back only if
+/// it faces along the way back this nearly (cos 0.3 rad): it never turns
+/// off its cells' line to do so.
+const ALONG_AXIS_COS: f64 = 0.955;
 
 /// A neighbour moving slower than this counts as standing, m/s.
 pub const STANDING_SPEED: f64 = 0.01;
@@ -61,6 +70,7 @@ pub(super) struct Report {
     cell: LatticeCell,
     seen: Vec<(i32, i32)>,
     stays: bool,
+    pose: Option<[i32; 3]>,
 }
 
 /// Stopped for a new plan.
@@ -153,6 +163,7 @@ impl LatticeRobot {
                 cell: (0, 0),
                 seen: Vec::new(),
                 stays: false,
+                pose: None,
                 stopped: false,
                 repeat: false,
             })));
@@ -225,6 +236,7 @@ impl LatticeRobot {
             cell,
             seen,
             stays,
+            pose,
             stopped,
             ..
         } = msg;
@@ -247,6 +259,7 @@ impl LatticeRobot {
                     cell: *cell,
                     seen: seen.clone(),
                     stays: *stays,
+                    pose: *pose,
                 },
             );
             h.dirty = true;
@@ -350,15 +363,41 @@ impl LatticeRobot {
     /// to the cell it reached, keeping [`super::FOLLOW_GAP_M`] from
     /// whoever is behind it, so that the last of a train backs off first.
     fn stop_on(&mut self, mut at: usize, neighbours: &[Neighbour]) -> Twist {
-        if self.parked {
-            return Twist::default();
-        }
         let tol = PARK_TOLERANCE_FACTOR * self.cfg.epsilon;
+        if self.parked {
+            // Parked as it passed the point it stops on, it may coast on
+            // past it: then it drives back along the axis it faces.
+            let off = self.estimate.p - self.plan.path[at];
+            if off.norm() <= 2.0 * tol {
+                return Twist::default();
+            }
+            let axis = if off.x.abs() >= off.y.abs() {
+                Vec2::new(off.x.signum(), 0.0)
+            } else {
+                Vec2::new(0.0, off.y.signum())
+            };
+            if Vec2::from_angle(self.estimate.theta).dot(axis).abs() < ALONG_AXIS_COS {
+                return Twist::default();
+            }
+            self.parked = false;
+            self.run = Some(axis);
+            self.axis.reset();
+        }
         let reached = self.hold.reached() as usize;
         if let Some(run) = self.run {
             let ahead = (self.plan.path[at] - self.estimate.p).dot(run);
             let room = self.goal(self.plan.path[at], run, neighbours) - self.estimate.p;
             if at > reached && room.dot(run) < ahead - tol {
+                // Blocked ahead: back to the cell it reached once the way
+                // back is clear; until then (a robot that followed it in
+                // stands there) it waits for either way to clear.
+                let back = (self.plan.path[reached] - self.estimate.p).dot(-run);
+                let room_back = (self.goal(self.plan.path[reached], -run, neighbours)
+                    - self.estimate.p)
+                    .dot(-run);
+                if room_back < back - tol {
+                    return Twist::default();
+                }
                 at = reached;
                 self.axis.reset();
                 if let Some(h) = &mut self.rp.halt {
@@ -405,16 +444,24 @@ impl LatticeRobot {
         };
         let spot = self.plan.path[at];
         let cell = planner.cell_of(spot);
-        // Off the lattice, or not on the cell after all (stopped short
-        // behind a robot): it stays.
-        let off = planner.centre(cell).dist(self.estimate.p) > 0.5 * SAME_ROBOT_M;
-        let stays = between || off || planner.centre(cell).dist(spot) > 1e-6;
+        let here = self.estimate.p;
+        let on_spot = spot.dist(here) <= 0.5 * SAME_ROBOT_M;
+        // Standing where its path has it stop on its way onto the lattice
+        // (off every cell's centre), it takes part from where it stands.
+        let onto = !between && on_spot && planner.centre(cell).dist(spot) > 1e-6;
+        let pose = onto.then(|| {
+            let (x, y) = millimetres(here);
+            [x, y, (self.estimate.theta * 1e3).round() as i32]
+        });
+        // Between two points of its path, or not on its cell after all
+        // (stopped short behind a robot): it stays.
+        let stays = !onto && (between || !on_spot || planner.centre(cell).dist(spot) > 1e-6);
         let mut seen: Vec<(i32, i32)> = neighbours
             .iter()
-            .map(|n| millimetres(self.estimate.p + n.rel_pos))
+            .map(|n| millimetres(here + n.rel_pos))
             .collect();
         if stays {
-            seen.push(millimetres(self.estimate.p));
+            seen.push(millimetres(here));
         }
         seen.sort_unstable();
         seen.dedup();
@@ -424,6 +471,7 @@ impl LatticeRobot {
             cell,
             seen: seen.clone(),
             stays,
+            pose,
         };
         self.rp.last = Some(Message::Halted(Arc::new(Halted {
             robot: self.cfg.id,
@@ -431,6 +479,7 @@ impl LatticeRobot {
             cell,
             seen,
             stays,
+            pose,
             stopped: true,
             repeat: false,
         })));
@@ -496,15 +545,19 @@ impl LatticeRobot {
                 }
             };
             if !rep.stays {
-                robots.push((r, rep.cell));
+                robots.push(ReplanRobot {
+                    robot: r,
+                    cell: rep.cell,
+                    pose: rep.pose,
+                });
             }
             others.extend_from_slice(&rep.seen);
         }
         let Some(planner) = self.rp.planner.clone() else {
             return;
         };
-        // Robots seen on the cells of robots taking part are those robots.
-        let centres: Vec<Vec2> = robots.iter().map(|&(_, c)| planner.centre(c)).collect();
+        // Robots seen where robots taking part stand are those robots.
+        let centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
         others.retain(|&q| {
             let p = Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
             centres.iter().all(|c| c.dist(p) >= SAME_ROBOT_M)
@@ -512,7 +565,7 @@ impl LatticeRobot {
         others.sort_unstable();
         others.dedup();
         let request = ReplanRequest { robots, others };
-        let me = request.robots.iter().position(|&(r, _)| r == self.cfg.id);
+        let me = request.robots.iter().position(|r| r.robot == self.cfg.id);
         match (planner.replan(&request), me) {
             (Ok(plans), Some(i)) => match plans.get(i) {
                 Some(a) => self.adopt(now, a.clone()),

@@ -1,0 +1,108 @@
+//! Re-planning robots stopped on their way onto the lattice.
+
+use super::flow::Moves;
+use super::replan::{ReplanSetup, Replanner};
+use super::Paths;
+use swarmform_core::{Footprint, LatticeCell, Replan, ReplanRequest, ReplanRobot, Vec2};
+
+fn setup(targets: &[LatticeCell], swarm: u32) -> Replanner {
+    Replanner::new(ReplanSetup {
+        footprint: Footprint {
+            length: 0.138,
+            width: 0.178,
+        },
+        clearance: 0.01,
+        targets: targets.to_vec(),
+        cell: 0.25,
+        origin: Vec2::ZERO,
+        margin: 2,
+        moves: Moves::Alternating,
+        paths: Paths::Flow,
+        sight: None,
+        swarm,
+    })
+}
+
+/// A robot stopped off the lattice at `(x, y)` mm facing `+y`.
+fn off(robot: u32, x: i32, y: i32, planner: &Replanner) -> ReplanRobot {
+    ReplanRobot {
+        robot,
+        cell: planner.cell_of(Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
+        pose: Some([x, y, 1571]),
+    }
+}
+
+#[test]
+fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
+    let targets = [(2, 0), (2, 1), (3, 0)];
+    let planner = setup(&targets, 4);
+    // Robot 3 died half a cell below robot 0, in the cell robot 0 was to
+    // move down into (the way with legs as short, tried first); robots 0
+    // and 1 wait in its column, half a cell off the lattice; robot 2
+    // stands on its cell.
+    let request = ReplanRequest {
+        robots: vec![
+            off(0, 0, 125, &planner),
+            off(1, 0, 375, &planner),
+            ReplanRobot {
+                robot: 2,
+                cell: (1, 0),
+                pose: None,
+            },
+        ],
+        others: vec![(0, -125)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    assert_eq!(plans.len(), 3);
+    let centre = |c| planner.centre(c);
+    // They start where they stand, and go up onto the lattice.
+    assert_eq!(plans[0].path[0], Vec2::new(0.0, 0.125));
+    assert_eq!(plans[0].path[2], centre((0, 1)));
+    assert_eq!(plans[1].path[2], centre((0, 2)));
+    assert_eq!(plans[2].path[2], centre((1, 0)));
+    // Every one of them ends on a target of its own.
+    let mut ends: Vec<Vec2> = plans
+        .iter()
+        .filter_map(|a| a.path.last().copied())
+        .collect();
+    ends.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
+    let mut want: Vec<Vec2> = targets.iter().map(|&c| centre(c)).collect();
+    want.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
+    assert_eq!(ends, want);
+    // Robot 1 moves up first (it is ahead that way), so robot 0's leg
+    // waits for it.
+    assert!(
+        plans[0].after[2].iter().any(|w| w.robot == 1),
+        "{:?}",
+        plans[0].after[2]
+    );
+}
+
+#[test]
+fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
+    let targets = [(2, 0), (3, 0)];
+    let planner = setup(&targets, 4);
+    // Crashed robots half a cell above and below it: both cells it could
+    // move onto are too near one of them.
+    let request = ReplanRequest {
+        robots: vec![
+            off(0, 0, -125, &planner),
+            ReplanRobot {
+                robot: 1,
+                cell: (1, 0),
+                pose: None,
+            },
+        ],
+        others: vec![(0, -375), (0, 125)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    let here = Vec2::new(0.0, -0.125);
+    assert!(
+        plans[0].path.iter().all(|&p| p == here),
+        "{:?}",
+        plans[0].path
+    );
+    assert!(targets
+        .iter()
+        .any(|&c| plans[1].path.last() == Some(&planner.centre(c))));
+}
