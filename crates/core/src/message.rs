@@ -258,6 +258,11 @@ pub struct Halted {
     /// lattice from there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose: Option<[i32; 3]>,
+    /// Where it stood, on a cell's centre, before it backed off to make
+    /// room for the robot ahead of it, mm: robots seen there before it
+    /// left were this robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left: Option<(i32, i32)>,
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
@@ -422,6 +427,7 @@ mod tests {
                 seen: vec![(-70, -1408), (250, 0)],
                 stays: false,
                 pose: None,
+                left: None,
                 stopped: true,
                 repeat: true,
             })),
@@ -432,6 +438,7 @@ mod tests {
                 seen: vec![(-630, -1372)],
                 stays: false,
                 pose: Some([-573, -1880, -1570]),
+                left: Some((-570, -1625)),
                 stopped: true,
                 repeat: false,
             })),

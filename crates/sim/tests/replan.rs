@@ -71,6 +71,29 @@ fn a_crash_while_moving_onto_the_lattice_is_replanned() {
 }
 
 #[test]
+fn a_train_locked_behind_a_crashed_robot_makes_room() {
+    // Seed 2 at 30 % loss: robots 20 and 26 followed robot 14 up its
+    // column, 0.2 m apart, and stop between cells when it dies between
+    // two; robot 33 has followed 26 onto the cell 26 must back onto. 33
+    // backs off a cell (HALTED's `left`), then 26 and 20 back onto
+    // cells, and all of them take part (before, 4 targets unfilled).
+    let a = common::temp_dir("replan-room");
+    let m = run_to_dir(crashed(2, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
+    let made_room: Vec<u64> = events
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
+        .filter(|e| e["msg"]["left"].is_array())
+        .filter_map(|e| e["msg"]["robot"].as_u64())
+        .collect();
+    assert_eq!(made_room, vec![33]);
+    let _ = std::fs::remove_dir_all(a);
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

@@ -48,6 +48,15 @@ pub const STOP_TIMEOUT_S: f64 = 10.0;
 /// off its cells' line to do so.
 const ALONG_AXIS_COS: f64 = 0.955;
 
+/// How long a robot close ahead of a halted robot on its line must have
+/// stood off every cell's centre before the halted robot backs off to
+/// make room for it, s: time for it to drive on or back by itself.
+pub const MAKE_ROOM_AFTER_S: f64 = 2.0;
+
+/// Room kept round the cell a halted robot backs off onto, beyond the
+/// cell, and beside its way there, beyond the footprints, m.
+pub const MAKE_ROOM_CLEARANCE_M: f64 = 0.02;
+
 /// A neighbour moving slower than this counts as standing, m/s.
 pub const STANDING_SPEED: f64 = 0.01;
 
@@ -71,6 +80,7 @@ pub(super) struct Report {
     seen: Vec<(i32, i32)>,
     stays: bool,
     pose: Option<[i32; 3]>,
+    left: Option<(i32, i32)>,
 }
 
 /// Stopped for a new plan.
@@ -90,6 +100,8 @@ pub(super) struct Halt {
     next_check: f64,
     /// Where each robot it sees stands, and since when, s.
     standing: Vec<(Vec2, f64)>,
+    /// The cell it backed off from to make room, if it did.
+    left: Option<Vec2>,
 }
 
 /// A lattice robot's re-planning state.
@@ -164,6 +176,7 @@ impl LatticeRobot {
                 seen: Vec::new(),
                 stays: false,
                 pose: None,
+                left: None,
                 stopped: false,
                 repeat: false,
             })));
@@ -186,6 +199,7 @@ impl LatticeRobot {
                     dirty: true,
                     next_check: now,
                     standing: Vec::new(),
+                    left: None,
                 });
             }
             None => {}
@@ -237,6 +251,7 @@ impl LatticeRobot {
             seen,
             stays,
             pose,
+            left,
             stopped,
             ..
         } = msg;
@@ -260,6 +275,7 @@ impl LatticeRobot {
                     seen: seen.clone(),
                     stays: *stays,
                     pose: *pose,
+                    left: *left,
                 },
             );
             h.dirty = true;
@@ -300,6 +316,7 @@ impl LatticeRobot {
             }
             news |= self.hold.arrive().is_some();
         }
+        let at = self.make_room(now, neighbours).unwrap_or(at);
         let cmd = self.stop_on(at, neighbours);
         let standing = self.parked && self.run.is_none();
         let still = self.neighbours_settled(now, neighbours);
@@ -320,6 +337,79 @@ impl LatticeRobot {
             self.replan_if_agreed(now);
         }
         (cmd, news)
+    }
+
+    /// Standing on the cell it reached, not yet reported, having followed
+    /// a robot into it (H5) that it does not take for crashed, with a
+    /// robot close ahead on its line that has stood off every cell's
+    /// centre for [`MAKE_ROOM_AFTER_S`] (the one it followed, which must
+    /// back onto the cell this robot stands on), it backs off onto the cell of its
+    /// path before, behind it on the same line, where every robot it sees
+    /// stands and none is near that cell or its way there: then the robot
+    /// ahead can back off in turn. Returns the index it now stops on.
+    fn make_room(&mut self, now: f64, neighbours: &[Neighbour]) -> Option<usize> {
+        let planner = self.rp.planner.clone()?;
+        let h = self.rp.halt.as_ref()?;
+        let at = h.at;
+        if !self.parked || self.run.is_some() || h.mine.is_some() || at == 0 {
+            return None;
+        }
+        if at != self.hold.reached() as usize {
+            return None;
+        }
+        // It followed a robot into this cell (H5) that has not crashed:
+        // that robot may need the cell back.
+        let followed = self.plan.after.get(at).is_some_and(|w| {
+            w.iter()
+                .any(|c| c.left && !self.rp.failed.contains(&c.robot))
+        });
+        let path = &self.plan.path;
+        let dir = direction(path[at - 1], path[at])?;
+        if !followed || Vec2::from_angle(self.estimate.theta).dot(dir).abs() < ALONG_AXIS_COS {
+            return None;
+        }
+        let here = self.estimate.p;
+        let cell = self.plan.cell;
+        let standing_since = |p: Vec2| {
+            h.standing
+                .iter()
+                .find(|(q, _)| q.dist(p) <= SAME_PLACE_M)
+                .map(|&(_, t)| t)
+        };
+        let blocked_ahead = neighbours.iter().any(|n| {
+            let p = here + n.rel_pos;
+            let ahead = n.rel_pos.dot(dir);
+            let off_cell = planner.centre(planner.cell_of(p)).dist(p) > 0.5 * SAME_ROBOT_M;
+            n.rel_pos.dot(dir.perp()).abs() < 0.5 * cell
+                && ahead > 0.0
+                && ahead < cell - 0.5 * SAME_ROBOT_M
+                && off_cell
+                && n.vel.norm() < STANDING_SPEED
+                && standing_since(p).is_some_and(|t| now - t >= MAKE_ROOM_AFTER_S)
+        });
+        let behind = path[at - 1];
+        let f = self.cfg.params.footprint;
+        let reach =
+            0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + MAKE_ROOM_CLEARANCE_M;
+        let clear = neighbours.iter().all(|n| {
+            let p = here + n.rel_pos;
+            n.vel.norm() < STANDING_SPEED
+                && (n.rel_pos.dot(dir) > 0.0
+                    || (p.dist(behind) > cell + MAKE_ROOM_CLEARANCE_M
+                        && p.dist_to_segment(here, behind) >= reach))
+        });
+        if !blocked_ahead || !clear {
+            return None;
+        }
+        let from = path[at];
+        self.parked = false;
+        self.run = Some(dir);
+        self.axis.reset();
+        if let Some(h) = &mut self.rp.halt {
+            h.at = at - 1;
+            h.left = Some(from);
+        }
+        Some(at - 1)
     }
 
     /// Whether every robot it sees stands, each on a cell's centre or, off
@@ -424,7 +514,9 @@ impl LatticeRobot {
             // Stopped short behind a robot: wait for it to back off.
             return Twist::default();
         }
-        if arrived && reached == at {
+        // (Backing off for a robot behind it, it stops short of the cell
+        // it reached.)
+        if arrived && reached >= at {
             self.parked = true;
             self.run = None;
             self.axis.reset();
@@ -466,12 +558,14 @@ impl LatticeRobot {
         seen.sort_unstable();
         seen.dedup();
         let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
+        let left = self.rp.halt.as_ref().and_then(|h| h.left).map(millimetres);
         let report = Report {
             failed: failed.clone(),
             cell,
             seen: seen.clone(),
             stays,
             pose,
+            left,
         };
         self.rp.last = Some(Message::Halted(Arc::new(Halted {
             robot: self.cfg.id,
@@ -480,6 +574,7 @@ impl LatticeRobot {
             seen,
             stays,
             pose,
+            left,
             stopped: true,
             repeat: false,
         })));
@@ -532,6 +627,7 @@ impl LatticeRobot {
         let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
         let mut robots = Vec::new();
         let mut others = Vec::new();
+        let mut left = Vec::new();
         for r in 0..self.rp.heard.len() as RobotId {
             if self.rp.failed.contains(&r) {
                 continue;
@@ -551,13 +647,19 @@ impl LatticeRobot {
                     pose: rep.pose,
                 });
             }
+            left.extend(rep.left);
             others.extend_from_slice(&rep.seen);
         }
         let Some(planner) = self.rp.planner.clone() else {
             return;
         };
-        // Robots seen where robots taking part stand are those robots.
-        let centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
+        // Robots seen where robots taking part stand, or stood before they
+        // made room, are those robots.
+        let mut centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
+        centres.extend(
+            left.iter()
+                .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
+        );
         others.retain(|&q| {
             let p = Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
             centres.iter().all(|c| c.dist(p) >= SAME_ROBOT_M)
