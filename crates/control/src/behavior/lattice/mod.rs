@@ -16,6 +16,7 @@
 pub mod hold;
 mod local;
 pub mod replan;
+mod stopping;
 #[cfg(test)]
 mod tests;
 
