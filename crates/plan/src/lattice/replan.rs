@@ -66,10 +66,7 @@ impl Replanner {
     /// `others` (mm) facing any way: turning there, or, on a target (where
     /// a robot ends its path and never turns), standing there.
     fn blocked(&self, others: &[(i32, i32)]) -> BTreeSet<LatticeCell> {
-        let f = self.setup.footprint;
-        let circumradius = 0.5 * f.length.hypot(f.width);
-        let turning = 2.0 * circumradius + self.setup.clearance;
-        let standing = circumradius + 0.5 * f.length.max(f.width) + self.setup.clearance;
+        let (turning, standing) = (self.turning_reach(), self.standing_reach());
         let targets: BTreeSet<LatticeCell> = self.setup.targets.iter().copied().collect();
         let mut out = BTreeSet::new();
         for &(x, y) in others {
@@ -98,6 +95,13 @@ impl Replanner {
     fn standing_reach(&self) -> f64 {
         let f = self.setup.footprint;
         0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + self.setup.clearance
+    }
+
+    /// How near a robot that will not move again a robot may turn, m: two
+    /// turning radii.
+    fn turning_reach(&self) -> f64 {
+        let f = self.setup.footprint;
+        f.length.hypot(f.width) + self.setup.clearance
     }
 
     fn plan(&self, request: &ReplanRequest) -> Answer {
@@ -293,9 +297,7 @@ impl Replanner {
     ) -> Option<Vec<(Vec2, LatticeCell)>> {
         const ON_LINE: f64 = 0.1;
         let s = &self.setup;
-        let f = s.footprint;
-        let turning = f.length.hypot(f.width) + s.clearance;
-        let standing = self.standing_reach();
+        let (turning, standing) = (self.turning_reach(), self.standing_reach());
         let obstacles: Vec<Vec2> = obstacles
             .iter()
             .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
