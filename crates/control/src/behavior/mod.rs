@@ -89,7 +89,7 @@ impl Localizer {
         Localizer {
             odometry: Odometry::new(&cfg.params),
             estimator,
-            settle: (cfg.settle_fixes > 0).then(|| Settle::new(cfg.initial, cfg.settle_fixes)),
+            settle: (cfg.settle_fixes > 0).then(|| Settle::new(cfg.initial, cfg.settle_fixes, cfg.noise.k2)),
         }
     }
 

@@ -14,6 +14,14 @@
 //! odometry) at each recent fix and acts on odometry plus their mean:
 //! motion without lag, GPS noise averaged over the last `k` fixes while it
 //! moves, and over every fix since it stopped while it stands.
+//!
+//! Odometry is accurate over distance too, as long as its heading is: the
+//! window also keeps every fix taken since the robot drove less than a
+//! span, the distance over which the heading's uncertainty can carry it
+//! [`SETTLE_CROSS_DRIFT_M`] across its way unseen. Dead reckoning's heading
+//! uncertainty grows only with turning (`k2` per radian), so a robot that
+//! has turned little (after deployment, on short staging moves, creeping
+//! through a correction) averages over many more fixes than `k`.
 
 use super::OdometryStep;
 use std::collections::VecDeque;
@@ -29,14 +37,31 @@ pub const SETTLE_MAX_FIXES: usize = 100;
 /// mm.
 pub const TURN_ON_THE_SPOT_DS_M: f64 = 1e-4;
 
+/// The window keeps the fixes taken since the robot drove a distance over
+/// which its heading's uncertainty moves it at most this far across its
+/// way, m (ours). Over 800 runs of the rows scenarios (docs/results.md),
+/// 7.5 mm gave 0 contacts, 5 mm 2 and 3.5 mm 2.
+pub const SETTLE_CROSS_DRIFT_M: f64 = 0.0075;
+
+/// Standard deviation of the heading a robot is deployed with, rad (ours):
+/// set down by hand along a marked line, to about half a degree.
+pub const DEPLOYED_HEADING_SIGMA: f64 = 0.01;
+
 /// The mean of the recent corrections of dead reckoning.
 #[derive(Debug, Clone)]
 pub struct Settle {
     k: usize,
     /// Odometry alone from the deployment pose.
     dead_reckoning: Pose,
-    /// The estimator's position minus dead reckoning at each recent fix.
-    offsets: VecDeque<Vec2>,
+    /// The estimator's position minus dead reckoning at each recent fix,
+    /// with the odometer's reading then, m.
+    offsets: VecDeque<(Vec2, f64)>,
+    /// Distance driven since deployment, by odometry, m.
+    odometer: f64,
+    /// Heading variance per radian turned, rad^2/rad (the paper's `k2`).
+    k2: f64,
+    /// Radians turned since deployment, by odometry.
+    turned: f64,
     /// Fixes since the robot last moved.
     still: usize,
     /// The last odometry step moved the robot's centre (a turn on the
@@ -45,16 +70,20 @@ pub struct Settle {
 }
 
 impl Settle {
-    /// Averages over the last `k` fixes (`k >= 1`) while moving, from the
-    /// deployment pose. The robot knows where it was deployed: until `k`
-    /// fixes have come, the missing ones count as corrections of zero, and
-    /// it counts as having stood for them.
-    pub fn new(initial: Pose, k: usize) -> Settle {
+    /// Averages over at least the last `k` fixes (`k >= 1`) while moving,
+    /// from the deployment pose, for odometry whose heading drifts by
+    /// variance `k2` per radian turned. The robot knows where it was
+    /// deployed: until `k` fixes have come, the missing ones count as
+    /// corrections of zero, and it counts as having stood for them.
+    pub fn new(initial: Pose, k: usize, k2: f64) -> Settle {
         let k = k.clamp(1, SETTLE_MAX_FIXES);
         Settle {
             k,
             dead_reckoning: initial,
-            offsets: std::iter::repeat_n(Vec2::ZERO, k).collect(),
+            offsets: std::iter::repeat_n((Vec2::ZERO, 0.0), k).collect(),
+            odometer: 0.0,
+            k2: k2.max(0.0),
+            turned: 0.0,
             still: k,
             moving: false,
         }
@@ -63,6 +92,8 @@ impl Settle {
     /// Folds in one odometry increment.
     pub fn predict(&mut self, s: OdometryStep) {
         self.dead_reckoning = s.apply(self.dead_reckoning);
+        self.odometer += s.ds.abs();
+        self.turned += s.dtheta.abs();
         // A turn on the spot leaves the robot where it stood: the fixes
         // before it still tell where that is.
         self.moving = s.ds.abs() > TURN_ON_THE_SPOT_DS_M;
@@ -73,14 +104,30 @@ impl Settle {
 
     /// The estimator has fused a fix and now says `estimate`.
     pub fn fix(&mut self, estimate: Vec2) {
-        self.offsets.push_back(estimate - self.dead_reckoning.p);
+        self.offsets
+            .push_back((estimate - self.dead_reckoning.p, self.odometer));
         if !self.moving {
             self.still += 1;
         }
-        let window = self.still.clamp(self.k, SETTLE_MAX_FIXES);
+        let span = self.span();
+        let within = self
+            .offsets
+            .iter()
+            .rev()
+            .take_while(|&&(_, at)| self.odometer - at <= span)
+            .count();
+        let window = within.max(self.still).clamp(self.k, SETTLE_MAX_FIXES);
         while self.offsets.len() > window {
             self.offsets.pop_front();
         }
+    }
+
+    /// How far back, in distance driven, fixes still tell where the robot
+    /// is: [`SETTLE_CROSS_DRIFT_M`] over the heading's standard deviation
+    /// now, m.
+    pub fn span(&self) -> f64 {
+        let var = DEPLOYED_HEADING_SIGMA * DEPLOYED_HEADING_SIGMA + self.k2 * self.turned;
+        SETTLE_CROSS_DRIFT_M / var.sqrt()
     }
 
     /// Whether the robot stands still (turning on the spot counts) and has
@@ -97,7 +144,7 @@ impl Settle {
         }
         // Summed oldest first, so that the result does not depend on how
         // the buffer wraps.
-        let sum = self.offsets.iter().fold(Vec2::ZERO, |a, &o| a + o);
+        let sum = self.offsets.iter().fold(Vec2::ZERO, |a, &(o, _)| a + o);
         let mean = sum * (1.0 / self.offsets.len() as f64);
         Pose::new(
             self.dead_reckoning.p.x + mean.x,
@@ -113,6 +160,45 @@ mod tests {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
 
+    /// The scenarios' heading drift, rad^2/rad.
+    const K2: f64 = 1e-4;
+
+    /// Drives `fixes` steps of `ds` m, a fix after each, odometry exact.
+    fn drive(s: &mut Settle, fixes: usize, ds: f64) {
+        for _ in 0..fixes {
+            s.predict(OdometryStep { ds, dtheta: 0.0 });
+            s.fix(s.dead_reckoning.p);
+        }
+    }
+
+    #[test]
+    fn fixes_count_over_a_span_that_shrinks_as_the_robot_turns() {
+        // Deployed, its heading is known to DEPLOYED_HEADING_SIGMA: fixes
+        // count back over 0.75 m. Driving 0.66 m at full speed (0.022 m a
+        // fix) it keeps all 30 fixes and the 10 of the deployment pose.
+        let mut s = Settle::new(Pose::default(), 10, K2);
+        assert!((s.span() - 0.75).abs() < 1e-9, "{}", s.span());
+        drive(&mut s, 30, 0.022);
+        assert_eq!(s.offsets.len(), 40);
+        // Driving on, the oldest fall out of the span: 0.75 m is 34 fixes.
+        drive(&mut s, 30, 0.022);
+        assert_eq!(s.offsets.len(), 35);
+        // After 20 rad of turning its heading is known to 0.046 rad, the
+        // span is 0.16 m, and moving it keeps the last k fixes.
+        for _ in 0..500 {
+            s.predict(OdometryStep {
+                ds: 0.0,
+                dtheta: 0.04,
+            });
+        }
+        assert!((s.span() - 0.0075 / 21e-4_f64.sqrt()).abs() < 1e-9);
+        drive(&mut s, 30, 0.022);
+        assert_eq!(s.offsets.len(), 10);
+        // Creeping at a tenth of the speed it keeps 8 cm worth again.
+        drive(&mut s, 100, 0.0022);
+        assert_eq!(s.offsets.len(), 75);
+    }
+
     #[test]
     fn standing_still_the_mean_beats_the_newest_fix_and_keeps_improving() {
         // A filter's output around a robot standing at the origin: the
@@ -123,14 +209,14 @@ mod tests {
         let (mut newest, mut at_1s, mut at_10s) = (0.0, 0.0, 0.0);
         let runs = 200;
         for _ in 0..runs {
-            let mut s = Settle::new(Pose::default(), 10);
-            // It drives 0.1 m first, so that the deployment pose no longer
-            // counts, then stands at (0.1, 0).
+            let mut s = Settle::new(Pose::default(), 10, K2);
+            // It drives 1 m first, farther than its span, so that the
+            // deployment pose no longer counts, then stands at (1, 0).
             s.predict(OdometryStep {
-                ds: 0.1,
+                ds: 1.0,
                 dtheta: 0.0,
             });
-            let truth = Vec2::new(0.1, 0.0);
+            let truth = Vec2::new(1.0, 0.0);
             for k in 1..=100 {
                 s.predict(OdometryStep::default());
                 let z = truth + Vec2::new(noise.sample(&mut rng), noise.sample(&mut rng));
@@ -162,7 +248,7 @@ mod tests {
 
     #[test]
     fn motion_comes_from_odometry_at_once() {
-        let mut s = Settle::new(Pose::default(), 10);
+        let mut s = Settle::new(Pose::default(), 10, K2);
         assert!(s.steady(), "deployed: it knows where it stands");
         s.predict(OdometryStep {
             ds: 0.1,
@@ -185,7 +271,7 @@ mod tests {
         // Deployed (steady), it turns a quarter turn on the spot in steps
         // whose wheel ticks differ by a tick or two: still steady, and the
         // fixes it had still count. Then it drives one step of 1 mm: not.
-        let mut s = Settle::new(Pose::default(), 10);
+        let mut s = Settle::new(Pose::default(), 10, K2);
         for _ in 0..40 {
             s.predict(OdometryStep {
                 ds: 2.5e-5,
