@@ -176,8 +176,10 @@ fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
         let (m, _) = run_in_memory(s).unwrap();
         assert!(m.completed, "seed {seed}: {m:?}");
         assert_eq!(m.collisions, 0, "seed {seed}: {} contacts", m.collisions);
+        // 5.8 cm at worst over 100 seeds (docs/results.md); 8.6 cm before
+        // settling rule 6.
         assert!(
-            m.final_error_m.max < 0.15,
+            m.final_error_m.max < 0.065,
             "seed {seed}: {:?}",
             m.final_error_m
         );
@@ -196,4 +198,23 @@ fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
         literal > settled,
         "paper-literal {literal} contacts, settled {settled}"
     );
+}
+
+/// Issue 17 on the hardest layout, the rectangle 2 m to the left, whose
+/// staging turns its robots side by side: no contact over 20 seeds with
+/// the paper's filter. Before settling rule 6 (averaging over distance)
+/// seed 11 had one, two robots turning on the spot 0.22 m apart while
+/// staging. Seed 3 is one of the 4 runs in 800 that do not complete
+/// (docs/results.md): a robot parked 3.6 cm into the lane of the next,
+/// whose proximity guard holds it until it gives up.
+#[test]
+fn issue_17_paper_left_with_the_complementary_filter_has_no_contact() {
+    use swarmform_sim::run::run_in_memory;
+    for seed in 1..=SEEDS {
+        let seed_s = format!("seed={seed}");
+        let s = common::load("paper-left", &["sensors.estimator=complementary", &seed_s]);
+        let (m, _) = run_in_memory(s).unwrap();
+        assert_eq!(m.collisions, 0, "seed {seed}: {} contacts", m.collisions);
+        assert!(m.completed || seed == 3, "seed {seed}: {m:?}");
+    }
 }

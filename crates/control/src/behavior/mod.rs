@@ -89,7 +89,8 @@ impl Localizer {
         Localizer {
             odometry: Odometry::new(&cfg.params),
             estimator,
-            settle: (cfg.settle_fixes > 0).then(|| Settle::new(cfg.initial, cfg.settle_fixes, cfg.noise.k2)),
+            settle: (cfg.settle_fixes > 0)
+                .then(|| Settle::new(cfg.initial, cfg.settle_fixes, cfg.noise.k2)),
         }
     }
 
