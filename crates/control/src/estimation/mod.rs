@@ -13,7 +13,7 @@ mod settle;
 pub use complementary::ComplementaryFilter;
 pub use ekf::{Ekf, EkfNoise};
 pub use odometry::{Odometry, OdometryStep};
-pub use settle::Settle;
+pub use settle::{Settle, DEPLOYED_HEADING_SIGMA, SETTLE_CROSS_DRIFT_M};
 
 use serde::{Deserialize, Serialize};
 use swarmform_core::{Pose, Vec2};
