@@ -205,8 +205,9 @@ fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
 /// the paper's filter. Before settling rule 6 (averaging over distance)
 /// seed 11 had one, two robots turning on the spot 0.22 m apart while
 /// staging. Seed 3 is one of the 4 runs in 800 that do not complete
-/// (docs/results.md): a robot parked 3.6 cm into the lane of the next,
-/// whose proximity guard holds it until it gives up.
+/// (docs/results.md): robot 1 drives its last lane 4.3 cm off its line,
+/// toward robot 3 parked 0.189 m beside it, and its proximity guard holds
+/// it (and robot 0 behind it) until it gives up.
 #[test]
 fn issue_17_paper_left_with_the_complementary_filter_has_no_contact() {
     use swarmform_sim::run::run_in_memory;
