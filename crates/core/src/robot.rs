@@ -34,6 +34,21 @@ pub struct Footprint {
     pub width: f64,
 }
 
+impl Footprint {
+    /// Radius of the circle through its corners, m: what it sweeps
+    /// turning on the spot.
+    pub fn circumradius(&self) -> f64 {
+        0.5 * self.length.hypot(self.width)
+    }
+
+    /// How near a robot standing at any heading the centre of one facing
+    /// along an axis may come, side by side, m: one's circumradius and
+    /// the other's half longer side.
+    pub fn beside_any_heading(&self) -> f64 {
+        self.circumradius() + 0.5 * self.length.max(self.width)
+    }
+}
+
 impl RobotParams {
     /// The TurtleBot3 Burger: the paper's limits and geometry (0.22 m/s,
     /// 2.84 rad/s, r = 0.033 m, L = 0.16 m), its 138 mm x 178 mm footprint,
@@ -61,5 +76,29 @@ impl RobotParams {
     /// Radians of wheel rotation per encoder tick.
     pub fn rad_per_tick(&self) -> f64 {
         std::f64::consts::TAU / self.ticks_per_rev as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_footprints_reaches_bound_it_at_every_heading_and_are_tight() {
+        let f = RobotParams::turtlebot3_burger().footprint;
+        let (a, b) = (0.5 * f.length, 0.5 * f.width);
+        // How far the footprint reaches along x at heading theta.
+        let reach_x = |theta: f64| a * theta.cos().abs() + b * theta.sin().abs();
+        let most = (0..=3600)
+            .map(|k| reach_x(k as f64 * std::f64::consts::TAU / 3600.0))
+            .fold(0.0, f64::max);
+        // Turning on the spot it sweeps its circumradius, and no more.
+        assert!(most <= f.circumradius() + 1e-12, "{most}");
+        assert!(most >= f.circumradius() - 1e-5, "{most}");
+        // Beside one at any heading, an axis-aligned robot reaches at most
+        // its half longer side toward it: side by side they need exactly
+        // the two together.
+        let axis_aligned = reach_x(0.0).max(reach_x(std::f64::consts::FRAC_PI_2));
+        assert!((most + axis_aligned - f.beside_any_heading()).abs() < 1e-5);
     }
 }

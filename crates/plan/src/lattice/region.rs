@@ -50,7 +50,7 @@ impl Body {
         Body {
             a,
             b,
-            r: a.hypot(b),
+            r: f.circumradius(),
         }
     }
 

@@ -94,14 +94,14 @@ impl Replanner {
     /// Burger's half length and its turning radius).
     fn standing_reach(&self) -> f64 {
         let f = self.setup.footprint;
-        0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + self.setup.clearance
+        f.beside_any_heading() + self.setup.clearance
     }
 
     /// How near a robot that will not move again a robot may turn, m: two
     /// turning radii.
     fn turning_reach(&self) -> f64 {
         let f = self.setup.footprint;
-        f.length.hypot(f.width) + self.setup.clearance
+        2.0 * f.circumradius() + self.setup.clearance
     }
 
     fn plan(&self, request: &ReplanRequest) -> Answer {

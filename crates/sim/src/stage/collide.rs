@@ -73,7 +73,7 @@ fn closest_and_touching(
 ) -> (f64, Vec<(u32, u32)>) {
     // Footprints farther apart than their circumscribed circles cannot
     // touch: the exact test runs only inside that.
-    let touch = f.length.hypot(f.width);
+    let touch = 2.0 * f.circumradius();
     let near = NEAR.max(touch);
     let reach = REACH.max(near);
     let (near_sq, touch_sq) = (near * near, touch.powi(2));

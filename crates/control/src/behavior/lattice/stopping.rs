@@ -92,8 +92,7 @@ impl LatticeRobot {
         });
         let behind = path[at - 1];
         let f = self.cfg.params.footprint;
-        let reach =
-            0.5 * f.length.hypot(f.width) + 0.5 * f.length.max(f.width) + MAKE_ROOM_CLEARANCE_M;
+        let reach = f.beside_any_heading() + MAKE_ROOM_CLEARANCE_M;
         let clear = neighbours.iter().all(|n| {
             let p = here + n.rel_pos;
             n.vel.norm() < STANDING_SPEED
