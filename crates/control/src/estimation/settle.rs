@@ -40,7 +40,7 @@ pub const TURN_ON_THE_SPOT_DS_M: f64 = 1e-4;
 /// The window keeps the fixes taken since the robot drove a distance over
 /// which its heading's uncertainty moves it at most this far across its
 /// way, m (ours). Over 800 runs of the rows scenarios (docs/results.md),
-/// 7.5 mm gave 0 contacts, 5 mm 2 and 3.5 mm 2.
+/// 7.5 mm gave 0 contacts and 5 mm 2; 3.5 mm gave 2 in 300 of them.
 pub const SETTLE_CROSS_DRIFT_M: f64 = 0.0075;
 
 /// Standard deviation of the heading a robot is deployed with, rad (ours):
