@@ -17,7 +17,8 @@ pub use rows::RowRobot;
 
 use crate::drive::{AxisAligned, AxisOrder, PdGains, PdGoto};
 use crate::estimation::{
-    ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, Odometry, Settle,
+    ComplementaryFilter, Ekf, EkfNoise, Estimator, EstimatorKind, HeadingFromTrack, Odometry,
+    Settle, DEPLOYED_HEADING_SIGMA,
 };
 use crate::{Inputs, Twist};
 use swarmform_core::{Pose, RobotId, RobotParams, Vec2};
@@ -89,8 +90,19 @@ impl Localizer {
         Localizer {
             odometry: Odometry::new(&cfg.params),
             estimator,
-            settle: (cfg.settle_fixes > 0)
-                .then(|| Settle::new(cfg.initial, cfg.settle_fixes, cfg.noise.k2)),
+            settle: (cfg.settle_fixes > 0).then(|| {
+                let s = Settle::new(cfg.initial, cfg.settle_fixes, cfg.noise.k2);
+                // The complementary filter's heading is dead reckoning's:
+                // the robot learns its error from the track (rule 9).
+                match cfg.estimator {
+                    EstimatorKind::Complementary => s.with_track(HeadingFromTrack::new(
+                        DEPLOYED_HEADING_SIGMA,
+                        cfg.alpha,
+                        cfg.noise,
+                    )),
+                    _ => s,
+                }
+            }),
         }
     }
 
@@ -129,6 +141,12 @@ impl Localizer {
     /// on, to know where it is.
     pub fn steady(&self) -> bool {
         self.settle.as_ref().is_some_and(Settle::steady)
+    }
+
+    /// With settling on, the fixes taken since the robot last moved (0
+    /// without settling).
+    pub fn stood(&self) -> usize {
+        self.settle.as_ref().map_or(0, Settle::stood)
     }
 
     /// The estimator's own output, as the paper's filter (or the EKF)

@@ -39,6 +39,8 @@ pub struct AxisAligned {
     forward: Option<bool>,
     line: Option<f64>,
     order: AxisOrder,
+    /// Squaring up on arrival, until aligned (see `square_up`).
+    squaring: bool,
     /// Goal tolerance, m.
     pub epsilon: f64,
     /// Max linear speed, m/s.
@@ -57,8 +59,10 @@ pub struct AxisAligned {
     pub turn_in_place: f64,
     /// Arrive only facing along an axis (ours, with settling): a robot
     /// that stops mid-turn stands diagonally, corners out toward its
-    /// neighbours on the lattice.
-    pub square_up: bool,
+    /// neighbours on the lattice. Arriving more than this far off the
+    /// nearest axis (rad), it first turns onto it, to within 0.05 rad;
+    /// `None` never does.
+    pub square_up: Option<f64>,
     /// Steer back onto the line as if aiming this far ahead, m (ours, for
     /// lattice moves between close neighbours); `None` aims at the goal's
     /// distance along the leg (at least 0.1 m), as the paper's robots do.
@@ -83,6 +87,7 @@ impl AxisAligned {
             forward: None,
             line: None,
             order,
+            squaring: false,
             epsilon,
             v_max: params.v_max,
             w_max: params.w_max,
@@ -91,7 +96,7 @@ impl AxisAligned {
             k_v: 1.5,
             k_w: 4.0,
             turn_in_place: 0.15,
-            square_up: false,
+            square_up: None,
             lookahead: None,
             lookahead_cap: None,
             max_steer: MAX_STEER,
@@ -104,6 +109,7 @@ impl AxisAligned {
         self.leg = first_leg(self.order);
         self.forward = None;
         self.line = None;
+        self.squaring = false;
     }
 
     /// The leg being driven.
@@ -120,11 +126,8 @@ impl AxisAligned {
         // (so within epsilon / sqrt 2 overall), not merely entering the
         // epsilon disk, which would park every robot on the disk's rim.
         if err.x.abs() <= tol && err.y.abs() <= tol {
-            if self.square_up {
-                let (c, aligned) = self.align(pose, self.nearest_leg(pose));
-                if !aligned {
-                    return (c, false);
-                }
+            if let Some((c, false)) = self.squared(pose) {
+                return (c, false);
             }
             self.reset();
             return (Twist::default(), true);
@@ -146,11 +149,8 @@ impl AxisAligned {
                 Leg::X => Leg::Y,
             };
         }
-        if self.square_up {
-            let (c, aligned) = self.align(pose, self.nearest_leg(pose));
-            if !aligned {
-                return (c, false);
-            }
+        if let Some((c, false)) = self.squared(pose) {
+            return (c, false);
         }
         (Twist::default(), true)
     }
@@ -182,6 +182,43 @@ impl AxisAligned {
         }
         self.line = Some(axis.perp().dot(goal));
         (self.drive_leg(pose, err), false)
+    }
+
+    /// One control step straight along the way the robot faces, forward
+    /// or backward, without turning, toward the point of that line nearest
+    /// `goal`. Arrives when that point is within `within` (m).
+    pub fn straight(&self, pose: Pose, goal: Vec2, within: f64) -> (Twist, bool) {
+        let (s, c) = pose.theta.sin_cos();
+        let along = Vec2::new(c, s).dot(goal - pose.p);
+        let d = along.abs();
+        if d <= within {
+            return (Twist::default(), true);
+        }
+        let speed = self
+            .v_max
+            .min(self.k_v * d)
+            .min((2.0 * self.a_stop * d).sqrt());
+        (
+            Twist {
+                v: speed.copysign(along),
+                w: 0.0,
+            },
+            false,
+        )
+    }
+
+    /// With `square_up`, arriving: the turn onto the nearest axis and
+    /// whether it is done, once the heading is off it by more than the
+    /// threshold (and until it is within 0.05 rad).
+    fn squared(&mut self, pose: Pose) -> Option<(Twist, bool)> {
+        let beyond = self.square_up?;
+        let leg = self.nearest_leg(pose);
+        if !self.squaring && self.align_within(pose, leg, beyond).1 {
+            return None;
+        }
+        let (c, aligned) = self.align(pose, leg);
+        self.squaring = !aligned;
+        Some((c, aligned))
     }
 
     /// The axis the robot faces most nearly along.

@@ -9,11 +9,13 @@ mod complementary;
 mod ekf;
 mod odometry;
 mod settle;
+mod track;
 
 pub use complementary::ComplementaryFilter;
 pub use ekf::{Ekf, EkfNoise};
 pub use odometry::{Odometry, OdometryStep};
 pub use settle::{Settle, DEPLOYED_HEADING_SIGMA, SETTLE_CROSS_DRIFT_M};
+pub use track::HeadingFromTrack;
 
 use serde::{Deserialize, Serialize};
 use swarmform_core::{Pose, Vec2};

@@ -23,9 +23,10 @@
 //! has turned little (after deployment, on short staging moves, creeping
 //! through a correction) averages over many more fixes than `k`.
 
+use super::track::HeadingFromTrack;
 use super::OdometryStep;
 use std::collections::VecDeque;
-use swarmform_core::{Pose, Vec2};
+use swarmform_core::{wrap_angle, Pose, Vec2};
 
 /// At most this many fixes are averaged, however long the robot stands
 /// (ours): 10 s at 10 Hz, where odometry has not moved at all.
@@ -67,6 +68,9 @@ pub struct Settle {
     /// The last odometry step moved the robot's centre (a turn on the
     /// spot does not).
     moving: bool,
+    /// With the complementary filter, its heading's error learnt from the
+    /// track (rule 9); the heading acted on is corrected by it.
+    track: Option<HeadingFromTrack>,
 }
 
 impl Settle {
@@ -86,12 +90,23 @@ impl Settle {
             turned: 0.0,
             still: k,
             moving: false,
+            track: None,
         }
+    }
+
+    /// Corrects the heading acted on by what `track` learns of it.
+    pub fn with_track(mut self, track: HeadingFromTrack) -> Settle {
+        self.track = Some(track);
+        self
     }
 
     /// Folds in one odometry increment.
     pub fn predict(&mut self, s: OdometryStep) {
+        let before = self.dead_reckoning.p;
         self.dead_reckoning = s.apply(self.dead_reckoning);
+        if let Some(t) = &mut self.track {
+            t.predict(self.dead_reckoning.p - before, s);
+        }
         self.odometer += s.ds.abs();
         self.turned += s.dtheta.abs();
         // A turn on the spot leaves the robot where it stood: the fixes
@@ -104,8 +119,11 @@ impl Settle {
 
     /// The estimator has fused a fix and now says `estimate`.
     pub fn fix(&mut self, estimate: Vec2) {
-        self.offsets
-            .push_back((estimate - self.dead_reckoning.p, self.odometer));
+        let correction = estimate - self.dead_reckoning.p;
+        if let Some(t) = &mut self.track {
+            t.correct(correction);
+        }
+        self.offsets.push_back((correction, self.odometer));
         if !self.moving {
             self.still += 1;
         }
@@ -136,11 +154,25 @@ impl Settle {
         !self.moving && self.still >= self.k
     }
 
+    /// Fixes taken since the robot last moved (a turn on the spot is
+    /// standing); 0 while it moves.
+    pub fn stood(&self) -> usize {
+        if self.moving {
+            0
+        } else {
+            self.still
+        }
+    }
+
     /// The pose to act on: dead reckoning plus the mean correction, with
-    /// the estimator's heading.
+    /// the estimator's heading (less its error learnt from the track).
     pub fn pose(&self, estimate: Pose) -> Pose {
+        let theta = match &self.track {
+            Some(t) => wrap_angle(estimate.theta - t.bias()),
+            None => estimate.theta,
+        };
         if self.offsets.is_empty() {
-            return estimate;
+            return Pose { theta, ..estimate };
         }
         // Summed oldest first, so that the result does not depend on how
         // the buffer wraps.
@@ -149,7 +181,7 @@ impl Settle {
         Pose::new(
             self.dead_reckoning.p.x + mean.x,
             self.dead_reckoning.p.y + mean.y,
-            estimate.theta,
+            theta,
         )
     }
 }

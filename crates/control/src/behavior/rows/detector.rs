@@ -144,7 +144,9 @@ impl RowRobot {
                 let duty = self.plan.is_last
                     && !self.row_start_broadcast
                     && self.now - self.last_news <= STRANDED_TIMEOUT_S;
-                !duty && (self.state == State::Blocked || self.hole_inward().is_none())
+                !duty
+                    && (self.state == State::Blocked
+                        || (self.trimmed() && self.hole_inward().is_none()))
             }
             _ => false,
         }

@@ -22,6 +22,7 @@
 //! target a failed robot left; and every robot reports when, by what it
 //! knows, nobody has anything left to do.
 
+mod backoff;
 mod detector;
 mod hear;
 mod heartbeat;
@@ -30,7 +31,9 @@ mod recovery;
 pub mod rules;
 #[cfg(test)]
 mod tests;
+mod trim;
 
+pub use backoff::{BACK_OFF_AFTER_S, BACK_OFF_M, BACK_OFF_MAX};
 pub use detector::{
     fail_timeout, heartbeat_period, DETECTOR_WARMUP_S, FAIL_TIMEOUT_MIN_S, FALSE_SUSPICION_P,
     GOSSIP_WINDOW, HEARTBEAT_PERIOD_S, LOCAL_EVIDENCE_S, LOSS_MEMORY, PRIOR_LOSS,
@@ -38,9 +41,10 @@ pub use detector::{
 };
 pub use protocol::{
     ALIGN_ALLOWANCE_S, DEPART_SLACK_S, DEPART_STAGGER_S, ROUTE_TOLERANCE_FACTOR,
-    SETTLE_RADIUS_FACTOR, STAGE_TOLERANCE_FACTOR,
+    SETTLE_RADIUS_FACTOR, STAGE_SQUARE_UP_RAD, STAGE_TOLERANCE_FACTOR,
 };
 pub use recovery::{BLOCK_CLEARANCE_M, DETOUR_CELLS, GUARD_GIVE_UP_S, PROGRESS_TIMEOUT_S};
+pub use trim::{TRIM_FIXES, TRIM_MAX, TRIM_TOLERANCE_FACTOR, TRIM_WITHIN_FACTOR};
 
 use super::{Localizer, RobotConfig};
 use crate::drive::guard::{guard, GUARD_AHEAD_M, GUARD_AHEAD_ROUTE_M};
@@ -245,6 +249,19 @@ pub struct RowRobot {
     correcting: bool,
     /// Settling: arrived along its target's line, squaring up on it.
     squaring: Option<Leg>,
+    /// Settling: trimming on the target (rule 7).
+    trim: trim::Trim,
+    /// Trims made since it last arrived.
+    trims: u32,
+    /// Settling: backing off on the final approach (rule 8).
+    backing: Option<backoff::Backing>,
+    /// Back-offs made on this final approach.
+    backoffs: u32,
+    /// The way straight back was clear at the last step (rule 8).
+    rear_clear: bool,
+    /// At the last step the guard held it for robots beside its way
+    /// alone (rule 8).
+    held_beside: bool,
     /// Phase 1 waypoints still to drive (the plan's, until a detour).
     route: Vec<Vec2>,
     detours: u32,
@@ -281,7 +298,13 @@ impl RowRobot {
         RowRobot {
             loc: Localizer::new(&cfg),
             axis: axis_within(&cfg, 1.0, plan.cell),
-            stage_axis: axis_within(&cfg, STAGE_TOLERANCE_FACTOR, plan.cell),
+            stage_axis: {
+                let mut a = axis_within(&cfg, STAGE_TOLERANCE_FACTOR, plan.cell);
+                if cfg.settle_fixes > 0 {
+                    a.square_up = Some(STAGE_SQUARE_UP_RAD);
+                }
+                a
+            },
             route_axis: axis_within(&cfg, ROUTE_TOLERANCE_FACTOR, plan.cell),
             estimate: cfg.initial,
             // Rows 1 and 2 have no row n - 2 to wait for.
@@ -326,6 +349,12 @@ impl RowRobot {
             now: 0.0,
             correcting: false,
             squaring: None,
+            trim: trim::Trim::default(),
+            trims: 0,
+            backing: None,
+            backoffs: 0,
+            rear_clear: false,
+            held_beside: false,
             route: plan.route.clone(),
             detours: 0,
             loss: detector::LossEstimate::prior(),
@@ -426,6 +455,7 @@ impl Controller for RowRobot {
             self.can_my_row_move = true;
         }
         self.recover(now);
+        self.rear_clear = backoff::rear_clear(self.estimate, inputs.neighbours);
         let cmd = self.advance(now, &mut out);
         // Legs that end in a corner, where the robot ahead may be turning in
         // place, keep a cell's distance; the last leg ends a cell behind the
@@ -434,7 +464,12 @@ impl Controller for RowRobot {
             State::ToStart { leg } if leg + 1 < self.route.len() => GUARD_AHEAD_ROUTE_M,
             _ => GUARD_AHEAD_M,
         };
-        let (cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
+        self.held_beside = backoff::held_beside(self.estimate, cmd, inputs.neighbours);
+        let (mut cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
+        if held && self.backing.is_some() {
+            // Backing off beside a robot: never turn on the spot there.
+            cmd = Twist::default();
+        }
         self.watch(now, held);
         self.heartbeat(now, &mut out);
         Outputs {
@@ -450,7 +485,11 @@ impl Controller for RowRobot {
     fn status(&self) -> Status {
         Status {
             id: self.cfg.id,
-            phase: self.state.phase(),
+            // A robot still trimming on its target has not finished.
+            phase: match self.state {
+                State::Done if !self.trimmed() => Phase::ToTarget,
+                st => st.phase(),
+            },
             estimate: self.estimate,
             target: Some(self.target_pos),
             row: Some(self.plan.row),

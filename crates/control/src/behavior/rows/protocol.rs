@@ -27,6 +27,13 @@ pub const ALIGN_ALLOWANCE_S: f64 = 1.5;
 /// epsilon leaves each axis within 1 cm.
 pub const STAGE_TOLERANCE_FACTOR: f64 = 0.4;
 
+/// With settling, a robot that reaches a staging point facing more than
+/// this far off an axis, rad, squares up on the nearest one (ours): one
+/// that stops mid-turn stands diagonally, its corners 0.113 m out, where
+/// a neighbour 0.22 m away turning on the spot touches it (one contact
+/// in 800 runs).
+pub const STAGE_SQUARE_UP_RAD: f64 = 0.25;
+
 /// A settling robot standing within this many epsilons of its goal makes
 /// no correction until it has stood for the settling window (ours): small
 /// corrections are where the estimate's noise is as large as the error.
@@ -73,6 +80,8 @@ impl RowRobot {
             .insert(id);
         self.occupied.insert(self.target);
         self.state = State::Done;
+        self.trim = super::trim::Trim::default();
+        self.trims = 0;
     }
 
     /// The last robot's periodic verification: every second after it is
@@ -348,11 +357,16 @@ impl RowRobot {
                         ));
                         self.claimed.insert(self.target);
                         self.axis.reset();
+                        self.backoffs = 0;
                         self.state = State::ToTarget;
                         continue;
                     }
                 }
                 State::ToTarget => {
+                    if let Some(c) = self.back_off(now) {
+                        cmd = c;
+                        break;
+                    }
                     let (c, arrived) = self.approach();
                     let c = self.unless_unsettled(c, self.target_pos);
                     if arrived {
@@ -363,6 +377,7 @@ impl RowRobot {
                 }
                 State::Done => {
                     self.verify_row(now, out);
+                    cmd = self.trim_step();
                     if let Some(h) = self.hole_inward() {
                         // (ours) Move inward along the line into the target
                         // a failed robot left, and announce it.
@@ -377,6 +392,7 @@ impl RowRobot {
                         ));
                         self.claimed.insert(h);
                         self.axis.reset();
+                        self.backoffs = 0;
                         self.state = State::ToTarget;
                         continue;
                     }

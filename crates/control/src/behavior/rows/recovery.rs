@@ -258,6 +258,12 @@ impl Watchdog {
         }
     }
 
+    /// How long the guard has held the robot without a break, s (0 if
+    /// it did not hold it at the last step).
+    pub fn held_for(&self, now: f64) -> f64 {
+        self.held_since.map_or(0.0, |t| now - t)
+    }
+
     /// Whether the guard, which `held` the robot this step, has held it
     /// for [`GUARD_GIVE_UP_S`] without a break.
     pub fn held_too_long(&mut self, held: bool, now: f64) -> bool {
