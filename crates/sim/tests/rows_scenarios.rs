@@ -176,10 +176,11 @@ fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
         let (m, _) = run_in_memory(s).unwrap();
         assert!(m.completed, "seed {seed}: {m:?}");
         assert_eq!(m.collisions, 0, "seed {seed}: {} contacts", m.collisions);
-        // 5.8 cm at worst over 100 seeds (docs/results.md); 8.6 cm before
-        // settling rule 6.
+        // Within the paper's epsilon: 3.8 cm at worst over 100 seeds
+        // (docs/results.md); 5.8 cm before settling rule 7 (trimming on
+        // the target), 8.6 cm before rule 6.
         assert!(
-            m.final_error_m.max < 0.065,
+            m.final_error_m.max < 0.05,
             "seed {seed}: {:?}",
             m.final_error_m
         );
@@ -201,13 +202,16 @@ fn issue_17_paper_with_the_complementary_filter_completes_without_contact() {
 }
 
 /// Issue 17 on the hardest layout, the rectangle 2 m to the left, whose
-/// staging turns its robots side by side: no contact over 20 seeds with
-/// the paper's filter. Before settling rule 6 (averaging over distance)
-/// seed 11 had one, two robots turning on the spot 0.22 m apart while
-/// staging. Seed 3 is one of the 4 runs in 800 that do not complete
-/// (docs/results.md): robot 1 drives its last lane 4.3 cm off its line,
-/// toward robot 3 parked 0.189 m beside it, and its proximity guard holds
-/// it (and robot 0 behind it) until it gives up.
+/// staging turns its robots side by side: every run completes with no
+/// contact over 20 seeds with the paper's filter, every robot within
+/// epsilon of its target. Before settling rule 6 (averaging over distance)
+/// seed 11 had a contact, two robots turning on the spot 0.22 m apart
+/// while staging. Before rules 8 and 9 (backing off when held beside a
+/// parked robot; the heading learnt from the track) seed 3 did not
+/// complete: robot 1, its dead-reckoned heading 0.09 rad off, drove its
+/// last lane 4.3 cm off its line toward robot 3 parked 0.189 m beside it,
+/// and its proximity guard held it (and robot 0 behind it) until it gave
+/// up.
 #[test]
 fn issue_17_paper_left_with_the_complementary_filter_has_no_contact() {
     use swarmform_sim::run::run_in_memory;
@@ -216,6 +220,27 @@ fn issue_17_paper_left_with_the_complementary_filter_has_no_contact() {
         let s = common::load("paper-left", &["sensors.estimator=complementary", &seed_s]);
         let (m, _) = run_in_memory(s).unwrap();
         assert_eq!(m.collisions, 0, "seed {seed}: {} contacts", m.collisions);
-        assert!(m.completed || seed == 3, "seed {seed}: {m:?}");
+        assert!(m.completed, "seed {seed}: {m:?}");
+        assert!(
+            m.final_error_m.max < 0.05,
+            "seed {seed}: {:?}",
+            m.final_error_m
+        );
     }
+}
+
+/// Issue 17, settling rule 8: `paper-t.toml` seed 3 with the paper's
+/// filter completes with no contact, every robot within epsilon. It is the
+/// one run of 800 that rules 7, 9 and 10 alone leave incomplete
+/// (docs/results.md): a robot's proximity guard holds it on its final
+/// approach beside a parked robot until it gives up, and the robots
+/// behind it in turn; backing off, it approaches again and passes.
+#[test]
+fn issue_17_a_robot_held_beside_a_parked_one_backs_off_and_passes() {
+    use swarmform_sim::run::run_in_memory;
+    let s = common::load("paper-t", &["sensors.estimator=complementary", "seed=3"]);
+    let (m, _) = run_in_memory(s).unwrap();
+    assert!(m.completed, "{m:?}");
+    assert_eq!(m.collisions, 0);
+    assert!(m.final_error_m.max < 0.05, "{:?}", m.final_error_m);
 }

@@ -420,4 +420,55 @@ mod tests {
         assert!(paper > 0.04, "aiming at the goal: {paper}");
         assert!(capped < 0.02, "aiming a cell ahead: {capped}");
     }
+
+    #[test]
+    fn straight_drives_along_the_heading_without_turning() {
+        let p = RobotParams::turtlebot3_burger();
+        let c = AxisAligned::new(&p, 0.05, AxisOrder::YThenX);
+        // Facing 0.1 rad off x, 4 cm short of the goal along x and 1 cm
+        // beside it: it drives forward, never turns, and stops where the
+        // goal is abreast, within 5 mm.
+        let goal = Vec2::new(0.04, 0.01);
+        let mut pose = Pose::new(0.0, 0.0, 0.1);
+        for _ in 0..1_000 {
+            let (t, done) = c.straight(pose, goal, 0.005);
+            if done {
+                break;
+            }
+            assert_eq!(t.w, 0.0);
+            assert!(t.v > 0.0 && t.v <= p.v_max);
+            pose = pose.advanced(t.v * 0.02, 0.0);
+        }
+        assert!((pose.theta - 0.1).abs() < 1e-12, "{}", pose.theta);
+        let along = Vec2::from_angle(0.1).dot(goal - pose.p);
+        assert!(along.abs() <= 0.005, "{along}");
+        // Past the goal it backs up.
+        let (t, _) = c.straight(Pose::new(0.1, 0.0, 0.0), goal, 0.005);
+        assert!(t.v < 0.0 && t.w == 0.0);
+    }
+
+    #[test]
+    fn squares_up_on_arrival_only_when_far_off_an_axis() {
+        let p = RobotParams::turtlebot3_burger();
+        let mut c = AxisAligned::new(&p, 0.05, AxisOrder::YThenX);
+        c.square_up = Some(0.25);
+        let goal = Vec2::ZERO;
+        // Standing on the goal 0.2 rad off x: it has arrived.
+        assert!(c.command(Pose::new(0.0, 0.0, 0.2), goal).1);
+        // 0.5 rad off: it turns back onto x, to within 0.05 rad, and
+        // only then arrives.
+        let mut pose = Pose::new(0.0, 0.0, 0.5);
+        let mut steps = 0;
+        loop {
+            let (t, done) = c.command(pose, goal);
+            if done {
+                break;
+            }
+            assert_eq!(t.v, 0.0);
+            pose = pose.advanced(0.0, t.w * 0.02);
+            steps += 1;
+            assert!(steps < 1_000, "{pose:?}");
+        }
+        assert!(pose.theta.abs() < 0.05 && steps > 0, "{pose:?}");
+    }
 }
