@@ -144,12 +144,12 @@ mod tests {
             for _ in 0..68 {
                 let before = dr.p;
                 let s = OdometryStep { ds, dtheta: 0.0 };
-                truth.p = truth.p + Vec2::from_angle(truth.theta) * ds;
-                dr.p = dr.p + Vec2::from_angle(truth.theta + bias) * ds;
-                est = est + (dr.p - before);
+                truth.p += Vec2::from_angle(truth.theta) * ds;
+                dr.p += Vec2::from_angle(truth.theta + bias) * ds;
+                est += dr.p - before;
                 h.predict(dr.p - before, s);
                 let z = truth.p + Vec2::new(gps.sample(&mut rng), gps.sample(&mut rng));
-                est = est + (z - est) * 0.7;
+                est += (z - est) * 0.7;
                 h.correct(est - dr.p);
             }
         }
