@@ -1,13 +1,15 @@
 //! Settling rule 8 (ours, `docs/protocol.md`): backing off to try again.
 //!
 //! On its final approach a robot drives its target's line steering onto
-//! it, but with the complementary filter its heading is dead reckoning's,
-//! 0.05 to 0.1 rad off late in a run, and its lane can run 2 to 4 cm off
-//! the line toward a robot parked on the next one. Passing it 0.19 m
-//! apart the footprints would touch; the proximity guard holds it there,
-//! and once held it can neither drive on nor turn beside that robot. So a
-//! robot the guard has held on its final approach for [`BACK_OFF_AFTER_S`]
-//! (standing, it now knows where it is from every fix since it stopped)
+//! it, but its lane can run 2 to 4 cm off the line (with the complementary
+//! filter, from dead reckoning's heading, which rule 9 corrects only as
+//! far as the track tells) toward a robot parked on the next one, itself
+//! off its line. Passing it 0.19 m apart the footprints would touch; the
+//! proximity guard holds it there, and once held it can neither drive on
+//! nor turn beside that robot. So a robot the guard has held on its final
+//! approach for [`BACK_OFF_AFTER_S`], for robots standing beside its way
+//! alone, none in its lane (standing, it now knows where it is from every
+//! fix since it stopped)
 //! backs straight off along its way by [`BACK_OFF_M`], steering onto its
 //! target's line as it goes and never turning on the spot, and then
 //! approaches again from there, at most [`BACK_OFF_MAX`] times. It backs
@@ -25,10 +27,11 @@ use swarmform_core::{Pose, Vec2};
 /// (ours): long enough to stand for 30 fixes.
 pub const BACK_OFF_AFTER_S: f64 = 3.0;
 
-/// How far it backs off along its way, m (ours): far enough that the
-/// robot it was held by is out of the guard's corridor ahead (0.19 m) and
-/// its heading can be brought back with a metre of steering before it is
-/// beside that robot again.
+/// How far it backs off along its way, m (ours): the robot it was held by
+/// stands at most 0.19 m ahead (the guard's reach), so it is then out of
+/// the way behind, and steering on the way back brings it onto its line
+/// (0.15 m at the controller's largest steering angle, 0.35 rad, is 5 cm
+/// across).
 pub const BACK_OFF_M: f64 = 0.15;
 
 /// Back-offs on one final approach at most (ours); after them the guard's

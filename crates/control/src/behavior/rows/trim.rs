@@ -39,7 +39,7 @@ pub const TRIM_MAX: u32 = 2;
 /// Where a robot on its target is in trimming.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub(super) enum Trim {
-    /// Standing, after `made` trims, until it knows where it is.
+    /// Standing until it knows where it is.
     #[default]
     Standing,
     /// Driving a trim.
@@ -58,6 +58,9 @@ impl RowRobot {
     /// One step of trimming, parked on the target: the command to drive.
     pub(super) fn trim_step(&mut self) -> Twist {
         debug_assert_eq!(self.state, State::Done);
+        if !self.loc.settling() {
+            self.trim = Trim::Finished;
+        }
         let eps = self.cfg.epsilon;
         match self.trim {
             Trim::Finished => Twist::default(),
@@ -69,10 +72,7 @@ impl RowRobot {
                 } else {
                     self.cfg.settle_fixes
                 };
-                if !self.loc.settling() || self.loc.stood() < needed {
-                    if !self.loc.settling() {
-                        self.trim = Trim::Finished;
-                    }
+                if self.loc.stood() < needed {
                     return Twist::default();
                 }
                 let (c, within) =
