@@ -23,6 +23,11 @@ use crate::estimation::{
 use crate::{Inputs, Twist};
 use swarmform_core::{Pose, RobotId, RobotParams, Vec2};
 
+/// A neighbour the range sensor sees moving slower than this counts as
+/// standing, m/s (ours; the lattice robots' re-planning and the row
+/// robots' back-off both ask).
+pub const STANDING_SPEED: f64 = 0.01;
+
 /// Which drive controller moves the robot to a point.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]

@@ -43,8 +43,7 @@ pub const SAME_ROBOT_M: f64 = 0.06;
 /// nor the one behind free.
 pub const STOP_TIMEOUT_S: f64 = 10.0;
 
-/// A neighbour moving slower than this counts as standing, m/s.
-pub const STANDING_SPEED: f64 = 0.01;
+pub use crate::behavior::STANDING_SPEED;
 
 /// A robot seen off every cell's centre is taken for one that will not
 /// move again only once it has stood where it stands this long since the

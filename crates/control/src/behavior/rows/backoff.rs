@@ -17,7 +17,7 @@
 //! should the guard hold it on the way back.
 
 use super::{axis_within, Leg, RowRobot};
-use crate::behavior::lattice::replan::STANDING_SPEED;
+use crate::behavior::STANDING_SPEED;
 use crate::drive::guard::{guard, GUARD_AHEAD_M, GUARD_HALF_WIDTH_M};
 use crate::drive::AxisAligned;
 use crate::{Neighbour, Twist};

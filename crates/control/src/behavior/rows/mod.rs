@@ -455,7 +455,9 @@ impl Controller for RowRobot {
             self.can_my_row_move = true;
         }
         self.recover(now);
-        self.rear_clear = backoff::rear_clear(self.estimate, inputs.neighbours);
+        // Rule 8 looks only on the final approach.
+        let approaching = self.state == State::ToTarget && self.loc.settling();
+        self.rear_clear = approaching && backoff::rear_clear(self.estimate, inputs.neighbours);
         let cmd = self.advance(now, &mut out);
         // Legs that end in a corner, where the robot ahead may be turning in
         // place, keep a cell's distance; the last leg ends a cell behind the
@@ -464,7 +466,9 @@ impl Controller for RowRobot {
             State::ToStart { leg } if leg + 1 < self.route.len() => GUARD_AHEAD_ROUTE_M,
             _ => GUARD_AHEAD_M,
         };
-        self.held_beside = backoff::held_beside(self.estimate, cmd, inputs.neighbours);
+        self.held_beside = self.state == State::ToTarget
+            && self.loc.settling()
+            && backoff::held_beside(self.estimate, cmd, inputs.neighbours);
         let (mut cmd, held) = guard(self.estimate, cmd, inputs.neighbours, ahead);
         if held && self.backing.is_some() {
             // Backing off beside a robot: never turn on the spot there.
