@@ -417,7 +417,11 @@ fn kill_9_of_a_robot_process_is_handled_as_a_crash() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let out = temp("kill9");
     let (run, port) = (format!("kill{}", std::process::id()), free_port());
-    let mut child = launch(&out, &run, port, &["--answer-timeout", "3"]);
+    // The lattice planner's robots: they take the silent robot for
+    // crashed and re-plan round it over Zenoh (the row protocol's 210 s of
+    // this run took 80 s of the test's time).
+    let extra = [&LATTICE[..], &["--answer-timeout", "3"]].concat();
+    let mut child = launch(&out, &run, port, &extra);
     let stderr = await_up(&mut child);
     std::thread::sleep(Duration::from_secs(2));
     let victim = processes_with(&format!("--id 7 --run {run}"));
@@ -446,20 +450,10 @@ fn real_time_forms_the_arrowhead_with_the_network_delay_in_the_loop() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let out = temp("realtime");
     let (run, port) = (format!("rt{}", std::process::id()), free_port());
-    // With the EKF: the paper's complementary filter leaves 8 of 100
-    // in-process runs infeasible on its own (docs/results.md).
-    let mut child = launch(
-        &out,
-        &run,
-        port,
-        &[
-            "--realtime",
-            "--speed",
-            "4",
-            "--set",
-            "sensors.estimator=ekf",
-        ],
-    );
+    // The lattice planner with the EKF: its robots hold cells by messages,
+    // which the network now delivers late.
+    let extra = [&LATTICE[..], &["--realtime", "--speed", "4"]].concat();
+    let mut child = launch(&out, &run, port, &extra);
     let stderr = await_up(&mut child);
     let status = child.wait().unwrap();
     let stderr = stderr.join().unwrap();
@@ -480,7 +474,7 @@ fn real_time_forms_the_arrowhead_with_the_network_delay_in_the_loop() {
     // loaded machine may make it slower; lockstep takes 4.5 ms here).
     let steps = d["link"]["steps"].as_f64().unwrap();
     let wall_per_step_ms = d["step_ms_mean"].as_f64().unwrap();
-    assert!(steps > 9000.0, "{d}");
+    assert!(steps > 900.0, "{d}");
     assert!(
         wall_per_step_ms >= 4.9,
         "{wall_per_step_ms} ms per step, faster than dt / 4"

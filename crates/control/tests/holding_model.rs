@@ -21,7 +21,9 @@
 //! is sent reaches the state where every robot stands on its last cell
 //! (no robot waits forever, every target fills).
 
-use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
+use rustc_hash::FxHashMap;
+use std::collections::{BTreeSet, HashMap};
+use std::rc::Rc;
 use swarmform_control::behavior::lattice::hold::Holding;
 use swarmform_core::{Footprint, LatticeAssignment, Stage, Vec2};
 use swarmform_plan::lattice::flow::Moves;
@@ -252,43 +254,54 @@ impl Instance {
 
 /// Explores every state; returns the number of states.
 fn check(inst: &Instance, faults: bool) -> usize {
-    let first = inst.start();
-    let mut seen: HashSet<Model> = HashSet::new();
-    let mut order = Vec::new();
-    let mut queue = VecDeque::from([first.clone()]);
-    seen.insert(first);
-    while let Some(m) = queue.pop_front() {
+    let first = Rc::new(inst.start());
+    let mut seen: FxHashMap<Rc<Model>, u32> = FxHashMap::default();
+    seen.insert(first.clone(), 0);
+    let mut order = vec![first];
+    // The edges reversed, for the liveness check (kept without faults only).
+    let mut back: Vec<Vec<u32>> = vec![Vec::new()];
+    let mut at = 0;
+    while at < order.len() {
+        let m = order[at].clone();
         inst.safe(&m).unwrap();
         for s in inst.next(&m, faults) {
-            if seen.insert(s.clone()) {
-                queue.push_back(s);
+            let id = match seen.get(&s) {
+                Some(&id) => id,
+                None => {
+                    let id = order.len() as u32;
+                    let s = Rc::new(s);
+                    seen.insert(s.clone(), id);
+                    order.push(s);
+                    if !faults {
+                        back.push(Vec::new());
+                    }
+                    id
+                }
+            };
+            if !faults {
+                back[id as usize].push(at as u32);
             }
         }
-        order.push(m);
+        at += 1;
     }
     if !faults {
         // Liveness: every state reaches the end (backward search from the
         // final states over the reversed edges).
-        let index: HashMap<&Model, usize> = order.iter().enumerate().map(|(i, m)| (m, i)).collect();
-        let mut back: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
-        for (i, m) in order.iter().enumerate() {
-            for s in inst.next(m, false) {
-                back[index[&s]].push(i);
-            }
-        }
         let mut live = vec![false; order.len()];
-        let mut stack: Vec<usize> = (0..order.len()).filter(|&i| inst.done(&order[i])).collect();
+        let mut stack: Vec<u32> = (0..order.len() as u32)
+            .filter(|&i| inst.done(&order[i as usize]))
+            .collect();
         assert!(
             !stack.is_empty(),
             "no state has every robot on its last cell"
         );
         for &i in &stack {
-            live[i] = true;
+            live[i as usize] = true;
         }
         while let Some(i) = stack.pop() {
-            for &p in &back[i] {
-                if !live[p] {
-                    live[p] = true;
+            for &p in &back[i as usize] {
+                if !live[p as usize] {
+                    live[p as usize] = true;
                     stack.push(p);
                 }
             }

@@ -18,20 +18,38 @@
 //! and repeats its newest state while it lives (H3).
 
 use std::collections::BTreeMap;
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
 use swarmform_core::{Reached, RobotId, Stage};
 
 /// One robot's side of the holding protocol.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+///
+/// The plan's conditions never change once made, so they are shared: a
+/// clone copies only what the robot knows and how far it got (the model
+/// check clones millions of these).
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Holding {
     id: RobotId,
-    after: Vec<Vec<Reached>>,
-    turn_after: Vec<Vec<Reached>>,
+    after: Arc<[Vec<Reached>]>,
+    turn_after: Arc<[Vec<Reached>]>,
     reached: u32,
     /// The furthest index known of every robot this one ever waits for,
     /// and how far it is known to have got there.
     known: BTreeMap<RobotId, (u32, Stage)>,
     /// How far this robot has got at the index it reached.
     stage: Stage,
+}
+
+/// Hashes what changes as the robot goes (equal holdings of one plan hash
+/// alike, which is all `Hash` must give; the plan's conditions are left
+/// to `Eq`).
+impl Hash for Holding {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.id.hash(state);
+        self.reached.hash(state);
+        self.stage.hash(state);
+        self.known.hash(state);
+    }
 }
 
 impl Holding {
@@ -47,8 +65,8 @@ impl Holding {
             .collect();
         Holding {
             id,
-            after,
-            turn_after,
+            after: after.into(),
+            turn_after: turn_after.into(),
             reached: 0,
             stage: Stage::Reached,
             known,
