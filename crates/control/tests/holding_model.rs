@@ -73,6 +73,7 @@ impl Instance {
             origin: Vec2::ZERO,
             margin: 0,
             obstacles: &[],
+            exits: &[],
             cells: None,
             arc_budget: ARC_BUDGET,
             moves,

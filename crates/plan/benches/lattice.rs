@@ -60,6 +60,7 @@ fn plan(bencher: divan::Bencher, n: usize) {
         origin: Vec2::ZERO,
         margin: 4,
         obstacles: &[],
+        exits: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves: Moves::Alternating,

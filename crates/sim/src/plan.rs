@@ -221,6 +221,7 @@ pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticeP
         origin: s.target.origin,
         margin: s.planner.margin,
         obstacles: &[],
+        exits: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves,

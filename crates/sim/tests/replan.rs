@@ -94,6 +94,18 @@ fn a_train_locked_behind_a_crashed_robot_makes_room() {
 }
 
 #[test]
+fn a_robot_too_near_the_crashed_one_to_turn_backs_out_along_its_line() {
+    // Seed 4 at 30 % loss: robot 20 followed robot 14 up its column and
+    // stands on its cell 0.214 m behind it when it dies, too near to turn
+    // there, with robots 26 and 33 on the cells behind it. The new plan
+    // has it back straight out onto 26's cell once 26 has left (a cell
+    // one way out); before, it stayed, off every target (2 unfilled).
+    let (m, _) = run_in_memory(crashed(4, &["radio.loss=0.3"])).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

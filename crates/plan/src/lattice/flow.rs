@@ -103,7 +103,7 @@ impl<'a> Instance<'a> {
             starts,
             targets,
             ds: grid.distances(starts),
-            dg: grid.distances(targets),
+            dg: grid.distances_to(targets),
             stay_until,
             moves,
             arc_budget,
@@ -173,7 +173,7 @@ fn within(
             && allowed(v, t - 1)
             && allowed(v, t + 1)
             && grid
-                .neighbours(v as Cell)
+                .predecessors(v as Cell)
                 .all(|u| !(allowed(u as usize, t - 1) && inst.may_move(u, t as u32 - 1)))
     };
     let mut id = vec![u32::MAX; cells * (t_max + 1)];

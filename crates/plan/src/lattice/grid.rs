@@ -6,11 +6,20 @@ use std::collections::VecDeque;
 /// A cell's index in a [`Grid`].
 pub type Cell = u32;
 
+/// A cell one way out and the cell it may be left for, lattice
+/// coordinates.
+pub type OneWay = ((i32, i32), (i32, i32));
+
 /// Marks an unreached cell in a distance field.
 pub const FAR: u32 = u32::MAX;
 
 /// A `w x h` block of lattice cells with its lowest corner at lattice
 /// coordinates `(c0, r0)`; some cells may be blocked.
+///
+/// A blocked cell may be one way out: a robot starting on it may leave it
+/// for the one cell named, and no robot enters it (re-planning, for a
+/// robot standing too near a crashed one to turn: it backs straight out
+/// along its line).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     /// Columns.
@@ -22,6 +31,9 @@ pub struct Grid {
     /// Lattice row of the grid's first row.
     pub r0: i32,
     blocked: Vec<bool>,
+    /// Blocked cells a robot may start on, and the one cell it leaves
+    /// them for.
+    exits: Vec<(Cell, Cell)>,
 }
 
 impl Grid {
@@ -45,6 +57,7 @@ impl Grid {
             c0: cmin - m,
             r0: rmin - m,
             blocked: Vec::new(),
+            exits: Vec::new(),
         };
         g.blocked = vec![false; g.len()];
         for &o in obstacles {
@@ -53,6 +66,40 @@ impl Grid {
             }
         }
         g
+    }
+
+    /// `self` with each `(cell, exit)` of `exits` blocked but for a robot
+    /// starting on `cell`, which may leave it for `exit` alone (a pair
+    /// with either outside the grid, or not side by side, is ignored).
+    pub fn with_exits(mut self, exits: &[OneWay]) -> Grid {
+        for &(from, to) in exits {
+            let (Some(a), Some(b)) = (self.index(from), self.index(to)) else {
+                continue;
+            };
+            if self.manhattan(a, b) == 1 {
+                self.blocked[a as usize] = true;
+                self.exits.push((a, b));
+            }
+        }
+        self.exits.sort_unstable();
+        self.exits.dedup_by_key(|e| e.0);
+        self
+    }
+
+    /// The one cell a robot starting on blocked cell `i` may leave it for.
+    pub fn exit_of(&self, i: Cell) -> Option<Cell> {
+        if self.exits.is_empty() {
+            return None;
+        }
+        self.exits
+            .binary_search_by_key(&i, |e| e.0)
+            .ok()
+            .map(|k| self.exits[k].1)
+    }
+
+    /// Whether a robot may start on cell `i`: free, or one way out.
+    pub fn may_start(&self, i: Cell) -> bool {
+        !self.blocked(i) || self.exit_of(i).is_some()
     }
 
     /// Number of cells, blocked ones included.
@@ -82,8 +129,34 @@ impl Grid {
         self.blocked[i as usize]
     }
 
-    /// The free 4-neighbours of `i`, in a fixed order (+x, +y, -x, -y).
+    /// The cells a robot on `i` may move to, in a fixed order (+x, +y,
+    /// -x, -y): its free 4-neighbours, or, on a cell one way out, its exit.
     pub fn neighbours(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
+        let exit = self.exit_of(i);
+        self.side_by_side(i)
+            .filter(move |&n| match exit {
+                Some(e) => n == e,
+                None => true,
+            })
+            .filter(move |&n| !self.blocked[n as usize])
+    }
+
+    /// The cells from which a robot may move to `i`: its free
+    /// 4-neighbours, and the cells one way out onto it.
+    pub fn predecessors(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
+        let into = !self.blocked[i as usize];
+        self.side_by_side(i)
+            .filter(move |&n| into && (!self.blocked[n as usize] || self.exit_of(n) == Some(i)))
+    }
+
+    /// The cells beside `i` a robot may stand on (free, or one way out),
+    /// for what robots on cells side by side may do at once.
+    pub fn beside(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
+        self.side_by_side(i).filter(move |&n| self.may_start(n))
+    }
+
+    /// Every 4-neighbour of `i` in the grid, in a fixed order.
+    fn side_by_side(&self, i: Cell) -> impl Iterator<Item = Cell> {
         let (x, y) = (i % self.w, i / self.w);
         let (w, h) = (self.w, self.h);
         [
@@ -94,23 +167,45 @@ impl Grid {
         ]
         .into_iter()
         .flatten()
-        .filter(move |&n| !self.blocked[n as usize])
     }
 
     /// Breadth-first distance, in moves, from the nearest of `sources` to
     /// every cell ([`FAR`] where unreachable).
     pub fn distances(&self, sources: &[Cell]) -> Vec<u32> {
+        self.search(sources, false)
+    }
+
+    /// Breadth-first distance, in moves, from every cell to the nearest of
+    /// `sinks` ([`FAR`] where it cannot reach one). The same as
+    /// [`Self::distances`] but where cells are one way out.
+    pub fn distances_to(&self, sinks: &[Cell]) -> Vec<u32> {
+        self.search(sinks, true)
+    }
+
+    fn search(&self, sources: &[Cell], backward: bool) -> Vec<u32> {
         let mut d = vec![FAR; self.len()];
         let mut q = VecDeque::new();
         for &s in sources {
-            if d[s as usize] == FAR && !self.blocked(s) {
+            let usable = if backward {
+                !self.blocked(s)
+            } else {
+                self.may_start(s)
+            };
+            if d[s as usize] == FAR && usable {
                 d[s as usize] = 0;
                 q.push_back(s);
             }
         }
+        let mut around = Vec::with_capacity(4);
         while let Some(v) = q.pop_front() {
             let next = d[v as usize] + 1;
-            for n in self.neighbours(v) {
+            around.clear();
+            if backward {
+                around.extend(self.predecessors(v));
+            } else {
+                around.extend(self.neighbours(v));
+            }
+            for &n in &around {
                 if d[n as usize] == FAR {
                     d[n as usize] = next;
                     q.push_back(n);
@@ -131,5 +226,30 @@ impl Grid {
         let (ax, ay) = self.coords(a);
         let (bx, by) = self.coords(b);
         ax.abs_diff(bx) + ay.abs_diff(by)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cell_one_way_out_is_left_for_its_exit_alone_and_never_entered() {
+        let g = Grid::around(&[(0, 0), (2, 2)], 0, &[]).with_exits(&[((1, 1), (1, 0))]);
+        let (c, exit) = (g.index((1, 1)).unwrap(), g.index((1, 0)).unwrap());
+        assert_eq!(g.neighbours(c).collect::<Vec<_>>(), vec![exit]);
+        assert!(g.may_start(c) && g.blocked(c));
+        for v in 0..g.len() as Cell {
+            assert!(!g.neighbours(v).any(|n| n == c), "{v} enters it");
+        }
+        assert!(g.predecessors(exit).any(|n| n == c));
+        // From it, every cell is reached through its exit; to it, none.
+        let from = g.distances(&[c]);
+        assert_eq!(from[g.index((1, 2)).unwrap() as usize], 5);
+        assert_eq!(g.distances(&[g.index((1, 2)).unwrap()])[c as usize], FAR);
+        // To a target, the way round from it is counted the same.
+        let to = g.distances_to(&[g.index((1, 2)).unwrap()]);
+        assert_eq!(to[c as usize], 5);
+        assert!(!g.open());
     }
 }

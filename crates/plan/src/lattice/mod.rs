@@ -84,6 +84,10 @@ pub struct LatticeInput<'a> {
     pub margin: u32,
     /// Blocked cells, lattice coordinates.
     pub obstacles: &'a [(i32, i32)],
+    /// Cells one way out, and the cell each may be left for (re-planning:
+    /// a robot too near a crashed robot to turn backs out along its line):
+    /// blocked, but a robot starting on one leaves it for its exit.
+    pub exits: &'a [grid::OneWay],
     /// Each robot's first lattice cell, where the caller chose them (when
     /// re-planning, robots stopped on their way onto the lattice take
     /// cells clear of the robots that will not move); `None`: the cells of
@@ -211,11 +215,11 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     };
     let mut all = start_cells.clone();
     all.extend_from_slice(input.targets);
-    let grid = Grid::around(&all, input.margin, input.obstacles);
+    let grid = Grid::around(&all, input.margin, input.obstacles).with_exits(input.exits);
     let index = |c: (i32, i32)| grid.index(c).unwrap_or(0);
     let starts: Vec<Cell> = start_cells.iter().map(|&c| index(c)).collect();
     let targets: Vec<Cell> = input.targets.iter().map(|&c| index(c)).collect();
-    if let Some(robot) = starts.iter().position(|&s| grid.blocked(s)) {
+    if let Some(robot) = starts.iter().position(|&s| !grid.may_start(s)) {
         return Err(LatticeError::Unreachable { robot });
     }
     let (lower_bound, mut goal) = bottleneck(&grid, &starts, &targets)?;
@@ -455,7 +459,7 @@ fn bottleneck(
             .ok_or(LatticeError::Unreachable { robot: 0 });
     }
     // Breadth-first distances from every target.
-    let tables: Vec<Vec<u32>> = targets.iter().map(|&g| grid.distances(&[g])).collect();
+    let tables: Vec<Vec<u32>> = targets.iter().map(|&g| grid.distances_to(&[g])).collect();
     let d = |i: usize, j: usize| tables[j][starts[i] as usize];
     if let Some(robot) = (0..starts.len()).find(|&i| (0..m).all(|j| d(i, j) == FAR)) {
         return Err(LatticeError::Unreachable { robot });
@@ -485,7 +489,7 @@ fn fewest_moves_within(
     let tables: Vec<Vec<u32>> = if grid.open() {
         Vec::new()
     } else {
-        targets.iter().map(|&g| grid.distances(&[g])).collect()
+        targets.iter().map(|&g| grid.distances_to(&[g])).collect()
     };
     let d = |i: usize, j: usize| match tables.get(j) {
         Some(t) => t[starts[i] as usize],

@@ -20,6 +20,13 @@ use swarmform_core::{Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRe
 
 type Answer = Result<Arc<Vec<LatticeAssignment>>, String>;
 
+/// How far off a robot's line, m, the robots too near it to turn may
+/// stand for it to back out along that line. A robot that near on its
+/// line is one it followed or one that followed it, so it faces along the
+/// line; 6 cm is what re-planning takes for one robot seen twice
+/// (`SAME_ROBOT_M` in control), two estimates' error.
+const LINE_M: f64 = 0.06;
+
 /// What re-planning needs of a scenario: its robots, targets, lattice and
 /// planner settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -120,6 +127,22 @@ impl Replanner {
                 .iter()
                 .any(|q| seen(q).dist(at(k)) < too_near)
         });
+        // Of those, a robot with everything that near it on its own line
+        // on one side backs straight out the other way instead, if the
+        // cell there is clear (one way out: it may not turn where it
+        // stands, and no robot may enter that cell).
+        let mut exits: Vec<(usize, LatticeCell)> = Vec::new();
+        let obstacles = self.obstacles(request, &fixed);
+        let near_cells = self.blocked(&obstacles);
+        for &k in &fixed {
+            let Some(exit) = self.way_out(request, k, &fixed, &obstacles, &near_cells) else {
+                continue;
+            };
+            exits.push((k, exit));
+        }
+        fixed.retain(|k| !exits.iter().any(|e| e.0 == *k));
+        moving.extend(exits.iter().map(|e| e.0));
+        moving.sort_unstable();
         // Robots that will not move again may stand on more targets than
         // crashed: then as many robots as there are targets move, and
         // those farthest from any target left stay where they are.
@@ -144,6 +167,7 @@ impl Replanner {
             fixed.extend(moving.drain(..extra));
             moving.sort_unstable();
             fixed.sort_unstable();
+            exits.retain(|e| moving.contains(&e.0));
         }
         // Robots stopped on their way onto the lattice take cells clear of
         // everything that stays. Those with no such cell of their own
@@ -187,18 +211,26 @@ impl Replanner {
             };
             starts.push(start);
             cells.push(cell);
-            headings.push(
+            // One backing out faces along its way out (it followed, or
+            // was followed, along that line): no turn where it stands.
+            let out = exits.iter().find(|e| e.0 == k).map(|&(_, (c, r))| {
+                let (c0, r0) = cell_of(k);
+                f64::from(r - r0).atan2(f64::from(c - c0))
+            });
+            headings.push(out.unwrap_or_else(|| {
                 robots[k]
                     .pose
-                    .map_or(0.0, |[_, _, th]| f64::from(th) * 1e-3),
-            );
+                    .map_or(0.0, |[_, _, th]| f64::from(th) * 1e-3)
+            }));
         }
         let obstacle_cells: Vec<LatticeCell> = blocked.iter().copied().collect();
+        let ways_out: Vec<(LatticeCell, LatticeCell)> =
+            exits.iter().map(|&(k, e)| (cell_of(k), e)).collect();
         let targets: Vec<LatticeCell> = s
             .targets
             .iter()
             .copied()
-            .filter(|c| !blocked.contains(c))
+            .filter(|c| !blocked.contains(c) && !ways_out.iter().any(|w| w.0 == *c))
             .collect();
         let plan = plan_lattice(&LatticeInput {
             starts: &starts,
@@ -210,6 +242,7 @@ impl Replanner {
             origin: s.origin,
             margin: s.margin,
             obstacles: &obstacle_cells,
+            exits: &ways_out,
             cells: Some(&cells),
             arc_budget: ARC_BUDGET,
             moves: s.moves,
@@ -240,6 +273,51 @@ impl Replanner {
             });
         }
         Ok(Arc::new(out.into_iter().flatten().collect()))
+    }
+
+    /// For robot `k` of the request, standing on its cell too near a robot
+    /// that will not move again to turn there: the cell it may back out
+    /// to, straight along its line, if every robot at `obstacles` (mm)
+    /// that near it stands on that line ahead of it (within
+    /// [`LINE_M`]), and the cell behind is clear of them all (not in
+    /// `near_cells`, nor a cell of `fixed`, and the way there keeps
+    /// [`Self::standing_reach`] from every other robot that stays).
+    fn way_out(
+        &self,
+        request: &ReplanRequest,
+        k: usize,
+        fixed: &[usize],
+        obstacles: &[(i32, i32)],
+        near_cells: &BTreeSet<LatticeCell>,
+    ) -> Option<LatticeCell> {
+        let robots = &request.robots;
+        if robots[k].pose.is_some() {
+            return None;
+        }
+        let (c, r) = robots[k].cell;
+        let p = self.centre((c, r));
+        let reach = self.standing_reach();
+        let all: Vec<Vec2> = obstacles
+            .iter()
+            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .collect();
+        let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all.iter().partition(|q| q.dist(p) < reach);
+        let dirs = [(1, 0), (0, 1), (-1, 0), (0, -1)];
+        let &(dx, dy) = dirs.iter().find(|&&(dx, dy)| {
+            let d = Vec2::new(f64::from(dx), f64::from(dy));
+            !near.is_empty()
+                && near
+                    .iter()
+                    .all(|&q| (q - p).dot(d) > 0.0 && (q - p).cross(d).abs() < LINE_M)
+        })?;
+        let exit = (c - dx, r - dy);
+        let end = self.centre(exit);
+        let clear = !near_cells.contains(&exit)
+            && !fixed
+                .iter()
+                .any(|&j| j != k && robots[j].cell == exit && robots[j].pose.is_none())
+            && rest.iter().all(|o| o.dist_to_segment(p, end) >= reach);
+        clear.then_some(exit)
     }
 
     /// Where robots that will not move again stand, mm: those seen, and

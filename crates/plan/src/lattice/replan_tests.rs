@@ -106,3 +106,76 @@ fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
         .iter()
         .any(|&c| plans[1].path.last() == Some(&planner.centre(c))));
 }
+
+fn on(robot: u32, cell: LatticeCell) -> ReplanRobot {
+    ReplanRobot {
+        robot,
+        cell,
+        pose: None,
+    }
+}
+
+#[test]
+fn a_robot_too_near_a_crashed_one_to_turn_backs_out_along_its_line() {
+    // A train up column 0: a robot crashed 0.21 m above robot 0's cell
+    // (too near for robot 0 to turn there), robot 1 on the cell below
+    // robot 0. The targets are off to the side.
+    let targets = [(3, -1), (3, -2)];
+    let planner = setup(&targets, 3);
+    let request = ReplanRequest {
+        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
+        others: vec![(2, 210)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    let centre = |c| planner.centre(c);
+    let cells = |k: usize| -> Vec<Vec2> {
+        let mut out: Vec<Vec2> = plans[k].path.clone();
+        out.dedup();
+        out
+    };
+    // Robot 0 leaves its cell only for the one below it, once robot 1
+    // has left that (it drives back, never turning beside the crashed
+    // robot), and every robot ends on a target.
+    let zero = cells(0);
+    assert_eq!(zero[0], centre((0, 0)), "{zero:?}");
+    assert_eq!(zero[1], centre((0, -1)), "{zero:?}");
+    let k = plans[0]
+        .path
+        .iter()
+        .position(|&p| p == centre((0, -1)))
+        .unwrap();
+    assert!(
+        plans[0].after[k].iter().any(|w| w.robot == 1),
+        "{:?}",
+        plans[0].after[k]
+    );
+    let mut ends: Vec<Vec2> = plans
+        .iter()
+        .filter_map(|a| a.path.last().copied())
+        .collect();
+    ends.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
+    let mut want: Vec<Vec2> = targets.iter().map(|&c| centre(c)).collect();
+    want.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
+    assert_eq!(ends, want);
+    // No robot ever enters robot 0's cell.
+    assert!(!cells(1).contains(&centre((0, 0))), "{:?}", cells(1));
+}
+
+#[test]
+fn a_robot_too_near_a_crashed_one_beside_its_line_stays() {
+    // The crashed robot is 0.2 m off to the side and a little ahead: not
+    // on robot 0's line, so which way robot 0 faces is not known, and it
+    // stays.
+    let targets = [(3, -1), (3, -2)];
+    let planner = setup(&targets, 3);
+    let request = ReplanRequest {
+        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
+        others: vec![(150, 140)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    assert!(
+        plans[0].path.iter().all(|&p| p == Vec2::ZERO),
+        "{:?}",
+        plans[0].path
+    );
+}

@@ -96,7 +96,9 @@ pub fn check(steps: &Steps, grid: &Grid) -> Result<(), String> {
     let mut at = vec![FAR; grid.len()];
     for (t, row) in steps.iter().enumerate() {
         for (i, &v) in row.iter().enumerate() {
-            if grid.blocked(v) {
+            // A cell one way out holds only the robot that started there
+            // (no robot may move into it).
+            if grid.blocked(v) && !(grid.exit_of(v).is_some() && steps[0][i] == v) {
                 return Err(format!("robot {i} in a blocked cell at step {t}"));
             }
             if at[v as usize] != FAR {
@@ -259,6 +261,10 @@ pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
                 let (t2, _, c) = moves[m];
                 let (d1, d2) = (step(a, b), step(b, c));
                 if d1 == d2 || d1 == (-d2.0, -d2.1) {
+                    continue;
+                }
+                if grid.exit_of(a).is_some() {
+                    // Its way out of a cell one way out is the only one.
                     continue;
                 }
                 let (ax, ay) = grid.coords(a);

@@ -51,7 +51,7 @@ impl Distances<'_> {
             return self.grid.manhattan(from, self.targets[target]);
         }
         let (grid, g) = (self.grid, self.targets[target]);
-        self.tables[target].get_or_insert_with(|| grid.distances(&[g]))[from as usize]
+        self.tables[target].get_or_insert_with(|| grid.distances_to(&[g]))[from as usize]
     }
 }
 

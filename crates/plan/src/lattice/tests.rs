@@ -26,6 +26,7 @@ pub(super) fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> Lattic
         origin: Vec2::ZERO,
         margin: 2,
         obstacles: &[],
+        exits: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves: flow::Moves::Following,
@@ -320,6 +321,7 @@ fn target_swapping_fills_every_target_and_executes_in_any_order() {
             let swap = LatticeInput {
                 paths: Paths::Swap,
                 obstacles: &obstacles,
+                exits: &[],
                 cells: None,
                 moves,
                 ..input(&starts, &targets)

@@ -73,7 +73,7 @@ impl Turns {
         cells.sort_unstable();
         for &c in cells {
             for &(i, k, _, l1) in &at_cell[&c] {
-                for n in grid.neighbours(c) {
+                for n in grid.beside(c) {
                     for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
                         let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
                         if first {
