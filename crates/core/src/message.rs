@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 9;
+pub const PROTOCOL_VERSION: u32 = 10;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -266,6 +266,11 @@ pub struct Halted {
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
+    /// Not yet stopped: it would back off to make room for the robot ahead
+    /// of it, but a robot stands on the cell behind it; the robot there
+    /// that followed it makes room in turn (rule R2).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub room: bool,
     /// A periodic repeat rather than the news itself.
     pub repeat: bool,
 }
@@ -429,6 +434,7 @@ mod tests {
                 pose: None,
                 left: None,
                 stopped: true,
+                room: false,
                 repeat: true,
             })),
             Message::Halted(std::sync::Arc::new(Halted {
@@ -440,6 +446,7 @@ mod tests {
                 pose: Some([-573, -1880, -1570]),
                 left: Some((-570, -1625)),
                 stopped: true,
+                room: false,
                 repeat: false,
             })),
         ];

@@ -106,6 +106,37 @@ fn a_robot_too_near_the_crashed_one_to_turn_backs_out_along_its_line() {
 }
 
 #[test]
+fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
+    // Seed 15 at 30 % loss: robot 20 stopped 5.6 cm short of its cell
+    // behind the crashed robot 14, with 26 on the cell behind it and 33
+    // behind 26. 26 would make room but 33 stands on the cell behind, so
+    // it asks (HALTED's `room`); 33 backs off, then 26, then 20 onto a
+    // cell, and all take part (before, 20 gave up: 2 unfilled).
+    let a = common::temp_dir("replan-ask");
+    let m = run_to_dir(crashed(15, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
+    let halted: Vec<Value> = events
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
+        .collect();
+    let who = |key: &str| -> Vec<u64> {
+        let mut out: Vec<u64> = halted
+            .iter()
+            .filter(|e| e["msg"][key] == true || e["msg"][key].is_array())
+            .filter_map(|e| e["msg"]["robot"].as_u64())
+            .collect();
+        out.dedup();
+        out
+    };
+    assert_eq!(who("room"), vec![26]);
+    assert_eq!(who("left"), vec![33, 26]);
+    let _ = std::fs::remove_dir_all(a);
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

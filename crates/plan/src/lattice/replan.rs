@@ -203,6 +203,22 @@ impl Replanner {
             moving.retain(|k| !stay.contains(k));
             off.retain(|k| !stay.contains(k));
         };
+        // A way out onto a cell that ended up blocked (a robot that stays
+        // stands there, or near it) is none: that robot stays too, and its
+        // cell, near a robot that stays already, is blocked as theirs are.
+        let (mut blocked, onto) = (blocked, onto);
+        let shut: Vec<usize> = exits
+            .iter()
+            .filter(|e| blocked.contains(&e.1))
+            .map(|e| e.0)
+            .collect();
+        if !shut.is_empty() {
+            exits.retain(|e| !shut.contains(&e.0));
+            moving.retain(|k| !shut.contains(k));
+            blocked.extend(shut.iter().map(|&k| cell_of(k)));
+            fixed.extend_from_slice(&shut);
+            fixed.sort_unstable();
+        }
         let (mut starts, mut headings, mut cells) = (Vec::new(), Vec::new(), Vec::new());
         for &k in &moving {
             let (start, cell) = match off.iter().position(|&o| o == k) {

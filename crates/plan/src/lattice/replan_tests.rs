@@ -179,3 +179,24 @@ fn a_robot_too_near_a_crashed_one_beside_its_line_stays() {
         plans[0].path
     );
 }
+
+#[test]
+fn a_way_out_onto_the_cell_of_a_robot_that_stays_is_none() {
+    // One target for two robots: robot 1, farther from it, stays, on the
+    // cell robot 0 would back out onto; so robot 0 stays too (before, the
+    // plan failed: robot 0 could reach no target).
+    let targets = [(1, 0)];
+    let planner = setup(&targets, 3);
+    let request = ReplanRequest {
+        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
+        others: vec![(2, 210)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    for (k, here) in [(0, Vec2::ZERO), (1, planner.centre((0, -1)))] {
+        assert!(
+            plans[k].path.iter().all(|&p| p == here),
+            "robot {k}: {:?}",
+            plans[k].path
+        );
+    }
+}

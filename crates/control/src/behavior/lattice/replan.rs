@@ -87,6 +87,10 @@ pub(super) struct Halt {
     pub(super) standing: Vec<(Vec2, f64)>,
     /// The cell it backed off from to make room, if it did.
     pub(super) left: Option<Vec2>,
+    /// It asked the robot behind it for room (HALTED's `room`).
+    pub(super) asks: bool,
+    /// The robots heard asking for room.
+    pub(super) asked: BTreeSet<RobotId>,
 }
 
 /// A lattice robot's re-planning state.
@@ -163,6 +167,7 @@ impl LatticeRobot {
                 pose: None,
                 left: None,
                 stopped: false,
+                room: false,
                 repeat: false,
             })));
             self.halt_news = true;
@@ -185,6 +190,8 @@ impl LatticeRobot {
                     next_check: now,
                     standing: Vec::new(),
                     left: None,
+                    asks: false,
+                    asked: BTreeSet::new(),
                 });
             }
             None => {}
@@ -238,6 +245,7 @@ impl LatticeRobot {
             pose,
             left,
             stopped,
+            room,
             ..
         } = msg;
         let robot = *robot;
@@ -249,6 +257,11 @@ impl LatticeRobot {
             self.halt_for(now, failed);
         }
         if !*stopped {
+            if let Some(h) = &mut self.rp.halt {
+                if *room && *failed == self.rp.failed.iter().copied().collect::<Vec<_>>() {
+                    h.asked.insert(robot);
+                }
+            }
             return;
         }
         if let Some(h) = &mut self.rp.halt {
@@ -390,6 +403,7 @@ impl LatticeRobot {
             pose,
             left,
             stopped: true,
+            room: false,
             repeat: false,
         })));
         if let Some(h) = &mut self.rp.halt {

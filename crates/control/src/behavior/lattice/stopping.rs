@@ -5,7 +5,8 @@
 use super::replan::{SAME_PLACE_M, SAME_ROBOT_M, STANDING_SPEED};
 use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
 use crate::{Neighbour, Twist};
-use swarmform_core::Vec2;
+use std::sync::Arc;
+use swarmform_core::{Halted, Message, Reached, Vec2};
 
 /// A robot that coasted past the point it stopped on drives back only if
 /// it faces along the way back this nearly (cos 0.3 rad): it never turns
@@ -17,8 +18,8 @@ const ALONG_AXIS_COS: f64 = 0.955;
 /// make room for it, s: time for it to drive on or back by itself.
 pub const MAKE_ROOM_AFTER_S: f64 = 2.0;
 
-/// Room kept round the cell a halted robot backs off onto, beyond the
-/// cell, and beside its way there, beyond the footprints, m.
+/// Room kept beside the way a halted robot backs off along, and round
+/// the cell it backs onto, beyond the footprints, m.
 pub const MAKE_ROOM_CLEARANCE_M: f64 = 0.02;
 
 impl LatticeRobot {
@@ -61,14 +62,19 @@ impl LatticeRobot {
             return None;
         }
         // It followed a robot into this cell (H5) that has not crashed:
-        // that robot may need the cell back.
-        let followed = self.plan.after.get(at).is_some_and(|w| {
-            w.iter()
-                .any(|c| c.left && !self.rp.failed.contains(&c.robot))
-        });
+        // that robot may need the cell back. Or a robot that stood here
+        // before it asked for room: it would back off onto this cell.
+        let before_here = |c: &Reached| !self.rp.failed.contains(&c.robot);
+        let waits = self.plan.after.get(at).map_or(&[][..], Vec::as_slice);
+        let followed = waits.iter().any(|c| c.left && before_here(c));
+        let asked = waits
+            .iter()
+            .any(|c| before_here(c) && h.asked.contains(&c.robot));
         let path = &self.plan.path;
         let dir = direction(path[at - 1], path[at])?;
-        if !followed || Vec2::from_angle(self.estimate.theta).dot(dir).abs() < ALONG_AXIS_COS {
+        if !(followed || asked)
+            || Vec2::from_angle(self.estimate.theta).dot(dir).abs() < ALONG_AXIS_COS
+        {
             return None;
         }
         let here = self.estimate.p;
@@ -90,17 +96,30 @@ impl LatticeRobot {
                 && n.vel.norm() < STANDING_SPEED
                 && standing_since(p).is_some_and(|t| now - t >= MAKE_ROOM_AFTER_S)
         });
+        // The robot that asked, standing on the next cell ahead.
+        let asking_ahead = asked
+            && neighbours.iter().any(|n| {
+                let ahead = n.rel_pos.dot(dir);
+                n.rel_pos.dot(dir.perp()).abs() < 0.5 * cell
+                    && ahead > 0.0
+                    && ahead < cell + 0.5 * SAME_ROBOT_M
+                    && n.vel.norm() < STANDING_SPEED
+            });
         let behind = path[at - 1];
         let f = self.cfg.params.footprint;
         let reach = f.beside_any_heading() + MAKE_ROOM_CLEARANCE_M;
         let clear = neighbours.iter().all(|n| {
             let p = here + n.rel_pos;
             n.vel.norm() < STANDING_SPEED
-                && (n.rel_pos.dot(dir) > 0.0
-                    || (p.dist(behind) > cell + MAKE_ROOM_CLEARANCE_M
-                        && p.dist_to_segment(here, behind) >= reach))
+                && (n.rel_pos.dot(dir) > 0.0 || p.dist_to_segment(here, behind) >= reach)
         });
-        if !blocked_ahead || !clear {
+        if !(blocked_ahead || asking_ahead) {
+            return None;
+        }
+        if !clear {
+            // A robot stands on the cell behind it: that one makes room
+            // first, if it followed this one there (passed down a train).
+            self.ask_for_room();
             return None;
         }
         let from = path[at];
@@ -112,6 +131,31 @@ impl LatticeRobot {
             h.left = Some(from);
         }
         Some(at - 1)
+    }
+
+    /// Asks the robot behind it for room, once: its HALTED, not stopped,
+    /// with `room`, repeated while it lives.
+    fn ask_for_room(&mut self) {
+        let Some(h) = &mut self.rp.halt else {
+            return;
+        };
+        if h.asks {
+            return;
+        }
+        h.asks = true;
+        self.rp.last = Some(Message::Halted(Arc::new(Halted {
+            robot: self.cfg.id,
+            failed: self.rp.failed.iter().copied().collect(),
+            cell: (0, 0),
+            seen: Vec::new(),
+            stays: false,
+            pose: None,
+            left: None,
+            stopped: false,
+            room: true,
+            repeat: false,
+        })));
+        self.halt_news = true;
     }
 
     /// Drives to `path[at]` and stops there (or, standing, stands). A robot
