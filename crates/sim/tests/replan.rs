@@ -137,6 +137,18 @@ fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
 }
 
 #[test]
+fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
+    // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
+    // its line away from it and stopped 3.4 cm off its cell's centre,
+    // more than a robot on its cell may be. It says where it stands
+    // (HALTED's `pose`) and the new plan moves it onto the lattice;
+    // before, it stayed, off every target (2 unfilled).
+    let (m, _) = run_in_memory(crashed(9, &[])).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

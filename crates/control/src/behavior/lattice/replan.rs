@@ -366,8 +366,12 @@ impl LatticeRobot {
         let here = self.estimate.p;
         let on_spot = spot.dist(here) <= 0.5 * SAME_ROBOT_M;
         // Standing where its path has it stop on its way onto the lattice
-        // (off every cell's centre), it takes part from where it stands.
-        let onto = !between && on_spot && planner.centre(cell).dist(spot) > 1e-6;
+        // (off every cell's centre), it takes part from where it stands;
+        // so does one standing off the point it stops on by more than that
+        // but within SAME_ROBOT_M (its line shifted from a robot beside it,
+        // which crashed there): the new plan moves it onto the lattice.
+        let near_spot = !on_spot && spot.dist(here) <= SAME_ROBOT_M;
+        let onto = !between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6));
         let pose = onto.then(|| {
             let (x, y) = millimetres(here);
             [x, y, (self.estimate.theta * 1e3).round() as i32]
