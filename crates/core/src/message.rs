@@ -253,9 +253,10 @@ pub struct Halted {
     pub seen: Vec<(i32, i32)>,
     /// It stays where it is: an obstacle, not a robot to plan for.
     pub stays: bool,
-    /// Stopped on its way onto the lattice, off every cell: where it
-    /// stands, mm, and its heading, mrad. The new plan moves it onto the
-    /// lattice from there.
+    /// Stopped on its way onto the lattice, off every cell, or 3 to 6 cm
+    /// off the point of its path it stopped on: where it stands, mm, and
+    /// its heading, mrad. The new plan moves it onto the lattice from
+    /// there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose: Option<[i32; 3]>,
     /// Where it stood, on a cell's centre, before it backed off to make
