@@ -149,6 +149,20 @@ fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
 }
 
 #[test]
+fn a_crashed_robot_no_one_sees_is_kept_clear_of_where_the_news_puts_it() {
+    // Seed 82 at 50 % loss: robot 14 crashed on its cell with no robot
+    // that takes part within the range sensor's 0.5 m, so no HALTED says
+    // it was seen. Robot 20, which was to follow it up the column, reports
+    // it where its entry conditions put it (the cell robot 14 was last
+    // heard on, and the next); before, the plan sent robot 20 into it,
+    // whose guard held it there until max_time (300 s).
+    let (m, _) = run_in_memory(crashed(82, &["radio.loss=0.5"])).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    assert!(m.end_time_s < 60.0, "ended at {}", m.end_time_s);
+}
+
+#[test]
 fn on_a_local_radio_robots_do_not_replan() {
     // Silence there may be distance: re-planning is off, and the run is
     // the one without it.

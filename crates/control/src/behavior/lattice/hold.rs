@@ -111,6 +111,12 @@ impl Holding {
         self.known.get(&robot).map(|k| k.0)
     }
 
+    /// The furthest index `robot` is known to have reached and how far
+    /// it got there (`None`: it never waits for it).
+    pub fn known(&self, robot: RobotId) -> Option<(u32, Stage)> {
+        self.known.get(&robot).copied()
+    }
+
     /// Whether it ever waits for `robot`.
     pub fn waits_on(&self, robot: RobotId) -> bool {
         self.known.contains_key(&robot)

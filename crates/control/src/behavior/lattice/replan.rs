@@ -28,7 +28,7 @@ use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 use swarmform_core::{
-    Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot, RobotId, Vec2,
+    Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot, RobotId, Stage, Vec2,
 };
 
 /// A robot seen this close to the centre of the cell a robot taking part
@@ -56,6 +56,11 @@ pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 5.0;
 /// How far a robot seen standing may seem to move and still count as
 /// standing where it stood, m (the two estimates' noise).
 pub const SAME_PLACE_M: f64 = 0.01;
+
+/// The path index of a lattice robot's first lattice cell (the plan's
+/// `onto::ON_LATTICE`: index 0 is where it was deployed, 1 the end of its
+/// x leg onto the lattice).
+const ON_LATTICE: u32 = 2;
 
 /// One robot's HALTED.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -352,6 +357,37 @@ impl LatticeRobot {
         settled
     }
 
+    /// Where robots it takes for crashed may stand on its way, as far as
+    /// its entry conditions tell: a cell of its path ahead that it may
+    /// enter only once such a robot has left it, which that robot was last
+    /// heard to have reached and not left, or which is the next cell of
+    /// that robot's path (its news of getting there may have been lost, or
+    /// never sent). Reported as seen there, so that the new plan keeps
+    /// clear of it where no robot taking part stands near enough to see it
+    /// (the range sensor's reach is 0.5 m).
+    fn crashed_ahead(&self) -> Vec<Vec2> {
+        // Past the move onto the lattice (path indices 0 to 2), where
+        // every wait is for a robot to leave the cell waited for.
+        let from = (self.hold.reached() as usize + 1).max(ON_LATTICE as usize + 1);
+        let mut out = Vec::new();
+        for (k, waits) in self.plan.after.iter().enumerate().skip(from) {
+            for w in waits.iter().filter(|w| self.rp.failed.contains(&w.robot)) {
+                // The index of that robot on this cell.
+                let on = w.index - u32::from(!w.left);
+                if on < ON_LATTICE {
+                    continue;
+                }
+                let here = self.hold.known(w.robot).is_some_and(|(index, stage)| {
+                    (index == on && stage < Stage::Left) || index + 1 == on
+                });
+                if here {
+                    out.push(self.plan.path[k]);
+                }
+            }
+        }
+        out
+    }
+
     /// Says it has stopped (HALTED), for its current set; `between`: not
     /// on a cell, so it stays.
     fn report(&mut self, neighbours: &[Neighbour], between: bool) {
@@ -386,6 +422,7 @@ impl LatticeRobot {
         if stays {
             seen.push(millimetres(here));
         }
+        seen.extend(self.crashed_ahead().into_iter().map(millimetres));
         seen.sort_unstable();
         seen.dedup();
         let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
