@@ -372,16 +372,19 @@ impl LatticeRobot {
         let mut out = Vec::new();
         for (k, waits) in self.plan.after.iter().enumerate().skip(from) {
             for w in waits.iter().filter(|w| self.rp.failed.contains(&w.robot)) {
-                // The index of that robot on this cell.
-                let on = w.index - u32::from(!w.left);
+                // The index of that robot on this cell (a plan comes over
+                // the network to a robot process: nothing here may panic).
+                let Some(on) = w.index.checked_sub(u32::from(!w.left)) else {
+                    continue;
+                };
                 if on < ON_LATTICE {
                     continue;
                 }
                 let here = self.hold.known(w.robot).is_some_and(|(index, stage)| {
-                    (index == on && stage < Stage::Left) || index + 1 == on
+                    (index == on && stage < Stage::Left) || index.saturating_add(1) == on
                 });
-                if here {
-                    out.push(self.plan.path[k]);
+                if let Some(&cell) = self.plan.path.get(k).filter(|_| here) {
+                    out.push(cell);
                 }
             }
         }
