@@ -23,6 +23,16 @@ fn crashed(seed: u64, more: &[&str]) -> swarmform_sim::Scenario {
     common::load("lattice", &set)
 }
 
+/// Every HALTED sent (not repeated) in the run written to `dir`.
+fn halted_sent(dir: &std::path::Path) -> Vec<Value> {
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    events
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
+        .collect()
+}
+
 #[test]
 fn one_crash_leaves_one_target_unfilled_and_no_contact() {
     for seed in 1..=6 {
@@ -81,11 +91,8 @@ fn a_train_locked_behind_a_crashed_robot_makes_room() {
     let m = run_to_dir(crashed(2, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
-    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
-    let made_room: Vec<u64> = events
-        .lines()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
+    let made_room: Vec<u64> = halted_sent(&a)
+        .iter()
         .filter(|e| e["msg"]["left"].is_array())
         .filter_map(|e| e["msg"]["robot"].as_u64())
         .collect();
@@ -116,12 +123,7 @@ fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
     let m = run_to_dir(crashed(15, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
-    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
-    let halted: Vec<Value> = events
-        .lines()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .filter(|e| e["kind"] == "sent" && e["msg"]["type"] == "HALTED")
-        .collect();
+    let halted = halted_sent(&a);
     let who = |key: &str| -> Vec<u64> {
         let mut out: Vec<u64> = halted
             .iter()

@@ -23,6 +23,23 @@ fn setup(targets: &[LatticeCell], swarm: u32) -> Replanner {
     })
 }
 
+/// The plans end on `targets`, one robot on each.
+fn assert_each_ends_on_a_target(
+    plans: &[swarmform_core::LatticeAssignment],
+    targets: &[LatticeCell],
+    planner: &Replanner,
+) {
+    let by_xy = |a: &Vec2, b: &Vec2| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap();
+    let mut ends: Vec<Vec2> = plans
+        .iter()
+        .filter_map(|a| a.path.last().copied())
+        .collect();
+    ends.sort_by(by_xy);
+    let mut want: Vec<Vec2> = targets.iter().map(|&c| planner.centre(c)).collect();
+    want.sort_by(by_xy);
+    assert_eq!(ends, want);
+}
+
 /// A robot stopped off the lattice at `(x, y)` mm facing `+y`.
 fn off(robot: u32, x: i32, y: i32, planner: &Replanner) -> ReplanRobot {
     ReplanRobot {
@@ -61,14 +78,7 @@ fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
     assert_eq!(plans[1].path[2], centre((0, 2)));
     assert_eq!(plans[2].path[2], centre((1, 0)));
     // Every one of them ends on a target of its own.
-    let mut ends: Vec<Vec2> = plans
-        .iter()
-        .filter_map(|a| a.path.last().copied())
-        .collect();
-    ends.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
-    let mut want: Vec<Vec2> = targets.iter().map(|&c| centre(c)).collect();
-    want.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
-    assert_eq!(ends, want);
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
     // Robot 1 moves up first (it is ahead that way), so robot 0's leg
     // waits for it.
     assert!(
@@ -149,14 +159,7 @@ fn a_robot_too_near_a_crashed_one_to_turn_backs_out_along_its_line() {
         "{:?}",
         plans[0].after[k]
     );
-    let mut ends: Vec<Vec2> = plans
-        .iter()
-        .filter_map(|a| a.path.last().copied())
-        .collect();
-    ends.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
-    let mut want: Vec<Vec2> = targets.iter().map(|&c| centre(c)).collect();
-    want.sort_by(|a, b| (a.x, a.y).partial_cmp(&(b.x, b.y)).unwrap());
-    assert_eq!(ends, want);
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
     // No robot ever enters robot 0's cell.
     assert!(!cells(1).contains(&centre((0, 0))), "{:?}", cells(1));
 }

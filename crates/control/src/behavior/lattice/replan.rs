@@ -163,19 +163,7 @@ impl LatticeRobot {
         if grew {
             // Spread the news at once: robots that wait on none of the
             // crashed robots stop only when told.
-            self.rp.last = Some(Message::Halted(Arc::new(Halted {
-                robot: self.cfg.id,
-                failed: self.rp.failed.iter().copied().collect(),
-                cell: (0, 0),
-                seen: Vec::new(),
-                stays: false,
-                pose: None,
-                left: None,
-                stopped: false,
-                room: false,
-                repeat: false,
-            })));
-            self.halt_news = true;
+            self.announce_halt(false);
         }
         match &mut self.rp.halt {
             Some(h) if grew => {
@@ -201,6 +189,25 @@ impl LatticeRobot {
             }
             None => {}
         }
+    }
+
+    /// Sends, at once and then with every repeat, a HALTED that is not
+    /// yet `stopped`: the robots it takes for crashed, and with `room`
+    /// that it asks the robot behind it for room.
+    pub(super) fn announce_halt(&mut self, room: bool) {
+        self.rp.last = Some(Message::Halted(Arc::new(Halted {
+            robot: self.cfg.id,
+            failed: self.rp.failed.iter().copied().collect(),
+            cell: (0, 0),
+            seen: Vec::new(),
+            stays: false,
+            pose: None,
+            left: None,
+            stopped: false,
+            room,
+            repeat: false,
+        })));
+        self.halt_news = true;
     }
 
     /// With a planner: every robot its next moves depend on (the robots

@@ -5,8 +5,7 @@
 use super::replan::{SAME_PLACE_M, SAME_ROBOT_M, STANDING_SPEED};
 use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
 use crate::{Neighbour, Twist};
-use std::sync::Arc;
-use swarmform_core::{Halted, Message, Reached, Vec2};
+use swarmform_core::{Reached, Vec2};
 
 /// A robot that coasted past the point it stopped on drives back only if
 /// it faces along the way back this nearly (cos 0.3 rad): it never turns
@@ -143,19 +142,7 @@ impl LatticeRobot {
             return;
         }
         h.asks = true;
-        self.rp.last = Some(Message::Halted(Arc::new(Halted {
-            robot: self.cfg.id,
-            failed: self.rp.failed.iter().copied().collect(),
-            cell: (0, 0),
-            seen: Vec::new(),
-            stays: false,
-            pose: None,
-            left: None,
-            stopped: false,
-            room: true,
-            repeat: false,
-        })));
-        self.halt_news = true;
+        self.announce_halt(true);
     }
 
     /// Drives to `path[at]` and stops there (or, standing, stands). A robot
