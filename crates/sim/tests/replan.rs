@@ -23,6 +23,12 @@ fn crashed(seed: u64, more: &[&str]) -> swarmform_sim::Scenario {
     common::load("lattice", &set)
 }
 
+/// No contact, and every target filled but the crashed robot's.
+fn only_the_crashed_target_unfilled(m: &swarmform_sim::metrics::Metrics) {
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}
+
 /// Every HALTED sent (not repeated) in the run written to `dir`.
 fn halted_sent(dir: &std::path::Path) -> Vec<Value> {
     let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
@@ -89,8 +95,7 @@ fn a_train_locked_behind_a_crashed_robot_makes_room() {
     // cells, and all of them take part (before, 4 targets unfilled).
     let a = common::temp_dir("replan-room");
     let m = run_to_dir(crashed(2, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    only_the_crashed_target_unfilled(&m);
     let made_room: Vec<u64> = halted_sent(&a)
         .iter()
         .filter(|e| e["msg"]["left"].is_array())
@@ -108,8 +113,7 @@ fn a_robot_too_near_the_crashed_one_to_turn_backs_out_along_its_line() {
     // has it back straight out onto 26's cell once 26 has left (a cell
     // one way out); before, it stayed, off every target (2 unfilled).
     let (m, _) = run_in_memory(crashed(4, &["radio.loss=0.3"])).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    only_the_crashed_target_unfilled(&m);
 }
 
 #[test]
@@ -121,8 +125,7 @@ fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
     // cell, and all take part (before, 20 gave up: 2 unfilled).
     let a = common::temp_dir("replan-ask");
     let m = run_to_dir(crashed(15, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    only_the_crashed_target_unfilled(&m);
     let halted = halted_sent(&a);
     let who = |key: &str| -> Vec<u64> {
         let mut out: Vec<u64> = halted
@@ -146,8 +149,7 @@ fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // (HALTED's `pose`) and the new plan moves it onto the lattice;
     // before, it stayed, off every target (2 unfilled).
     let (m, _) = run_in_memory(crashed(9, &[])).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    only_the_crashed_target_unfilled(&m);
 }
 
 #[test]
@@ -159,8 +161,7 @@ fn a_crashed_robot_no_one_sees_is_kept_clear_of_where_the_news_puts_it() {
     // heard on, and the next); before, the plan sent robot 20 into it,
     // whose guard held it there until max_time (300 s).
     let (m, _) = run_in_memory(crashed(82, &["radio.loss=0.5"])).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    only_the_crashed_target_unfilled(&m);
     assert!(m.end_time_s < 60.0, "ended at {}", m.end_time_s);
 }
 

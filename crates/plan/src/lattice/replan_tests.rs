@@ -125,18 +125,28 @@ fn on(robot: u32, cell: LatticeCell) -> ReplanRobot {
     }
 }
 
+type Plans = std::sync::Arc<Vec<swarmform_core::LatticeAssignment>>;
+
+/// Robot 0 on cell (0, 0) and robot 1 on the cell below it, targets off
+/// to the side, and a robot crashed at `crashed` (mm): the planner, the
+/// targets and the plan.
+fn train_with_a_crash_at(crashed: (i32, i32)) -> (Replanner, [LatticeCell; 2], Plans) {
+    let targets = [(3, -1), (3, -2)];
+    let planner = setup(&targets, 3);
+    let request = ReplanRequest {
+        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
+        others: vec![crashed],
+    };
+    let plans = planner.replan(&request).unwrap();
+    (planner, targets, plans)
+}
+
 #[test]
 fn a_robot_too_near_a_crashed_one_to_turn_backs_out_along_its_line() {
     // A train up column 0: a robot crashed 0.21 m above robot 0's cell
     // (too near for robot 0 to turn there), robot 1 on the cell below
     // robot 0. The targets are off to the side.
-    let targets = [(3, -1), (3, -2)];
-    let planner = setup(&targets, 3);
-    let request = ReplanRequest {
-        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
-        others: vec![(2, 210)],
-    };
-    let plans = planner.replan(&request).unwrap();
+    let (planner, targets, plans) = train_with_a_crash_at((2, 210));
     let centre = |c| planner.centre(c);
     let cells = |k: usize| -> Vec<Vec2> {
         let mut out: Vec<Vec2> = plans[k].path.clone();
@@ -169,13 +179,7 @@ fn a_robot_too_near_a_crashed_one_beside_its_line_stays() {
     // The crashed robot is 0.2 m off to the side and a little ahead: not
     // on robot 0's line, so which way robot 0 faces is not known, and it
     // stays.
-    let targets = [(3, -1), (3, -2)];
-    let planner = setup(&targets, 3);
-    let request = ReplanRequest {
-        robots: vec![on(0, (0, 0)), on(1, (0, -1))],
-        others: vec![(150, 140)],
-    };
-    let plans = planner.replan(&request).unwrap();
+    let (_, _, plans) = train_with_a_crash_at((150, 140));
     assert!(
         plans[0].path.iter().all(|&p| p == Vec2::ZERO),
         "{:?}",
