@@ -253,6 +253,15 @@ pub fn bottleneck_matching_manhattan(
 
 /// [`bottleneck_matching`] for costs of any order, showing each left node
 /// the unreached right nodes that `pool` gives; `None` for no left node.
+///
+/// Where `pool` offers coarse raises ([`Unreached::coarsen`]), the
+/// threshold first rises by those: each raise then admits many edges, and
+/// far fewer phases regrow the forest (10,000 robots at straight-line
+/// distances: 1,246 phases one edge at a time). The matching found is
+/// perfect at a threshold above the bottleneck; the matching kept at the
+/// last coarse raise is a maximum one below it, and the search goes on
+/// from there with finer raises, down to exact ones, which end at the
+/// bottleneck itself.
 fn bottleneck_matching_in<C: Ord + Copy>(
     n: usize,
     m: usize,
@@ -260,7 +269,6 @@ fn bottleneck_matching_in<C: Ord + Copy>(
     cost: impl Fn(usize, usize) -> C,
     pool: &mut impl Unreached<C>,
 ) -> Option<(C, Vec<usize>)> {
-    const FREE: usize = usize::MAX;
     if n > m {
         return None;
     }
@@ -273,23 +281,71 @@ fn bottleneck_matching_in<C: Ord + Copy>(
         nearest.push(near);
     }
     let mut t = nearest.iter().copied().max()?;
-    let mut match_l = vec![FREE; n];
-    let mut match_r = vec![FREE; m];
+    let mut matching = Matching {
+        left: vec![FREE; n],
+        right: vec![FREE; m],
+    };
     // Greedy: the left nodes farthest from any right node first, each
     // taking its cheapest free right node under the threshold.
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| (std::cmp::Reverse(nearest[i]), i));
     for &i in &order {
         let best = (0..m)
-            .filter(|&j| match_r[j] == FREE)
+            .filter(|&j| matching.right[j] == FREE)
             .map(|j| (cost(i, j), j))
             .filter(|&(c, _)| c <= t)
             .min();
         if let Some((_, j)) = best {
-            match_l[i] = j;
-            match_r[j] = i;
+            matching.left[i] = j;
+            matching.right[j] = i;
         }
     }
+    let mut level = 0;
+    loop {
+        match raise(&mut matching, t, unreachable, &cost, pool, level)? {
+            Raised::Exact(t) => return Some((t, matching.left)),
+            Raised::Past { below, kept } => {
+                (t, matching) = (below, kept);
+                level += 1;
+            }
+        }
+    }
+}
+
+const FREE: usize = usize::MAX;
+
+/// Per left node its right node, and per right node its left node
+/// ([`FREE`] for none).
+#[derive(Clone)]
+struct Matching {
+    left: Vec<usize>,
+    right: Vec<usize>,
+}
+
+/// How [`raise`] ended.
+enum Raised<C> {
+    /// Every left node matched at the bottleneck, this threshold.
+    Exact(C),
+    /// Every left node matched, but a coarse raise may have gone past the
+    /// bottleneck: `kept` is a maximum matching at threshold `below`,
+    /// which is under it.
+    Past { below: C, kept: Matching },
+}
+
+/// Augments `matching` until every left node is matched, raising the
+/// threshold from `t` whenever the alternating forest of the free left
+/// nodes reaches no free right node: to the cheapest edge leaving it, or
+/// past it by `pool`'s coarse raise of this `level`. `None` if some left
+/// node can reach no right node.
+fn raise<C: Ord + Copy>(
+    matching: &mut Matching,
+    mut t: C,
+    unreachable: C,
+    cost: &impl Fn(usize, usize) -> C,
+    pool: &mut impl Unreached<C>,
+    level: usize,
+) -> Option<Raised<C>> {
+    let (n, m) = (matching.left.len(), matching.right.len());
     // Per left node the root of its tree, per right node the left node
     // that reached it, per root whether its tree has augmented.
     let mut root = vec![FREE; n];
@@ -298,15 +354,27 @@ fn bottleneck_matching_in<C: Ord + Copy>(
     let mut queue = std::collections::VecDeque::new();
     let mut round = Vec::new();
     let mut heap = std::collections::BinaryHeap::new();
+    // The last coarse raise: the exact threshold it rose from, the
+    // cheapest edge leaving the forest then, and the matching.
+    let mut coarse: Option<(C, C, Matching)> = None;
     loop {
         queue.clear();
-        for i in (0..n).filter(|&i| match_l[i] == FREE) {
+        for i in (0..n).filter(|&i| matching.left[i] == FREE) {
             root[i] = i;
             done[i] = false;
             queue.push_back(i);
         }
         if queue.is_empty() {
-            return Some((t, match_l));
+            // The bottleneck is at least the cheapest edge that left the
+            // forest at the last raise: when the matching's longest edge
+            // is that one, the coarse raise did not overshoot.
+            let longest = (0..n).map(|i| cost(i, matching.left[i])).max();
+            return Some(match coarse {
+                Some((below, least, kept)) if longest != Some(least) => {
+                    Raised::Past { below, kept }
+                }
+                _ => Raised::Exact(longest.unwrap_or(t)),
+            });
         }
         pool.refill();
         round.clear();
@@ -324,7 +392,7 @@ fn bottleneck_matching_in<C: Ord + Copy>(
                         return Visit::Keep;
                     }
                     parent[j] = i;
-                    let l = match_r[j];
+                    let l = matching.right[j];
                     if l == FREE {
                         free = Some(j);
                         return Visit::Stop;
@@ -337,9 +405,9 @@ fn bottleneck_matching_in<C: Ord + Copy>(
                 let Some(mut j) = free else { continue };
                 loop {
                     let i = parent[j];
-                    let prev = match_l[i];
-                    match_l[i] = j;
-                    match_r[j] = i;
+                    let prev = matching.left[i];
+                    matching.left[i] = j;
+                    matching.right[j] = i;
                     if prev == FREE {
                         break;
                     }
@@ -351,21 +419,22 @@ fn bottleneck_matching_in<C: Ord + Copy>(
             if augmented {
                 break;
             }
-            // No tree reached a free right node: the threshold rises to
-            // the cheapest edge leaving the forest, and the forest grows
-            // on from the left nodes that edge and its equals leave. The
-            // heap holds every forest node's cheapest edge out, as it was
-            // when last asked: it can only have grown since (the unreached
-            // only shrink), so a popped entry still true is the least.
+            // No tree reached a free right node: the matching is a
+            // maximum one at `t`, and the threshold rises to the cheapest
+            // edge leaving the forest, and the forest grows on from the
+            // left nodes that edge and its equals leave. The heap holds
+            // every forest node's cheapest edge out, as it was when last
+            // asked: it can only have grown since (the unreached only
+            // shrink), so a popped entry still true is the least.
             for &i in &round {
-                if let Some(c) = pool.nearest(i, &cost) {
+                if let Some(c) = pool.nearest(i, cost) {
                     heap.push(std::cmp::Reverse((c, i)));
                 }
             }
             round.clear();
             let (c, i) = loop {
                 let std::cmp::Reverse((c, i)) = heap.pop()?;
-                match pool.nearest(i, &cost) {
+                match pool.nearest(i, cost) {
                     Some(now) if now > c => heap.push(std::cmp::Reverse((now, i))),
                     Some(now) => break (now, i),
                     None => {}
@@ -374,7 +443,16 @@ fn bottleneck_matching_in<C: Ord + Copy>(
             if c >= unreachable {
                 return None;
             }
-            t = t.max(c);
+            match pool.coarsen(c, level) {
+                Some(past) if past > c => {
+                    coarse = Some((t, c, matching.clone()));
+                    t = t.max(past);
+                }
+                _ => {
+                    coarse = None;
+                    t = t.max(c);
+                }
+            }
             queue.push_back(i);
             while let Some(&std::cmp::Reverse((c, i))) = heap.peek() {
                 if c > t {
@@ -538,6 +616,58 @@ mod tests {
             let (t, matched) = tree.expect("n <= m on an open lattice");
             assert_within(&matched, m, |i, j| d(i, j) <= t, case);
         }
+    }
+
+    /// The flat scan with coarse raises that double the threshold (twice,
+    /// then exact ones): far past the bottleneck, so the search must go
+    /// back to the matching kept below it.
+    struct Doubling(All);
+
+    impl Unreached<u64> for Doubling {
+        fn refill(&mut self) {
+            Unreached::<u64>::refill(&mut self.0);
+        }
+        fn scan(&mut self, i: usize, t: u64, visit: impl FnMut(usize) -> Visit) {
+            self.0.scan(i, t, visit);
+        }
+        fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> u64) -> Option<u64> {
+            self.0.nearest(i, cost)
+        }
+        fn coarsen(&self, c: u64, level: usize) -> Option<u64> {
+            (level < 2).then(|| (f64::from_bits(c) * 2.0).to_bits())
+        }
+    }
+
+    #[test]
+    fn coarse_raises_past_the_bottleneck_still_end_at_it() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(17);
+        let mut overshot = 0;
+        for case in 0..300 {
+            let n = rng.gen_range(1..30);
+            let m = n + rng.gen_range(0..4);
+            let mut pt = || Vec2::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
+            let robots: Vec<Vec2> = (0..n).map(|_| pt()).collect();
+            let targets: Vec<Vec2> = (0..m).map(|_| pt()).collect();
+            let bits = |i: usize, j: usize| robots[i].dist(targets[j]).to_bits();
+            let exact = bottleneck_matching_in(n, m, u64::MAX, bits, &mut All::new(m));
+            let coarse = bottleneck_matching_in(n, m, u64::MAX, bits, &mut Doubling(All::new(m)));
+            let (Some((t, _)), Some((tc, matched))) = (exact, coarse) else {
+                panic!("case {case}: no matching");
+            };
+            assert_eq!(tc, t, "case {case}");
+            let max = f64::from_bits(t);
+            assert_within(&matched, m, |i, j| robots[i].dist(targets[j]) <= max, case);
+            // How often a first raise alone would have been too far.
+            let nearest = (0..n)
+                .map(|i| (0..m).map(|j| bits(i, j)).min().unwrap_or(0))
+                .max()
+                .unwrap_or(0);
+            overshot += usize::from(f64::from_bits(nearest) * 2.0 > max && nearest < t);
+        }
+        assert!(
+            overshot > 50,
+            "only {overshot} cases raised past the bottleneck"
+        );
     }
 
     #[test]

@@ -34,6 +34,13 @@ pub trait Unreached<C> {
     /// The cheapest `cost` from left node `i` to a right node still
     /// unreached; `None` when every one is reached.
     fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> C) -> Option<C>;
+    /// Where a raise of the threshold to `c` may go instead at `level`
+    /// (0 first), past `c` so that a raise admits many edges; `None`
+    /// (the default) for exact raises from this level on.
+    fn coarsen(&self, c: C, level: usize) -> Option<C> {
+        let _ = (c, level);
+        None
+    }
 }
 
 /// Every unreached right node, shown to every left node.
@@ -153,6 +160,12 @@ impl Unreached<u64> for Euclidean {
         let r = f64::from_bits(t) * (1.0 + 1e-12) + 1e-12;
         self.tree
             .walk(0, (p.x - r, p.x + r, p.y - r, p.y + r), &mut visit);
+    }
+
+    /// Raises by 1/32 of the distance, then by 1/1024, then exact ones.
+    fn coarsen(&self, c: u64, level: usize) -> Option<u64> {
+        let by = [1.0 / 32.0, 1.0 / 1024.0].get(level)?;
+        Some((f64::from_bits(c) * (1.0 + by)).to_bits())
     }
 
     fn nearest(&self, i: usize, cost: &impl Fn(usize, usize) -> u64) -> Option<u64> {
