@@ -64,20 +64,20 @@ pub fn plan_within(
     arc_budget: usize,
 ) -> Result<Option<Steps>, FlowLimit> {
     let inst = Instance::new(grid, starts, release, targets, moves, arc_budget);
-    match within(&inst, horizon, &[], false)? {
+    match within(&inst, horizon, &Warm::default(), false)? {
         Outcome::Complete(steps) => Ok(Some(steps)),
         Outcome::Partial(_) => Ok(None),
     }
 }
 
 /// One instance, to be expanded in time at any horizon.
-struct Instance<'a> {
+pub(super) struct Instance<'a> {
     grid: &'a Grid,
     starts: &'a [Cell],
     targets: &'a [Cell],
     /// Lattice distances from the nearest start and to the nearest target.
     ds: Vec<u32>,
-    dg: Vec<u32>,
+    pub(super) dg: Vec<u32>,
     /// Per cell, the step before which no robot moves out of it (a start's
     /// release; 0 elsewhere).
     stay_until: Vec<u32>,
@@ -86,7 +86,7 @@ struct Instance<'a> {
 }
 
 impl<'a> Instance<'a> {
-    fn new(
+    pub(super) fn new(
         grid: &'a Grid,
         starts: &'a [Cell],
         release: &'a [u32],
@@ -113,7 +113,7 @@ impl<'a> Instance<'a> {
     /// Whether the time-expanded graph of `horizon` has a copy of cell
     /// `v` at step `t`: some start reaches it by then, and some target
     /// is reachable from it by the horizon.
-    fn exists(&self, v: Cell, t: u32, horizon: u32) -> bool {
+    pub(super) fn exists(&self, v: Cell, t: u32, horizon: u32) -> bool {
         let (ds, dg) = (self.ds[v as usize], self.dg[v as usize]);
         ds != FAR && dg != FAR && ds <= t && dg + t <= horizon
     }
@@ -132,10 +132,10 @@ impl<'a> Instance<'a> {
 /// The flow of `inst` at `horizon`: warm-started with the units of
 /// `warm`, or, with `cheapest`, of least cost (then `Partial` with no
 /// paths where that would cost more than [`CHEAPEST_WORK`]).
-fn within(
+pub(super) fn within(
     inst: &Instance<'_>,
     horizon: u32,
-    warm: &[Vec<Cell>],
+    warm: &Warm,
     cheapest: bool,
 ) -> Result<Outcome, FlowLimit> {
     let (grid, starts, targets) = (inst.grid, inst.starts, inst.targets);
@@ -156,7 +156,7 @@ fn within(
         return Err(FlowLimit::TooLarge);
     }
     if cheapest && copies.saturating_mul(7).saturating_mul(starts.len()) > CHEAPEST_WORK {
-        return Ok(Outcome::Partial(Vec::new()));
+        return Ok(Outcome::Partial(Warm::default()));
     }
     // A copy that can only be entered by waiting and only be left by
     // waiting (with alternating steps, every copy off its cell's colour)
@@ -196,7 +196,7 @@ fn within(
     for &s in starts {
         let c = id[s as usize];
         if c == u32::MAX {
-            return Ok(Outcome::Partial(Vec::new()));
+            return Ok(Outcome::Partial(Warm::default()));
         }
         arcs.push((src, node_in(c)));
     }
@@ -274,32 +274,98 @@ fn within(
         let flow = net.min_cost_flow(src, sink, n);
         return Ok(read_off(&net, grid, starts, &id, &nodes, t_max, flow));
     }
-    // Warm start: the units of a shorter horizon's flow, each waiting on
-    // its target for the steps added.
+    // Warm start: a shorter horizon's maximum preflow. Its graph is part
+    // of this one (a copy there is one here), so its units that got
+    // through do again, each waiting on its target for the steps added,
+    // and those it could not get through start where they were left.
     let mut have = 0;
-    for path in warm {
-        let mut along = vec![src];
-        for t in 0..=t_max {
+    let mut stuck = Vec::with_capacity(warm.stuck.len());
+    let mut along = Vec::new();
+    let units = warm.through.iter().map(|p| (p, None));
+    for (path, left_at) in units.chain(warm.stuck.iter().map(|(p, out)| (p, Some(*out)))) {
+        along.clear();
+        along.push(src);
+        let end = left_at.map_or(t_max, |_| path.len().saturating_sub(1));
+        for t in 0..=end {
             let v = path.get(t).or(path.last()).copied().unwrap_or(0);
-            let c = id[t * cells + v as usize];
+            let c = id.get(t * cells + v as usize).copied().unwrap_or(u32::MAX);
             if c == u32::MAX {
                 along.clear();
                 break;
             }
             along.push(node_in(c));
-            if node_out(c) != node_in(c) {
+            if node_out(c) != node_in(c) && (t < end || left_at != Some(false)) {
                 along.push(node_out(c));
             }
         }
-        if !along.is_empty() {
+        if along.len() < 2 {
+            continue;
+        }
+        if left_at.is_none() {
             along.push(sink);
-            if net.push_along(&along) {
-                have += 1;
+        }
+        if net.push_along(&along) {
+            match left_at {
+                None => have += 1,
+                Some(_) => stuck.push(along[along.len() - 1]),
             }
         }
     }
-    let flow = have + net.push_relabel(src, sink);
+    let excess = net.max_preflow(src, sink, &stuck);
+    let flow = have + excess[sink as usize].max(0) as usize;
+    if flow < starts.len() {
+        return Ok(Outcome::Partial(decompose(&net, &nodes)));
+    }
     Ok(read_off(&net, grid, starts, &id, &nodes, t_max, flow))
+}
+
+/// A maximum preflow of `net` as units from the source: those that got
+/// to the sink, each its cells from step 0 to the horizon, and those left
+/// on a node with excess, each its cells up to that node's copy (every
+/// forward arc with flow is followed by exactly one unit).
+fn decompose(net: &Network, nodes: &Nodes) -> Warm {
+    let (src, sink) = (0u32, 1u32);
+    let cell = |v: u32| nodes.cell_of[nodes.copy_of[v as usize] as usize];
+    // Per node, the next arc slot that may carry a unit on.
+    let mut cursor: Vec<u32> = net.start[..net.start.len() - 1].to_vec();
+    let mut next_unit = |v: u32| {
+        let end = net.start[v as usize + 1];
+        while cursor[v as usize] < end {
+            let a = cursor[v as usize] as usize;
+            cursor[v as usize] += 1;
+            if net.forward[a] && !net.cap[a] {
+                return Some(net.to[a]);
+            }
+        }
+        None
+    };
+    let mut warm = Warm::default();
+    while let Some(first) = next_unit(src) {
+        let mut path = vec![cell(first)];
+        let mut v = first;
+        loop {
+            match next_unit(v) {
+                Some(w) if w == sink => {
+                    warm.through.push(path);
+                    break;
+                }
+                Some(w) => {
+                    if nodes.copy_of[w as usize] != nodes.copy_of[v as usize] {
+                        path.push(cell(w));
+                    }
+                    v = w;
+                }
+                None => {
+                    // A copy is one node or an in-node and an out-node,
+                    // numbered in that order.
+                    let out = nodes.node_in(nodes.copy_of[v as usize]) != v;
+                    warm.stuck.push((path, out));
+                    break;
+                }
+            }
+        }
+    }
+    warm
 }
 
 /// The units' paths read off a flow of `flow` units: every used copy
@@ -341,7 +407,10 @@ fn read_off(
         })
         .collect();
     if flow < n {
-        return Outcome::Partial(paths);
+        return Outcome::Partial(Warm {
+            through: paths,
+            stuck: Vec::new(),
+        });
     }
     // Every start carries a unit: `paths[i]` is robot i's.
     let steps: Steps = (0..=t_max)
@@ -392,12 +461,23 @@ impl Nodes {
 }
 
 /// What one horizon gave.
-enum Outcome {
+pub(super) enum Outcome {
     /// A plan for every robot.
     Complete(Steps),
-    /// The paths of as many units as could get through, each as its cells
-    /// from step 0 to the horizon.
-    Partial(Vec<Vec<Cell>>),
+    /// As many units as could get through, and the rest where they were
+    /// left.
+    Partial(Warm),
+}
+
+/// A horizon's maximum preflow, to warm-start a longer horizon with.
+#[derive(Debug, Default)]
+pub(super) struct Warm {
+    /// The units that got through, each its cells from step 0 to the
+    /// horizon.
+    pub(super) through: Vec<Vec<Cell>>,
+    /// The units that could not, each its cells from step 0 to the copy
+    /// where it was left, and whether on that copy's out-node.
+    stuck: Vec<(Vec<Cell>, bool)>,
 }
 
 /// The mean displacement from the starts to the targets, in cells.
@@ -421,97 +501,4 @@ fn preference(grid: &Grid, v: Cell, u: Cell, way: (f64, f64)) -> (i64, u32) {
     let (ux, uy) = grid.coords(u);
     let along = (ux - vx) as f64 * way.0 + (uy - vy) as f64 * way.1;
     (-(along * 1e6).round() as i64, u)
-}
-
-/// Where the line through two horizons without a plan and their units
-/// reaches `n` units; one step past the last without two, and twice the
-/// last stride past it where the units did not grow.
-fn secant(below: Option<(u32, usize)>, before: Option<(u32, usize)>, n: usize) -> u32 {
-    match (below, before) {
-        (Some((h, f)), Some((h0, f0))) if f > f0 && h > h0 => {
-            let per_step = (f - f0) as f64 / f64::from(h - h0);
-            h + (n.saturating_sub(f) as f64 / per_step).ceil().max(1.0) as u32
-        }
-        // No more units than before: gallop.
-        (Some((h, _)), Some((h0, _))) => h + 2 * h.saturating_sub(h0).max(1),
-        (Some((h, _)), None) => h + 1,
-        (None, _) => 0,
-    }
-}
-
-/// The smallest horizon from `lower` up to `upper` with a plan, and the
-/// plan.
-#[allow(clippy::too_many_arguments)]
-pub fn optimal(
-    grid: &Grid,
-    starts: &[Cell],
-    release: &[u32],
-    targets: &[Cell],
-    lower: u32,
-    upper: u32,
-    moves: Moves,
-    arc_budget: usize,
-) -> Result<(u32, Steps), FlowLimit> {
-    if starts.len() > targets.len() {
-        return Err(FlowLimit::Unreachable);
-    }
-    let inst = Instance::new(grid, starts, release, targets, moves, arc_budget);
-    if starts.iter().any(|&s| inst.dg[s as usize] == FAR) {
-        return Err(FlowLimit::Unreachable);
-    }
-    // A plan of one horizon is one of every longer horizon (the robots
-    // wait on their targets), so the shortest is searched for from the
-    // lower bound up. The units that get through grow about linearly with
-    // the horizon (as many more per step as the way into the targets
-    // admits), so each next try is where the line through the last two
-    // horizons without a plan reaches every robot (the secant), kept
-    // inside the bracket once a horizon with a plan is known (halving it
-    // after two tries in a row with a plan, which the line overshot). Each try
-    // starts from the units the longest horizon without a plan got
-    // through, waiting on their targets for the steps added.
-    let n = starts.len();
-    let mut warm = Vec::new();
-    // The longest horizon without a plan and its units, and the one
-    // before it.
-    let mut below: Option<(u32, usize)> = None;
-    let mut before: Option<(u32, usize)> = None;
-    let mut found: Option<(u32, Steps)> = None;
-    let mut plans_in_a_row = 0;
-    let mut horizon = lower;
-    loop {
-        match within(&inst, horizon, &warm, false)? {
-            Outcome::Complete(steps) => {
-                found = Some((horizon, steps));
-                plans_in_a_row += 1;
-            }
-            Outcome::Partial(paths) => {
-                plans_in_a_row = 0;
-                before = below;
-                below = Some((horizon, paths.len()));
-                warm = paths;
-            }
-        }
-        let low = below.map_or(lower, |(h, _)| h + 1);
-        if found.as_ref().is_some_and(|&(h, _)| low >= h) {
-            break;
-        }
-        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
-        if low > upper {
-            return Err(FlowLimit::Horizon);
-        }
-        horizon = if plans_in_a_row >= 2 {
-            low + (high - low) / 2
-        } else {
-            secant(below, before, n).clamp(low, high.max(low))
-        };
-    }
-    let Some((best, steps)) = found else {
-        return Err(FlowLimit::Horizon);
-    };
-    // Of the plans of this makespan, one with the fewest moves (no detour
-    // a wait would do), where that is cheap enough.
-    Ok(match within(&inst, best, &[], true)? {
-        Outcome::Complete(fewer) => (best, fewer),
-        Outcome::Partial(_) => (best, steps),
-    })
 }

@@ -19,6 +19,7 @@
 mod check;
 pub mod flow;
 pub mod grid;
+pub mod horizon;
 mod network;
 pub mod onto;
 #[cfg(test)]
@@ -265,7 +266,7 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         swap::plan(&grid, &starts, &release, &targets, goal, most)
             .ok_or(LatticeError::Horizon { moves: most })?
     } else {
-        flow::optimal(
+        horizon::optimal(
             &grid,
             &starts,
             &release,

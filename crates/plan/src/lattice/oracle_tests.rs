@@ -1,8 +1,9 @@
 //! The flow planner against an oracle: breadth-first search over every
 //! joint state of small grids, with following and with alternating steps.
 
-use super::flow::{self, optimal, plan_within};
+use super::flow::{self, plan_within};
 use super::grid::{Cell, Grid};
+use super::horizon::optimal;
 use super::schedule::{check, uncycle};
 use super::ARC_BUDGET;
 use rand::{Rng, SeedableRng};

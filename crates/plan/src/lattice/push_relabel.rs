@@ -94,12 +94,12 @@ impl State {
 }
 
 impl Network {
-    /// The maximum flow from `s` to `t`, keeping the flow already in the
-    /// network; returns the units it adds. The excess left on nodes that
-    /// cannot reach `t` goes back toward `s` the way it came, so what is
-    /// left is a flow; that needs the forward arcs to form no cycle, as in
-    /// a time-expanded graph.
-    pub(super) fn push_relabel(&mut self, s: u32, t: u32) -> usize {
+    /// A maximum preflow from `s` to `t`, keeping the flow already in the
+    /// network, with a unit of excess already on each node of `stuck`
+    /// (there by flow from `s`, as a preflow leaves it): every unit that
+    /// can still get to `t` does. Returns the excess per node: at `t` the
+    /// units it adds, elsewhere units that cannot reach `t`.
+    pub(super) fn max_preflow(&mut self, s: u32, t: u32, stuck: &[u32]) -> Vec<i32> {
         let n = self.start.len() - 1;
         let mut st = State {
             label: vec![0; n],
@@ -120,6 +120,9 @@ impl Network {
                 self.cap[self.rev[a] as usize] = true;
                 st.excess[self.to[a] as usize] += 1;
             }
+        }
+        for &v in stuck {
+            st.excess[v as usize] += 1;
         }
         // Work (arcs scanned in relabelling) between global relabels.
         let every = 6 * n + self.to.len();
@@ -143,8 +146,7 @@ impl Network {
                 break;
             }
         }
-        self.send_back(&mut st.excess, s, t);
-        st.excess[t as usize].max(0) as usize
+        st.excess
     }
 
     /// Sets every label to its distance to `t` in the residual graph and
@@ -223,31 +225,6 @@ impl Network {
         }
         work
     }
-
-    /// Returns every unit of excess off `s` and `t` to `s`, each back along
-    /// a forward arc that carries flow into its node.
-    fn send_back(&mut self, excess: &mut [i32], s: u32, t: u32) {
-        let mut stranded: Vec<u32> = (0..excess.len() as u32)
-            .filter(|&v| v != s && v != t && excess[v as usize] > 0)
-            .collect();
-        while let Some(v) = stranded.pop() {
-            while excess[v as usize] > 0 {
-                let Some(b) = self.arcs(v).find(|&b| !self.forward[b] && self.cap[b]) else {
-                    break;
-                };
-                self.cap[b] = false;
-                self.cap[self.rev[b] as usize] = true;
-                excess[v as usize] -= 1;
-                let u = self.to[b];
-                if u != s {
-                    excess[u as usize] += 1;
-                    if excess[u as usize] == 1 {
-                        stranded.push(u);
-                    }
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -318,9 +295,11 @@ mod tests {
             let nodes = 2 + layers * width;
             let mut pr = Network::new(nodes, &arcs, &[]);
             let mut reference = Network::new(nodes, &arcs, &[]);
-            let got = pr.push_relabel(0, 1);
+            let excess = pr.max_preflow(0, 1, &[]);
+            let got = excess[1] as usize;
             assert_eq!(got, augmenting(&mut reference, 0, 1), "case {case}");
-            // A flow: what enters every other node leaves it.
+            // A preflow: what enters every other node leaves it, but for
+            // its excess, which cannot reach the sink.
             let mut balance = vec![0i64; nodes];
             for v in 0..nodes as u32 {
                 for a in pr.arcs(v) {
@@ -330,7 +309,15 @@ mod tests {
                     }
                 }
             }
-            assert!(balance[2..].iter().all(|&b| b == 0), "case {case}");
+            assert_eq!(
+                &balance[2..],
+                &excess[2..]
+                    .iter()
+                    .map(|&e| i64::from(e))
+                    .collect::<Vec<_>>()[..],
+                "case {case}"
+            );
+            assert!(balance[2..].iter().all(|&b| b >= 0), "case {case}");
             // Of an arc and its reverse, exactly one has room (what the
             // global relabelling reads).
             assert!((0..pr.to.len()).all(|a| pr.cap[a] != pr.cap[pr.rev[a] as usize]));

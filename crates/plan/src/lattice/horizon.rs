@@ -1,0 +1,103 @@
+//! The shortest horizon with a plan: one maximum flow of
+//! [`super::flow`] per horizon tried.
+//!
+//! A plan of one horizon is one of every longer horizon (the robots wait
+//! on their targets), so the shortest is searched for from the lower
+//! bound up, by the secant of the units through ([`optimal`]). Each try
+//! starts from the maximum preflow of the longest horizon without a plan.
+
+use super::flow::{within, FlowLimit, Instance, Moves, Outcome, Steps, Warm};
+use super::grid::{Cell, Grid, FAR};
+
+/// Where the line through two horizons without a plan and their units
+/// reaches `n` units; one step past the last without two, and twice the
+/// last stride past it where the units did not grow.
+fn secant(below: Option<(u32, usize)>, before: Option<(u32, usize)>, n: usize) -> u32 {
+    match (below, before) {
+        (Some((h, f)), Some((h0, f0))) if f > f0 && h > h0 => {
+            let per_step = (f - f0) as f64 / f64::from(h - h0);
+            h + (n.saturating_sub(f) as f64 / per_step).ceil().max(1.0) as u32
+        }
+        // No more units than before: gallop.
+        (Some((h, _)), Some((h0, _))) => h + 2 * h.saturating_sub(h0).max(1),
+        (Some((h, _)), None) => h + 1,
+        (None, _) => 0,
+    }
+}
+
+/// The smallest horizon from `lower` up to `upper` with a plan, and the
+/// plan.
+#[allow(clippy::too_many_arguments)]
+pub fn optimal(
+    grid: &Grid,
+    starts: &[Cell],
+    release: &[u32],
+    targets: &[Cell],
+    lower: u32,
+    upper: u32,
+    moves: Moves,
+    arc_budget: usize,
+) -> Result<(u32, Steps), FlowLimit> {
+    if starts.len() > targets.len() {
+        return Err(FlowLimit::Unreachable);
+    }
+    let inst = Instance::new(grid, starts, release, targets, moves, arc_budget);
+    if starts.iter().any(|&s| inst.dg[s as usize] == FAR) {
+        return Err(FlowLimit::Unreachable);
+    }
+    // A plan of one horizon is one of every longer horizon (the robots
+    // wait on their targets), so the shortest is searched for from the
+    // lower bound up. The units that get through grow about linearly with
+    // the horizon (as many more per step as the way into the targets
+    // admits), so each next try is where the line through the last two
+    // horizons without a plan reaches every robot (the secant), kept
+    // inside the bracket once a horizon with a plan is known (halving it
+    // after two tries in a row with a plan, which the line overshot). Each try
+    // starts from the units the longest horizon without a plan got
+    // through, waiting on their targets for the steps added.
+    let n = starts.len();
+    let mut warm = Warm::default();
+    // The longest horizon without a plan and its units, and the one
+    // before it.
+    let mut below: Option<(u32, usize)> = None;
+    let mut before: Option<(u32, usize)> = None;
+    let mut found: Option<(u32, Steps)> = None;
+    let mut plans_in_a_row = 0;
+    let mut horizon = lower;
+    loop {
+        match within(&inst, horizon, &warm, false)? {
+            Outcome::Complete(steps) => {
+                found = Some((horizon, steps));
+                plans_in_a_row += 1;
+            }
+            Outcome::Partial(left) => {
+                plans_in_a_row = 0;
+                before = below;
+                below = Some((horizon, left.through.len()));
+                warm = left;
+            }
+        }
+        let low = below.map_or(lower, |(h, _)| h + 1);
+        if found.as_ref().is_some_and(|&(h, _)| low >= h) {
+            break;
+        }
+        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
+        if low > upper {
+            return Err(FlowLimit::Horizon);
+        }
+        horizon = if plans_in_a_row >= 2 {
+            low + (high - low) / 2
+        } else {
+            secant(below, before, n).clamp(low, high.max(low))
+        };
+    }
+    let Some((best, steps)) = found else {
+        return Err(FlowLimit::Horizon);
+    };
+    // Of the plans of this makespan, one with the fewest moves (no detour
+    // a wait would do), where that is cheap enough.
+    Ok(match within(&inst, best, &Warm::default(), true)? {
+        Outcome::Complete(fewer) => (best, fewer),
+        Outcome::Partial(_) => (best, steps),
+    })
+}
