@@ -81,6 +81,9 @@ pub(super) struct Instance<'a> {
     /// Per cell, the step before which no robot moves out of it (a start's
     /// release; 0 elsewhere).
     stay_until: Vec<u32>,
+    /// Per cell, its neighbours, the move most along the way from the
+    /// starts to the targets first.
+    ranked: Vec<Vec<Cell>>,
     moves: Moves,
     arc_budget: usize,
 }
@@ -98,7 +101,16 @@ impl<'a> Instance<'a> {
         for (&s, &r) in starts.iter().zip(release) {
             stay_until[s as usize] = r;
         }
+        let way = general_direction(grid, starts, targets);
+        let ranked = (0..grid.len() as Cell)
+            .map(|v| {
+                let mut around: Vec<Cell> = grid.neighbours(v).collect();
+                around.sort_by_key(|&u| preference(grid, v, u, way));
+                around
+            })
+            .collect();
         Instance {
+            ranked,
             grid,
             starts,
             targets,
@@ -200,7 +212,6 @@ pub(super) fn within(
         }
         arcs.push((src, node_in(c)));
     }
-    let way = general_direction(grid, starts, targets);
     let mut next: Vec<Cell> = Vec::with_capacity(5);
     // Per arc, 1 for a move and 0 for the rest (filled only when the
     // cheapest flow is wanted; arcs past its end cost 0).
@@ -224,8 +235,7 @@ pub(super) fn within(
             next.clear();
             let v32 = v as Cell;
             let may_move = inst.may_move(v32, t as u32);
-            let mut around: Vec<Cell> = grid.neighbours(v32).collect();
-            around.sort_by_key(|&u| preference(grid, v32, u, way));
+            let around = &inst.ranked[v];
             if may_move {
                 next.extend(around.iter().copied().filter(|&u| dg[u as usize] < dg[v]));
                 // Among the targets, deeper in (away from the starts)
