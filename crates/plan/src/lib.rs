@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod assignment;
+mod bottleneck;
 pub mod lattice;
 pub mod rows;
 pub mod unreached;
