@@ -4,7 +4,11 @@
 //! A plan of one horizon is one of every longer horizon (the robots wait
 //! on their targets), so the shortest is searched for from the lower
 //! bound up, by the secant of the units through ([`optimal`]). Each try
-//! starts from the maximum preflow of the longest horizon without a plan.
+//! starts from the maximum preflow of the longest horizon without a plan;
+//! on a large instance a second try runs beside it on another thread
+//! ([`beside`]). Both are deterministic, and their results are taken in
+//! the order of their horizons, so the plan does not depend on which
+//! thread ends first.
 
 use super::flow::{within, FlowLimit, Instance, Moves, Outcome, Steps, Warm};
 use super::grid::{Cell, Grid, FAR};
@@ -23,6 +27,32 @@ fn secant(below: Option<(u32, usize)>, before: Option<(u32, usize)>, n: usize) -
         (Some((h, _)), None) => h + 1,
         (None, _) => 0,
     }
+}
+
+/// Copies of cells in the time-expanded graph of the lower bound's
+/// horizon from which each try runs beside a second one (1,024 robots of
+/// `scripts/swarm.py`: 0.18 million; 4,096: 1.4 million).
+const PAIR_COPIES: usize = 100_000;
+
+/// The horizon to try beside `horizon`, on another thread: the one after
+/// it where it is the lower bound (the search's next try if it has no
+/// plan), else a sixteenth of the stride from the longest horizon without
+/// a plan further up; none above `high` or where `pair` is off.
+fn beside(pair: bool, horizon: u32, below: Option<(u32, usize)>, high: u32) -> Option<u32> {
+    let stride = below.map_or(1, |(h, _)| horizon.saturating_sub(h).div_ceil(16).max(1));
+    let h2 = horizon.saturating_add(stride);
+    (pair && h2 <= high).then_some(h2)
+}
+
+/// How many copies the time-expanded graph of `horizon` has.
+fn copies(inst: &Instance<'_>, cells: usize, horizon: u32) -> usize {
+    (0..=horizon)
+        .map(|t| {
+            (0..cells)
+                .filter(|&v| inst.exists(v as Cell, t, horizon))
+                .count()
+        })
+        .sum()
 }
 
 /// The smallest horizon from `lower` up to `upper` with a plan, and the
@@ -52,10 +82,12 @@ pub fn optimal(
     // admits), so each next try is where the line through the last two
     // horizons without a plan reaches every robot (the secant), kept
     // inside the bracket once a horizon with a plan is known (halving it
-    // after two tries in a row with a plan, which the line overshot). Each try
-    // starts from the units the longest horizon without a plan got
-    // through, waiting on their targets for the steps added.
+    // after two tries in a row with a plan, which the line overshot). Each
+    // try starts from the maximum preflow of the longest horizon without
+    // a plan. On a large instance a second try runs beside each, on
+    // another thread, a little further up ([`beside`]).
     let n = starts.len();
+    let pair = copies(&inst, grid.len(), lower) > PAIR_COPIES;
     let mut warm = Warm::default();
     // The longest horizon without a plan and its units, and the one
     // before it.
@@ -65,16 +97,36 @@ pub fn optimal(
     let mut plans_in_a_row = 0;
     let mut horizon = lower;
     loop {
-        match within(&inst, horizon, &warm, false)? {
-            Outcome::Complete(steps) => {
-                found = Some((horizon, steps));
-                plans_in_a_row += 1;
-            }
-            Outcome::Partial(left) => {
-                plans_in_a_row = 0;
-                before = below;
-                below = Some((horizon, left.through.len()));
-                warm = left;
+        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
+        let second = beside(pair, horizon, below, high);
+        let (first, other) = match second {
+            Some(h2) => std::thread::scope(|scope| {
+                let job = scope.spawn(|| within(&inst, h2, &warm, false));
+                let first = within(&inst, horizon, &warm, false);
+                let other = job.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+                (first, Some((h2, other)))
+            }),
+            None => (within(&inst, horizon, &warm, false), None),
+        };
+        // Only the first try counts toward halving: the second one's plan
+        // is one the line was not aimed at.
+        plans_in_a_row = match first {
+            Ok(Outcome::Complete(_)) => plans_in_a_row + 1,
+            _ => 0,
+        };
+        // In order of horizon: the longest without a plan is the last.
+        for (h, outcome) in std::iter::once((horizon, first)).chain(other) {
+            match outcome? {
+                Outcome::Complete(steps) => {
+                    if found.as_ref().is_none_or(|&(f, _)| h < f) {
+                        found = Some((h, steps));
+                    }
+                }
+                Outcome::Partial(left) => {
+                    before = below;
+                    below = Some((h, left.through.len()));
+                    warm = left;
+                }
             }
         }
         let low = below.map_or(lower, |(h, _)| h + 1);
