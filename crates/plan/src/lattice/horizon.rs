@@ -6,7 +6,7 @@
 //! bound up, by the secant of the units through ([`optimal`]). Each try
 //! starts from the maximum preflow of the longest horizon without a plan;
 //! on a large instance a second try runs beside it on another thread
-//! ([`beside`]). Both are deterministic, and their results are taken in
+//! (`beside`). Both are deterministic, and their results are taken in
 //! the order of their horizons, so the plan does not depend on which
 //! thread ends first.
 
