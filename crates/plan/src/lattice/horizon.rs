@@ -95,9 +95,8 @@ pub fn optimal(
     let mut before: Option<(u32, usize)> = None;
     let mut found: Option<(u32, Steps)> = None;
     let mut plans_in_a_row = 0;
-    let mut horizon = lower;
+    let (mut horizon, mut high) = (lower, upper);
     loop {
-        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
         let second = beside(pair, horizon, below, high);
         let (first, other) = match second {
             Some(h2) => std::thread::scope(|scope| {
@@ -133,7 +132,7 @@ pub fn optimal(
         if found.as_ref().is_some_and(|&(h, _)| low >= h) {
             break;
         }
-        let high = found.as_ref().map_or(upper, |(h, _)| h - 1);
+        high = found.as_ref().map_or(upper, |(h, _)| h - 1);
         if low > upper {
             return Err(FlowLimit::Horizon);
         }
