@@ -246,7 +246,8 @@ pub struct Halted {
     pub robot: RobotId,
     /// The robots the new plan leaves out, sorted.
     pub failed: Vec<RobotId>,
-    /// The lattice cell it stands on.
+    /// The lattice cell it stands on; not yet `stopped`, with `room`,
+    /// the cell it asks the robot standing there to leave for it.
     pub cell: (i32, i32),
     /// Where the robots it sees stand (itself too, when it stays),
     /// mm, sorted.
@@ -267,9 +268,10 @@ pub struct Halted {
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
-    /// Not yet stopped: it would back off to make room for the robot ahead
-    /// of it, but a robot stands on the cell behind it; the robot there
-    /// that followed it makes room in turn (rule R2).
+    /// Not yet stopped: it would back off onto `cell`, behind it (to make
+    /// room for the robot ahead of it, or blocked ahead between two
+    /// cells), but a robot stands there; the robot there that followed it
+    /// makes room in turn (rule R2).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub room: bool,
     /// A periodic repeat rather than the news itself.

@@ -120,9 +120,10 @@ fn a_robot_too_near_the_crashed_one_to_turn_backs_out_along_its_line() {
 fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
     // Seed 15 at 30 % loss: robot 20 stopped 5.6 cm short of its cell
     // behind the crashed robot 14, with 26 on the cell behind it and 33
-    // behind 26. 26 would make room but 33 stands on the cell behind, so
-    // it asks (HALTED's `room`); 33 backs off, then 26, then 20 onto a
-    // cell, and all take part (before, 20 gave up: 2 unfilled).
+    // behind 26. 20, blocked both ways, asks 26 for room (HALTED's
+    // `room`); 26 would make room but 33 stands on the cell behind, so
+    // it asks too; 33 backs off, then 26, then 20 onto a cell, and all
+    // take part (before, 20 gave up: 2 unfilled).
     let a = common::temp_dir("replan-ask");
     let m = run_to_dir(crashed(15, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
     only_the_crashed_target_unfilled(&m);
@@ -136,8 +137,36 @@ fn a_robot_asks_the_one_behind_it_for_room_and_the_train_backs_off() {
         out.dedup();
         out
     };
-    assert_eq!(who("room"), vec![26]);
+    assert_eq!(who("room"), vec![20, 26]);
     assert_eq!(who("left"), vec![33, 26]);
+    let _ = std::fs::remove_dir_all(a);
+}
+
+#[test]
+fn a_robot_blocked_both_ways_between_two_cells_asks_for_room() {
+    // Seed 48 at 30 % loss: robot 20 stopped 7 cm short of its cell, 0.2 m
+    // behind the crashed robot 14; robot 26 stopped 2.8 cm short of the
+    // cell behind it, 0.2 m behind 20, near enough its cell for robot 33,
+    // on the cell behind 26, to take it for standing there, so 33 never
+    // saw a robot ahead to make room for. 26, blocked both ways, asks 33
+    // for the cell 33 stands on (HALTED's `room` and `cell`); 33 backs
+    // off, 26 and 20 back onto cells, and all take part (before, 20 and
+    // 26 stayed between cells: 3 unfilled).
+    let a = common::temp_dir("replan-between");
+    let m = run_to_dir(crashed(48, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
+    only_the_crashed_target_unfilled(&m);
+    let asked_by_26: Vec<Value> = halted_sent(&a)
+        .into_iter()
+        .filter(|e| e["msg"]["robot"] == 26 && e["msg"]["room"] == true)
+        .map(|e| e["msg"]["cell"].clone())
+        .collect();
+    assert_eq!(asked_by_26, vec![serde_json::json!([3, -4])]);
+    let made_room: Vec<u64> = halted_sent(&a)
+        .iter()
+        .filter(|e| e["msg"]["left"].is_array())
+        .filter_map(|e| e["msg"]["robot"].as_u64())
+        .collect();
+    assert_eq!(made_room, vec![33]);
     let _ = std::fs::remove_dir_all(a);
 }
 

@@ -92,10 +92,11 @@ pub(super) struct Halt {
     pub(super) standing: Vec<(Vec2, f64)>,
     /// The cell it backed off from to make room, if it did.
     pub(super) left: Option<Vec2>,
-    /// It asked the robot behind it for room (HALTED's `room`).
-    pub(super) asks: bool,
-    /// The robots heard asking for room.
-    pub(super) asked: BTreeSet<RobotId>,
+    /// The cell it asked the robot standing there to leave for it
+    /// (HALTED's `room`), if it did.
+    pub(super) asks: Option<LatticeCell>,
+    /// The robots heard asking for room, with the cell each asks for.
+    pub(super) asked: BTreeMap<RobotId, LatticeCell>,
 }
 
 /// A lattice robot's re-planning state.
@@ -163,12 +164,14 @@ impl LatticeRobot {
         if grew {
             // Spread the news at once: robots that wait on none of the
             // crashed robots stop only when told.
-            self.announce_halt(false);
+            self.announce_halt(None);
         }
         match &mut self.rp.halt {
             Some(h) if grew => {
-                // It reports again, for the larger set.
+                // It reports again, for the larger set, and asks again
+                // for room if it needs it.
                 h.mine = None;
+                h.asks = None;
                 h.dirty = true;
             }
             Some(_) => {}
@@ -183,8 +186,8 @@ impl LatticeRobot {
                     next_check: now,
                     standing: Vec::new(),
                     left: None,
-                    asks: false,
-                    asked: BTreeSet::new(),
+                    asks: None,
+                    asked: BTreeMap::new(),
                 });
             }
             None => {}
@@ -192,19 +195,19 @@ impl LatticeRobot {
     }
 
     /// Sends, at once and then with every repeat, a HALTED that is not
-    /// yet `stopped`: the robots it takes for crashed, and with `room`
-    /// that it asks the robot behind it for room.
-    pub(super) fn announce_halt(&mut self, room: bool) {
+    /// yet `stopped`: the robots it takes for crashed, and with `room` the
+    /// cell behind it that it asks the robot standing there to leave.
+    pub(super) fn announce_halt(&mut self, room: Option<LatticeCell>) {
         self.rp.last = Some(Message::Halted(Arc::new(Halted {
             robot: self.cfg.id,
             failed: self.rp.failed.iter().copied().collect(),
-            cell: (0, 0),
+            cell: room.unwrap_or((0, 0)),
             seen: Vec::new(),
             stays: false,
             pose: None,
             left: None,
             stopped: false,
-            room,
+            room: room.is_some(),
             repeat: false,
         })));
         self.halt_news = true;
@@ -271,7 +274,7 @@ impl LatticeRobot {
         if !*stopped {
             if let Some(h) = &mut self.rp.halt {
                 if *room && *failed == self.rp.failed.iter().copied().collect::<Vec<_>>() {
-                    h.asked.insert(robot);
+                    h.asked.insert(robot, *cell);
                 }
             }
             return;

@@ -5,7 +5,7 @@
 use super::replan::{SAME_PLACE_M, SAME_ROBOT_M, STANDING_SPEED};
 use super::{direction, leg_of, LatticeRobot, PARK_TOLERANCE_FACTOR};
 use crate::{Neighbour, Twist};
-use swarmform_core::{Reached, Vec2};
+use swarmform_core::{LatticeCell, Reached, Vec2};
 
 /// A robot that coasted past the point it stopped on drives back only if
 /// it faces along the way back this nearly (cos 0.3 rad): it never turns
@@ -46,8 +46,9 @@ impl LatticeRobot {
     /// a robot into it (H5) that it does not take for crashed, with a
     /// robot close ahead on its line that has stood off every cell's
     /// centre for [`MAKE_ROOM_AFTER_S`] (the one it followed, which must
-    /// back onto the cell this robot stands on), it backs off onto the cell of its
-    /// path before, behind it on the same line, where every robot it sees
+    /// back onto the cell this robot stands on), or asked for this cell by
+    /// the robot close ahead, it backs off onto the cell of its path
+    /// before, behind it on the same line, where every robot it sees
     /// stands and none is near that cell or its way there: then the robot
     /// ahead can back off in turn. Returns the index it now stops on.
     pub(super) fn make_room(&mut self, now: f64, neighbours: &[Neighbour]) -> Option<usize> {
@@ -66,10 +67,11 @@ impl LatticeRobot {
         let before_here = |c: &Reached| !self.rp.failed.contains(&c.robot);
         let waits = self.plan.after.get(at).map_or(&[][..], Vec::as_slice);
         let followed = waits.iter().any(|c| c.left && before_here(c));
+        let path = &self.plan.path;
+        let here_cell = planner.cell_of(path[at]);
         let asked = waits
             .iter()
-            .any(|c| before_here(c) && h.asked.contains(&c.robot));
-        let path = &self.plan.path;
+            .any(|c| before_here(c) && h.asked.get(&c.robot) == Some(&here_cell));
         let dir = direction(path[at - 1], path[at])?;
         if !(followed || asked)
             || Vec2::from_angle(self.estimate.theta).dot(dir).abs() < ALONG_AXIS_COS
@@ -118,7 +120,7 @@ impl LatticeRobot {
         if !clear {
             // A robot stands on the cell behind it: that one makes room
             // first, if it followed this one there (passed down a train).
-            self.ask_for_room();
+            self.ask_for_room(planner.cell_of(behind));
             return None;
         }
         let from = path[at];
@@ -132,17 +134,18 @@ impl LatticeRobot {
         Some(at - 1)
     }
 
-    /// Asks the robot behind it for room, once: its HALTED, not stopped,
-    /// with `room`, repeated while it lives.
-    fn ask_for_room(&mut self) {
+    /// Asks the robot standing on `cell`, behind it, for room, once per
+    /// cell: its HALTED, not stopped, with `room` and the cell, repeated
+    /// while it lives.
+    fn ask_for_room(&mut self, cell: LatticeCell) {
         let Some(h) = &mut self.rp.halt else {
             return;
         };
-        if h.asks {
+        if h.asks == Some(cell) {
             return;
         }
-        h.asks = true;
-        self.announce_halt(true);
+        h.asks = Some(cell);
+        self.announce_halt(Some(cell));
     }
 
     /// Drives to `path[at]` and stops there (or, standing, stands). A robot
@@ -184,6 +187,11 @@ impl LatticeRobot {
                     - self.estimate.p)
                     .dot(-run);
                 if room_back < back - tol {
+                    // Blocked both ways: the robot on the cell behind
+                    // followed it there, and makes room if it can.
+                    if let Some(planner) = self.rp.planner.clone() {
+                        self.ask_for_room(planner.cell_of(self.plan.path[reached]));
+                    }
                     return Twist::default();
                 }
                 at = reached;
