@@ -171,6 +171,30 @@ fn a_robot_blocked_both_ways_between_two_cells_asks_for_room() {
 }
 
 #[test]
+fn a_bad_spell_of_a_robots_own_link_does_not_make_it_take_a_live_robot_for_crashed() {
+    // scenarios/paper-faults.toml, seed 67: every receiver's link goes
+    // bad now and then (Gilbert-Elliott, 90 % loss, 2 s on average). One
+    // went bad long enough that robot 31, which it waited on, seemed
+    // silent for the failure timeout; it took 31 for crashed, and 31
+    // stopped for good (2 unfilled). Its silence now counts only while
+    // the robot hears the rest of the swarm well (hearing.rs).
+    let set = ["seed=67", "planner.kind=lattice"];
+    let a = common::temp_dir("replan-deaf");
+    let m = run_to_dir(
+        common::load("paper-faults", &set),
+        "lattice",
+        &a,
+        &mut |_| {},
+    )
+    .unwrap();
+    only_the_crashed_target_unfilled(&m);
+    for e in halted_sent(&a) {
+        assert_eq!(e["msg"]["failed"], serde_json::json!([0]), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(a);
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

@@ -13,6 +13,7 @@
 //! [`FOLLOW_GAP_M`] behind whatever its range sensor sees ahead on its
 //! line. See docs/lattice.md.
 
+mod hearing;
 pub mod hold;
 mod local;
 pub mod replan;
@@ -381,7 +382,11 @@ impl LatticeRobot {
             .into_iter()
             .filter(|r| {
                 let (t, stuck) = self.heard.get(r).copied().unwrap_or((0.0, false));
-                let t = self.rp.heard.get(*r as usize).map_or(t, |&h| h.max(t));
+                if self.rp.planner.is_some() {
+                    // Its own bad spell is no silence (hearing.rs).
+                    return stuck || self.rp.hearing.silent(*r, now, timeout, None);
+                }
+                let t = self.rp.hearing.last_heard(*r).map_or(t, |h| h.max(t));
                 stuck || now - t > timeout
             })
             .collect();
@@ -455,6 +460,7 @@ impl Controller for LatticeRobot {
     fn step(&mut self, inputs: &Inputs<'_>) -> Outputs {
         self.estimate = self.loc.update(inputs);
         let now = inputs.now;
+        self.rp.tick(now, self.repeat_every, self.cfg.id);
         for env in inputs.inbox {
             match &env.msg {
                 &Message::Reached {

@@ -23,6 +23,7 @@
 //! there; one that stopped between two points of its path takes no part:
 //! it stays, and its cells are obstacles.
 
+use super::hearing::{Hearing, Mark};
 use super::LatticeRobot;
 use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
@@ -80,6 +81,8 @@ pub(super) struct Halt {
     pub(super) at: usize,
     /// When it stopped, s.
     since: f64,
+    /// When it stopped, on both of its hearing's clocks.
+    since_mark: Mark,
     /// Its own HALTED for the current set, once sent.
     pub(super) mine: Option<Report>,
     /// The newest HALTED heard from each robot.
@@ -110,8 +113,8 @@ pub(super) struct Replanning {
     /// The epoch of the plan being driven: the size of `failed` when it was
     /// made (0: the first plan).
     pub epoch: u32,
-    /// When each robot was last heard from, s.
-    pub heard: Vec<f64>,
+    /// When each robot was last heard from, and how well it hears them.
+    pub hearing: Hearing,
     /// Stopped for a new plan.
     pub halt: Option<Halt>,
     /// Its newest HALTED, repeated with its REACHED while it lives.
@@ -125,7 +128,7 @@ impl Replanning {
     pub fn new(planner: Option<Arc<dyn Replan>>, swarm: u32) -> Replanning {
         Replanning {
             planner: planner.filter(|_| swarm > 0),
-            heard: vec![0.0; swarm as usize],
+            hearing: Hearing::new(swarm),
             ..Replanning::default()
         }
     }
@@ -140,9 +143,15 @@ impl Replanning {
 
     /// `robot` was heard from at `now`.
     pub fn heard_from(&mut self, robot: RobotId, now: f64) {
-        if let Some(t) = self.heard.get_mut(robot as usize) {
-            *t = now;
-        }
+        self.hearing.heard_from(robot, now);
+    }
+
+    /// Advances its hearing's clocks to `now`: robot `me`, repeating
+    /// every `every` seconds, judges how well it hears only with a
+    /// planner (on the global channel, where every robot is heard).
+    pub fn tick(&mut self, now: f64, every: f64, me: RobotId) {
+        let judge = self.planner.is_some();
+        self.hearing.tick(now, every, me, &self.failed, judge);
     }
 }
 
@@ -180,6 +189,7 @@ impl LatticeRobot {
                 self.rp.halt = Some(Halt {
                     at,
                     since: now,
+                    since_mark: self.rp.hearing.mark(),
                     mine: None,
                     heard: BTreeMap::new(),
                     dirty: true,
@@ -237,12 +247,7 @@ impl LatticeRobot {
             .flatten()
             .map(|w| w.robot)
             .filter(|&r| r != self.cfg.id)
-            .filter(|&r| {
-                self.rp
-                    .heard
-                    .get(r as usize)
-                    .is_some_and(|&t| now - t > timeout)
-            })
+            .filter(|&r| self.rp.hearing.silent(r, now, timeout, None))
             .collect();
         out.sort_unstable();
         out.dedup();
@@ -480,10 +485,11 @@ impl LatticeRobot {
         }
         h.next_check = now + every;
         let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
-        let silent: Vec<RobotId> = (0..self.rp.heard.len() as RobotId)
+        let hearing = &self.rp.hearing;
+        let silent: Vec<RobotId> = (0..hearing.swarm() as RobotId)
             .filter(|&r| r != self.cfg.id && !self.rp.failed.contains(&r))
             .filter(|r| h.heard.get(r).is_none_or(|rep| rep.failed != failed))
-            .filter(|&r| now - self.rp.heard[r as usize].max(h.since) > timeout)
+            .filter(|&r| hearing.silent(r, now, timeout, Some(h.since_mark)))
             .collect();
         if !silent.is_empty() {
             self.halt_for(now, &silent);
@@ -510,7 +516,7 @@ impl LatticeRobot {
         let mut robots = Vec::new();
         let mut others = Vec::new();
         let mut left = Vec::new();
-        for r in 0..self.rp.heard.len() as RobotId {
+        for r in 0..self.rp.hearing.swarm() as RobotId {
             if self.rp.failed.contains(&r) {
                 continue;
             }
