@@ -300,9 +300,26 @@ impl LatticeRobot {
     /// and no nearer than [`FOLLOW_GAP_M`] to a robot ahead on the line.
     fn goal(&self, end: Vec2, dir: Vec2, neighbours: &[Neighbour]) -> Vec2 {
         let goal = end + dir.perp() * self.spacing(dir, neighbours);
+        // Driving a new plan (after a crash), a robot standing ahead
+        // counts as on its line up to a cell less two estimates' error to
+        // the side (SAME_ROBOT_M): one that crashed between lines where no
+        // robot saw it to report it, so that the plan did not keep clear
+        // of it, does (R5). Otherwise, and for a moving one, within half a
+        // cell: robots on the next line pass it side by side, and with
+        // the paper's filter two estimates may be 3 to 4 cm off each
+        // toward the other.
+        let cell = self.plan.cell;
+        let replanned = self.rp.epoch > 0;
+        let band = |n: &Neighbour| {
+            if replanned && n.vel.norm() < super::STANDING_SPEED {
+                (cell - replan::SAME_ROBOT_M).max(0.5 * cell)
+            } else {
+                0.5 * cell
+            }
+        };
         let room = neighbours
             .iter()
-            .filter(|n| n.rel_pos.dot(dir.perp()).abs() < 0.5 * self.plan.cell)
+            .filter(|n| n.rel_pos.dot(dir.perp()).abs() < band(n))
             .map(|n| n.rel_pos.dot(dir))
             .filter(|&ahead| ahead > 0.0)
             .fold(f64::INFINITY, f64::min)
