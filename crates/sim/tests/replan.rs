@@ -195,6 +195,25 @@ fn a_bad_spell_of_a_robots_own_link_does_not_make_it_take_a_live_robot_for_crash
 }
 
 #[test]
+fn a_robot_beside_a_crash_on_the_x_legs_backs_out_and_takes_part() {
+    // Robot 1 dies at 1.1 s on its x leg onto the lattice; robot 0,
+    // behind it on the same row, stops 0.207 m from it, too near to turn
+    // for its y leg. It backs straight out a cell along x first, then
+    // moves onto the lattice (before, it stayed, off every target: 2
+    // unfilled in each of these seeds).
+    for seed in 1..=3 {
+        let seed_s = format!("seed={seed}");
+        let set = [
+            seed_s.as_str(),
+            "output.trajectory_dt=10000",
+            "faults=[{kind=\"crash\",robot=1,at=1.1}]",
+        ];
+        let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+        only_the_crashed_target_unfilled(&m);
+    }
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

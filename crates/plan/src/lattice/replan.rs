@@ -143,6 +143,7 @@ impl Replanner {
         fixed.retain(|k| !exits.iter().any(|e| e.0 == *k));
         moving.extend(exits.iter().map(|e| e.0));
         moving.sort_unstable();
+
         // Robots that will not move again may stand on more targets than
         // crashed: then as many robots as there are targets move, and
         // those farthest from any target left stay where they are.
@@ -169,6 +170,28 @@ impl Replanner {
             fixed.sort_unstable();
             exits.retain(|e| moving.contains(&e.0));
         }
+        // So does one stopped on its way onto the lattice, facing along
+        // that line, while free targets are left for it: it moves onto the
+        // lattice from a cell further back along it, its first leg the way
+        // back (no turn where it stands).
+        let mut backs: Vec<(usize, Vec2)> = Vec::new();
+        let obstacles = self.obstacles(request, &fixed);
+        for &k in &fixed {
+            if moving.len() + backs.len() >= free.len() {
+                break;
+            }
+            if let Some(back) = self.back_out(request, k, &obstacles) {
+                backs.push((k, back));
+            }
+        }
+        fixed.retain(|k| !backs.iter().any(|b| b.0 == *k));
+        moving.extend(backs.iter().map(|b| b.0));
+        moving.sort_unstable();
+        // Where a robot off the lattice starts its move onto it from.
+        let from = |backs: &[(usize, Vec2)], k: usize| {
+            let back = backs.iter().find(|b| b.0 == k).map_or(Vec2::ZERO, |b| b.1);
+            at(k) + back * s.cell
+        };
         // Robots stopped on their way onto the lattice take cells clear of
         // everything that stays. Those with no such cell of their own
         // stay too, and so do all of them where no choice suits them all.
@@ -186,15 +209,20 @@ impl Replanner {
                 .chain(blocked.iter().copied())
                 .collect();
             let obstacles = self.obstacles(request, &fixed);
-            let positions: Vec<Vec2> = off.iter().map(|&k| at(k)).collect();
+            let positions: Vec<Vec2> = off.iter().map(|&k| from(&backs, k)).collect();
             if let Some(onto) = self.onto_cells(&positions, &taken, &obstacles) {
                 break (blocked, onto);
             }
-            let mut stay: Vec<usize> = off
-                .iter()
-                .copied()
-                .filter(|&k| self.onto_cells(&[at(k)], &taken, &obstacles).is_none())
-                .collect();
+            // Where no choice suits them all, those backing out stay
+            // first, then those with no cell of their own, and then all.
+            let mut stay: Vec<usize> = backs.drain(..).map(|b| b.0).collect();
+            if stay.is_empty() {
+                stay = off
+                    .iter()
+                    .copied()
+                    .filter(|&k| self.onto_cells(&[at(k)], &taken, &obstacles).is_none())
+                    .collect();
+            }
             if stay.is_empty() {
                 stay = off.clone();
             }
@@ -221,10 +249,20 @@ impl Replanner {
         }
         let (mut starts, mut headings, mut cells) = (Vec::new(), Vec::new(), Vec::new());
         for &k in &moving {
-            let (start, cell) = match off.iter().position(|&o| o == k) {
+            let (mut start, cell) = match off.iter().position(|&o| o == k) {
                 Some(j) if j < onto.len() => onto[j],
                 _ => (self.centre(cell_of(k)), cell_of(k)),
             };
+            // One backing out starts where it stands: its first leg runs
+            // back along its line to the cells chosen from further back.
+            if let Some(&(_, back)) = backs.iter().find(|b| b.0 == k) {
+                let p = at(k);
+                if back.x != 0.0 {
+                    start.x = p.x;
+                } else {
+                    start.y = p.y;
+                }
+            }
             starts.push(start);
             cells.push(cell);
             // One backing out faces along its way out (it followed, or
@@ -334,6 +372,67 @@ impl Replanner {
                 .any(|&j| j != k && robots[j].cell == exit && robots[j].pose.is_none())
             && rest.iter().all(|o| o.dist_to_segment(p, end) >= reach);
         clear.then_some(exit)
+    }
+
+    /// For robot `k` of the request, stopped on its way onto the lattice
+    /// too near a robot that will not move again to turn there: the way
+    /// it may back straight out (a unit vector along an axis), if it faces
+    /// along that axis (within 0.3 rad), every robot at `obstacles` (mm)
+    /// that near it stands on that line on the other side (within
+    /// [`LINE_M`]), and the way back a cell keeps
+    /// [`Self::standing_reach`] from every other and from every other
+    /// robot of the request. Backing out along y, it
+    /// must stand on a lattice line in x (its x leg, which comes first,
+    /// would turn it where it stands).
+    fn back_out(
+        &self,
+        request: &ReplanRequest,
+        k: usize,
+        obstacles: &[(i32, i32)],
+    ) -> Option<Vec2> {
+        const ALONG_AXIS_COS: f64 = 0.955;
+        const ON_LINE: f64 = 0.1;
+        let robot = &request.robots[k];
+        let [x, y, th] = robot.pose?;
+        let p = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
+        let facing = Vec2::from_angle(f64::from(th) * 1e-3);
+        let reach = self.standing_reach();
+        let all: Vec<Vec2> = obstacles
+            .iter()
+            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .collect();
+        // (Itself among them: it stays until it backs out.)
+        let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all
+            .iter()
+            .filter(|q| q.dist(p) > 2e-3)
+            .partition(|q| q.dist(p) < reach);
+        let dirs = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        let back = dirs.iter().map(|&(dx, dy)| Vec2::new(dx, dy)).find(|&d| {
+            facing.dot(d).abs() >= ALONG_AXIS_COS
+                && !near.is_empty()
+                && near
+                    .iter()
+                    .all(|&q| (q - p).dot(d) < 0.0 && (q - p).cross(d).abs() < LINE_M)
+        })?;
+        if back.y != 0.0 {
+            let q = (p.x - self.setup.origin.x) / self.setup.cell;
+            if (q - q.round()).abs() > ON_LINE {
+                return None;
+            }
+        }
+        // Clear of every other robot too: the order of the move onto the
+        // lattice (onto.rs) is that of a rigid shift, under half a cell,
+        // and a leg a cell long into a robot still standing there would
+        // wait on it while it waits on the leg.
+        let end = p + back * self.setup.cell;
+        let others = (0..request.robots.len())
+            .filter(|&j| j != k)
+            .map(|j| request.robots[j].at(|c| self.centre(c)));
+        (rest.iter().all(|o| o.dist_to_segment(p, end) >= reach)
+            && others
+                .into_iter()
+                .all(|o| o.dist_to_segment(p, end) >= reach))
+        .then_some(back)
     }
 
     /// Where robots that will not move again stand, mm: those seen, and

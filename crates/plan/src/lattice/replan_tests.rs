@@ -207,3 +207,44 @@ fn a_way_out_onto_the_cell_of_a_robot_that_stays_is_none() {
         );
     }
 }
+
+/// Robot 0 stopped half a cell off the lattice at (0.5, 0.125) m facing
+/// +x, 0.207 m behind a robot that crashed on its x leg, too near it to
+/// turn there; robot 1, taking part, stands at `behind` (mm), off the
+/// lattice too, or nowhere near.
+fn beside_a_crash_on_the_x_legs(behind: (i32, i32)) -> (Replanner, Result<Plans, String>) {
+    let targets = [(2, 3), (3, 3)];
+    let planner = setup(&targets, 3);
+    let robot = |robot, (x, y): (i32, i32)| ReplanRobot {
+        robot,
+        cell: planner.cell_of(Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
+        pose: Some([x, y, 0]),
+    };
+    let request = ReplanRequest {
+        robots: vec![robot(0, (500, 125)), robot(1, behind)],
+        others: vec![(707, 125)],
+    };
+    let plans = planner.replan(&request);
+    (planner, plans)
+}
+
+#[test]
+fn a_robot_off_the_lattice_too_near_a_crashed_one_on_its_line_backs_out() {
+    let (planner, plans) = beside_a_crash_on_the_x_legs((0, 875));
+    let plans = plans.unwrap();
+    // It starts where it stands, drives straight back a cell along x (no
+    // turn where it stands), and only then up onto the lattice.
+    let path = &plans[0].path;
+    assert_eq!(path[0], Vec2::new(0.5, 0.125));
+    assert_eq!(path[1], Vec2::new(0.25, 0.125));
+    assert_eq!(path[2].x, 0.25);
+    assert_each_ends_on_a_target(&plans, &[(2, 3), (3, 3)], &planner);
+}
+
+#[test]
+fn a_robot_off_the_lattice_with_a_robot_behind_it_on_its_line_stays() {
+    // The way back runs into robot 1: robot 0 stays where it is.
+    let (_, plans) = beside_a_crash_on_the_x_legs((250, 125));
+    let plans = plans.unwrap();
+    assert_eq!(plans[0].path, vec![Vec2::new(0.5, 0.125); 3]);
+}
