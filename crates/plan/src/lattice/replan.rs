@@ -18,6 +18,8 @@ use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
 use swarmform_core::{Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, Vec2};
 
+mod onto_after;
+
 type Answer = Result<Arc<Vec<LatticeAssignment>>, String>;
 
 /// How far off a robot's line, m, the robots too near it to turn may
@@ -214,7 +216,8 @@ impl Replanner {
                 break (blocked, onto);
             }
             // Where no choice suits them all, those backing out stay
-            // first, then those with no cell of their own, and then all.
+            // first, then those with no cell of their own, then those
+            // that do not fit beside the ones before them in order.
             let mut stay: Vec<usize> = backs.drain(..).map(|b| b.0).collect();
             if stay.is_empty() {
                 stay = off
@@ -222,6 +225,16 @@ impl Replanner {
                     .copied()
                     .filter(|&k| self.onto_cells(&[at(k)], &taken, &obstacles).is_none())
                     .collect();
+            }
+            if stay.is_empty() {
+                let mut kept: Vec<Vec2> = Vec::new();
+                for &k in &off {
+                    kept.push(at(k));
+                    if self.onto_cells(&kept, &taken, &obstacles).is_none() {
+                        kept.pop();
+                        stay.push(k);
+                    }
+                }
             }
             if stay.is_empty() {
                 stay = off.clone();
@@ -374,67 +387,6 @@ impl Replanner {
         clear.then_some(exit)
     }
 
-    /// For robot `k` of the request, stopped on its way onto the lattice
-    /// too near a robot that will not move again to turn there: the way
-    /// it may back straight out (a unit vector along an axis), if it faces
-    /// along that axis (within 0.3 rad), every robot at `obstacles` (mm)
-    /// that near it stands on that line on the other side (within
-    /// [`LINE_M`]), and the way back a cell keeps
-    /// [`Self::standing_reach`] from every other and from every other
-    /// robot of the request. Backing out along y, it
-    /// must stand on a lattice line in x (its x leg, which comes first,
-    /// would turn it where it stands).
-    fn back_out(
-        &self,
-        request: &ReplanRequest,
-        k: usize,
-        obstacles: &[(i32, i32)],
-    ) -> Option<Vec2> {
-        const ALONG_AXIS_COS: f64 = 0.955;
-        const ON_LINE: f64 = 0.1;
-        let robot = &request.robots[k];
-        let [x, y, th] = robot.pose?;
-        let p = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
-        let facing = Vec2::from_angle(f64::from(th) * 1e-3);
-        let reach = self.standing_reach();
-        let all: Vec<Vec2> = obstacles
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
-        // (Itself among them: it stays until it backs out.)
-        let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all
-            .iter()
-            .filter(|q| q.dist(p) > 2e-3)
-            .partition(|q| q.dist(p) < reach);
-        let dirs = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-        let back = dirs.iter().map(|&(dx, dy)| Vec2::new(dx, dy)).find(|&d| {
-            facing.dot(d).abs() >= ALONG_AXIS_COS
-                && !near.is_empty()
-                && near
-                    .iter()
-                    .all(|&q| (q - p).dot(d) < 0.0 && (q - p).cross(d).abs() < LINE_M)
-        })?;
-        if back.y != 0.0 {
-            let q = (p.x - self.setup.origin.x) / self.setup.cell;
-            if (q - q.round()).abs() > ON_LINE {
-                return None;
-            }
-        }
-        // Clear of every other robot too: the order of the move onto the
-        // lattice (onto.rs) is that of a rigid shift, under half a cell,
-        // and a leg a cell long into a robot still standing there would
-        // wait on it while it waits on the leg.
-        let end = p + back * self.setup.cell;
-        let others = (0..request.robots.len())
-            .filter(|&j| j != k)
-            .map(|j| request.robots[j].at(|c| self.centre(c)));
-        (rest.iter().all(|o| o.dist_to_segment(p, end) >= reach)
-            && others
-                .into_iter()
-                .all(|o| o.dist_to_segment(p, end) >= reach))
-        .then_some(back)
-    }
-
     /// Where robots that will not move again stand, mm: those seen, and
     /// those of `fixed` stopped off the lattice.
     fn obstacles(&self, request: &ReplanRequest, fixed: &[usize]) -> Vec<(i32, i32)> {
@@ -471,75 +423,6 @@ impl Replanner {
             }
         }
         blocked
-    }
-
-    /// For robots stopped on their way onto the lattice at `positions`,
-    /// m: where each starts its legs onto the lattice and the cell it ends
-    /// on, or `None` where no choice keeps them apart and clear of
-    /// `taken` and of the robots at `obstacles` (mm). Each axis within a
-    /// tenth of a cell of a lattice line is on it (no leg); along the
-    /// others all of them round the same way, as a rigid shift does, so
-    /// that the order of the move onto the lattice applies as at the
-    /// start. Of the four ways, the one with the shortest legs in all
-    /// that keeps them clear.
-    fn onto_cells(
-        &self,
-        positions: &[Vec2],
-        taken: &BTreeSet<LatticeCell>,
-        obstacles: &[(i32, i32)],
-    ) -> Option<Vec<(Vec2, LatticeCell)>> {
-        const ON_LINE: f64 = 0.1;
-        let s = &self.setup;
-        let (turning, standing) = (self.turning_reach(), self.standing_reach());
-        let obstacles: Vec<Vec2> = obstacles
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
-        // Per axis of every robot: the lattice line it is on, or the two
-        // it stands between.
-        let axis = |v: f64| {
-            let r = v.round();
-            if (v - r).abs() <= ON_LINE {
-                (r, r)
-            } else {
-                (v.floor(), v.ceil())
-            }
-        };
-        let ways = [(-1, -1), (-1, 1), (1, -1), (1, 1)];
-        let mut best: Option<(f64, Vec<(Vec2, LatticeCell)>)> = None;
-        for (wx, wy) in ways {
-            let pick = |(lo, hi): (f64, f64), w: i32| if w < 0 { lo } else { hi };
-            let mut out = Vec::with_capacity(positions.len());
-            let mut legs = 0.0;
-            let mut cells = BTreeSet::new();
-            let mut clear = true;
-            for &p in positions {
-                let q = (p - s.origin) * (1.0 / s.cell);
-                let (ax, ay) = (axis(q.x), axis(q.y));
-                let (c, r) = (pick(ax, wx), pick(ay, wy));
-                let cell = (c as i32, r as i32);
-                let end = self.centre(cell);
-                // On a lattice line: start on it.
-                let start = Vec2::new(
-                    if ax.0 == ax.1 { end.x } else { p.x },
-                    if ay.0 == ay.1 { end.y } else { p.y },
-                );
-                let corner = Vec2::new(end.x, start.y);
-                let turns = start.dist(corner) > 1e-9 && corner.dist(end) > 1e-9;
-                clear &= !taken.contains(&cell) && cells.insert(cell);
-                clear &= obstacles.iter().all(|o| {
-                    o.dist_to_segment(start, corner) >= standing
-                        && o.dist_to_segment(corner, end) >= standing
-                        && (!turns || o.dist(corner) >= turning)
-                });
-                legs += start.dist(corner) + corner.dist(end);
-                out.push((start, cell));
-            }
-            if clear && best.as_ref().is_none_or(|(l, _)| legs < *l - 1e-9) {
-                best = Some((legs, out));
-            }
-        }
-        best.map(|(_, out)| out)
     }
 }
 

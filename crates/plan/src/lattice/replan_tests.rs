@@ -248,3 +248,45 @@ fn a_robot_off_the_lattice_with_a_robot_behind_it_on_its_line_stays() {
     let plans = plans.unwrap();
     assert_eq!(plans[0].path, vec![Vec2::new(0.5, 0.125); 3]);
 }
+
+#[test]
+fn columns_stopped_off_the_lattice_may_move_onto_it_opposite_ways() {
+    // Robot 0 can round only up (a crashed robot below it), robot 1, on
+    // the next column, only down (one above it): no one way suits both,
+    // so each column takes its own.
+    let targets = [(0, 2), (2, 0)];
+    let planner = setup(&targets, 4);
+    let request = ReplanRequest {
+        robots: vec![off(0, 0, 125, &planner), off(1, 250, 125, &planner)],
+        others: vec![(0, -150), (250, 400)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    assert_eq!(plans[0].path[2], planner.centre((0, 1)));
+    assert_eq!(plans[1].path[2], planner.centre((1, 0)));
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
+}
+
+#[test]
+fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
+    // Robots 0 and 1 of column 0 both can take only cell (0, 1) (crashed
+    // robots below and above); robot 2, two columns on, could take any.
+    // The two stay, and robot 2 moves onto the lattice (before, all
+    // three stayed).
+    let targets = [(4, 0), (4, 1), (4, 2)];
+    let planner = setup(&targets, 5);
+    let request = ReplanRequest {
+        robots: vec![
+            off(0, 0, 125, &planner),
+            off(1, 0, 375, &planner),
+            off(2, 500, 125, &planner),
+        ],
+        others: vec![(0, -150), (0, 650)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    assert_eq!(plans[0].path, vec![Vec2::new(0.0, 0.125); 3]);
+    assert_eq!(plans[1].path, vec![Vec2::new(0.0, 0.375); 3]);
+    assert_ne!(plans[2].path[2], plans[2].path[0]);
+    assert!(targets
+        .iter()
+        .any(|&t| plans[2].path.last() == Some(&planner.centre(t))));
+}
