@@ -39,6 +39,16 @@ fn halted_sent(dir: &std::path::Path) -> Vec<Value> {
         .collect()
 }
 
+/// The robots that backed off a cell to make room (HALTED's `left`), in
+/// the order they said so, in the run written to `dir`.
+fn made_room(dir: &std::path::Path) -> Vec<u64> {
+    halted_sent(dir)
+        .iter()
+        .filter(|e| e["msg"]["left"].is_array())
+        .filter_map(|e| e["msg"]["robot"].as_u64())
+        .collect()
+}
+
 #[test]
 fn one_crash_leaves_one_target_unfilled_and_no_contact() {
     for seed in 1..=6 {
@@ -96,12 +106,7 @@ fn a_train_locked_behind_a_crashed_robot_makes_room() {
     let a = common::temp_dir("replan-room");
     let m = run_to_dir(crashed(2, &["radio.loss=0.3"]), "lattice", &a, &mut |_| {}).unwrap();
     only_the_crashed_target_unfilled(&m);
-    let made_room: Vec<u64> = halted_sent(&a)
-        .iter()
-        .filter(|e| e["msg"]["left"].is_array())
-        .filter_map(|e| e["msg"]["robot"].as_u64())
-        .collect();
-    assert_eq!(made_room, vec![33]);
+    assert_eq!(made_room(&a), vec![33]);
     let _ = std::fs::remove_dir_all(a);
 }
 
@@ -161,12 +166,7 @@ fn a_robot_blocked_both_ways_between_two_cells_asks_for_room() {
         .map(|e| e["msg"]["cell"].clone())
         .collect();
     assert_eq!(asked_by_26, vec![serde_json::json!([3, -4])]);
-    let made_room: Vec<u64> = halted_sent(&a)
-        .iter()
-        .filter(|e| e["msg"]["left"].is_array())
-        .filter_map(|e| e["msg"]["robot"].as_u64())
-        .collect();
-    assert_eq!(made_room, vec![33]);
+    assert_eq!(made_room(&a), vec![33]);
     let _ = std::fs::remove_dir_all(a);
 }
 

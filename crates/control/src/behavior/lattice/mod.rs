@@ -17,6 +17,7 @@ mod hearing;
 pub mod hold;
 mod local;
 pub mod replan;
+mod seen;
 mod stopping;
 #[cfg(test)]
 mod tests;
