@@ -2,7 +2,7 @@
 //! stops, agrees on where everyone stands, plans anew without the crashed
 //! robot and fills every other target, with no contact; the same run twice
 //! gives the same bits. Without re-planning the robots queued behind the
-//! crashed one wait for good (4 targets unfilled in every one of 100 seeds,
+//! crashed one give up (4 targets unfilled in every one of 100 seeds,
 //! docs/results.md).
 
 mod common;
@@ -214,6 +214,25 @@ fn a_robot_beside_a_crash_on_the_x_legs_backs_out_and_takes_part() {
 }
 
 #[test]
+fn a_robot_held_short_of_a_crashed_robot_no_one_reported_gives_up_untouched() {
+    // Seed 101, three crashes drawn in [0, 20] s: robot 24 dies between two
+    // lines on its way onto the lattice, where no robot taking part sees
+    // it and no entry condition puts it, so the new plan sends robot 26
+    // past it, 0.15 m to the side. Robot 26 keeps its follow gap from it
+    // (a re-planned path counts a robot standing within 0.19 m of its
+    // line) and, held there, gives up after three failure timeouts;
+    // before, it grazed robot 24, and then waited to max_time (300 s).
+    let set = [
+        "seed=101",
+        "output.trajectory_dt=10000",
+        "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
+    ];
+    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert!(m.end_time_s < 120.0, "ended at {}", m.end_time_s);
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,
@@ -251,7 +270,7 @@ fn on_a_local_radio_robots_do_not_replan() {
 }
 
 #[test]
-fn without_replanning_the_robots_behind_it_wait_for_good() {
+fn without_replanning_the_robots_behind_it_give_up() {
     let (m, _) = run_in_memory(crashed(1, &["planner.replan=false", "max_time=60"])).unwrap();
     assert!(
         m.targets_filled + 1 < m.targets,

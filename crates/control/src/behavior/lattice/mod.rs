@@ -87,6 +87,14 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 /// (it crashed, or its estimate lags), never in a plan kept.
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
+/// A robot held short between two cells, not parked, that has not moved
+/// a centimetre for this many failure timeouts gives up (it holds both
+/// cells for good, and says so): the robot ahead of it will not move
+/// again, and no rule stopped the swarm for it (one that crashed where
+/// no robot taking part saw it to report it, after a re-plan; or, with
+/// no re-planning, one that crashed between two cells ahead of it).
+pub const HELD_GIVE_UP_TIMEOUTS: f64 = 3.0;
+
 /// How often a robot repeats its newest REACHED, s, in a swarm of up to
 /// 36 ([`repeat_period`]).
 pub const REPEAT_PERIOD_S: f64 = 0.5;
@@ -135,6 +143,9 @@ pub struct LatticeRobot {
     news_of: BTreeMap<RobotId, (u32, Stage)>,
     /// Repeats of NEWS sent, to pick each one's window of robots.
     news_sent: u32,
+    /// Where it last stood parked or moved from, and when, s
+    /// ([`HELD_GIVE_UP_TIMEOUTS`]).
+    progress: (Vec2, f64),
 }
 
 impl LatticeRobot {
@@ -174,6 +185,7 @@ impl LatticeRobot {
                 a
             },
             estimate: cfg.initial,
+            progress: (cfg.initial.p, 0.0),
             run: None,
             parked: false,
             next_repeat: 0.0,
@@ -419,6 +431,17 @@ impl LatticeRobot {
         }
     }
 
+    /// Between two cells, not parked, and not a centimetre on for
+    /// [`HELD_GIVE_UP_TIMEOUTS`] failure timeouts: it gives up.
+    fn give_up_if_held_for_good(&mut self, now: f64) {
+        let p = self.estimate.p;
+        if self.parked || p.dist(self.progress.0) > 0.01 {
+            self.progress = (p, now);
+        } else if now - self.progress.1 > HELD_GIVE_UP_TIMEOUTS * self.fail_timeout() {
+            self.stuck = true;
+        }
+    }
+
     /// How long a robot it waits for may stay silent, s:
     /// [`FAIL_TIMEOUT_S`] times its repeats' stretch.
     pub fn fail_timeout(&self) -> f64 {
@@ -543,6 +566,7 @@ impl Controller for LatticeRobot {
         // that robot's way empty (it has just parked where it waits).
         self.look(inputs.neighbours);
         self.give_up_if_waiting_in_vain(now);
+        self.give_up_if_held_for_good(now);
         let silent = self.silent_on_the_way(now);
         if !silent.is_empty() {
             self.halt_for(now, &silent);

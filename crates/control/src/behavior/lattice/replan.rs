@@ -506,6 +506,7 @@ impl LatticeRobot {
         self.heard.clear();
         self.run = None;
         self.parked = false;
+        self.progress = (self.estimate.p, now);
         self.axis.reset();
         self.next_repeat = now;
     }
