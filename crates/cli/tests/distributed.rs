@@ -451,8 +451,11 @@ fn real_time_forms_the_arrowhead_with_the_network_delay_in_the_loop() {
     let out = temp("realtime");
     let (run, port) = (format!("rt{}", std::process::id()), free_port());
     // The lattice planner with the EKF: its robots hold cells by messages,
-    // which the network now delivers late.
-    let extra = [&LATTICE[..], &["--realtime", "--speed", "4"]].concat();
+    // which the network now delivers late. Twice real time: at 4 times, 36
+    // robot processes on 2 cores got their commands applied late enough
+    // to swing a reversing robot into a neighbour (3 of 15 launches,
+    // docs/results.md), the scheduler's lag, not the network's.
+    let extra = [&LATTICE[..], &["--realtime", "--speed", "2"]].concat();
     let mut child = launch(&out, &run, port, &extra);
     let stderr = await_up(&mut child);
     let status = child.wait().unwrap();
@@ -465,19 +468,19 @@ fn real_time_forms_the_arrowhead_with_the_network_delay_in_the_loop() {
     let d: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("distributed.json")).unwrap())
             .unwrap();
-    assert_eq!(d["timing"]["real_time"]["speed"], 4.0, "{d}");
+    assert_eq!(d["timing"]["real_time"]["speed"], 2.0, "{d}");
     assert_eq!(d["link"]["lost"].as_array().unwrap().len(), 0, "{d}");
     // Answers really came late: the network's delay is in the loop.
     assert!(d["link"]["late_answers"].as_u64().unwrap() > 0, "{d}");
     assert!(d["link"]["mean_lag_steps"].as_f64().unwrap() > 0.0, "{d}");
-    // Paced to the wall clock: never faster than dt / 4 = 5 ms a step (a
+    // Paced to the wall clock: never faster than dt / 2 = 10 ms a step (a
     // loaded machine may make it slower; lockstep takes 4.5 ms here).
     let steps = d["link"]["steps"].as_f64().unwrap();
     let wall_per_step_ms = d["step_ms_mean"].as_f64().unwrap();
     assert!(steps > 900.0, "{d}");
     assert!(
-        wall_per_step_ms >= 4.9,
-        "{wall_per_step_ms} ms per step, faster than dt / 4"
+        wall_per_step_ms >= 9.9,
+        "{wall_per_step_ms} ms per step, faster than dt / 2"
     );
     let _ = std::fs::remove_dir_all(out);
 }

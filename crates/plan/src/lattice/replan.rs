@@ -145,7 +145,6 @@ impl Replanner {
         fixed.retain(|k| !exits.iter().any(|e| e.0 == *k));
         moving.extend(exits.iter().map(|e| e.0));
         moving.sort_unstable();
-
         // Robots that will not move again may stand on more targets than
         // crashed: then as many robots as there are targets move, and
         // those farthest from any target left stay where they are.
@@ -195,8 +194,8 @@ impl Replanner {
             at(k) + back * s.cell
         };
         // Robots stopped on their way onto the lattice take cells clear of
-        // everything that stays. Those with no such cell of their own
-        // stay too, and so do all of them where no choice suits them all.
+        // everything that stays (onto_after.rs). Where no choice suits
+        // them all, some stay, as below, and the rest choose again.
         let mut off: Vec<usize> = moving
             .iter()
             .copied()
