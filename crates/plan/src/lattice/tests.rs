@@ -466,3 +466,59 @@ fn target_swapping_starts_from_the_fewest_moves_within_the_bound() {
         assert_eq!(distinct.len(), n, "case {case}");
     }
 }
+
+#[test]
+fn two_robots_turning_beside_each_other_to_leave_in_one_step_turn_in_turn() {
+    // A column of two robots facing up, each to go up two cells and turn
+    // left onto its target (the cells left of the start are blocked);
+    // with following, the one behind moves up as the one ahead does, and
+    // both leave their cells in one step. Turning at once on neighbouring
+    // cells, they leave each other 2.5 cm, less the error of two stops and
+    // two estimates (paper-l with target swapping's paths, seed 65,
+    // touched): one turns after the other.
+    let starts = [Vec2::new(0.25, 0.0), Vec2::new(0.25, 0.25)];
+    let targets = [(0, 2), (0, 3)];
+    for paths in [Paths::Swap, Paths::Flow] {
+        let plan = plan_lattice(&LatticeInput {
+            paths,
+            obstacles: &[(0, 0), (0, 1)],
+            ..input(&starts, &targets)
+        })
+        .unwrap();
+        // Where each robot turns on the lattice (it arrives facing up).
+        let turn = |i: usize| {
+            let p = &plan.robots[i].path;
+            let k0 = onto::ON_LATTICE as usize;
+            (k0..p.len() - 1)
+                .find(|&k| {
+                    let came = if k == k0 {
+                        Vec2::new(0.0, 1.0)
+                    } else {
+                        p[k] - p[k - 1]
+                    };
+                    let out = p[k + 1] - p[k];
+                    out.norm() > 1e-9 && came.cross(out).abs() > 1e-9
+                })
+                .unwrap()
+        };
+        let p = |i: usize| &plan.robots[i].path;
+        assert_eq!(p(0)[turn(0)], Vec2::new(0.25, 0.5), "{paths:?}: {:?}", p(0));
+        assert_eq!(
+            p(1)[turn(1)],
+            Vec2::new(0.25, 0.75),
+            "{paths:?}: {:?}",
+            p(1)
+        );
+        let waits_for = |i: usize, j: usize| {
+            plan.robots[i].turn_after[turn(i)]
+                .iter()
+                .any(|w| w.robot == j as u32 && w.turned && w.index == turn(j) as u32)
+        };
+        assert!(
+            waits_for(0, 1) != waits_for(1, 0),
+            "{paths:?}: {:?} {:?}",
+            plan.robots[0].turn_after,
+            plan.robots[1].turn_after
+        );
+    }
+}

@@ -9,8 +9,10 @@ use swarmform_core::{Reached, Vec2};
 /// robots on neighbouring cells both turning at once leave each other
 /// `cell - 2 r` (2.5 cm for the Burger on 0.25 m cells), less than a
 /// stop's error plus an estimate's. Of two turns on 4-neighbouring cells,
-/// the one whose robot leaves later in the plan (then the higher id)
-/// waits until the other robot has turned (or left its cell).
+/// the one whose robot leaves later in the plan (then the one further
+/// back in a train that leaves in one step, then the one on the cell of
+/// colour 1 of the checkerboard) waits until the other robot has turned
+/// (or left its cell).
 pub(super) struct Turns {
     /// Per robot, per route index, the robots to wait for and the route
     /// index at which each has left.
@@ -18,16 +20,8 @@ pub(super) struct Turns {
 }
 
 impl Turns {
-    /// `chains`: whether a robot may enter a cell in the step its occupant
-    /// leaves (then two departures in one step may depend on each other,
-    /// and only strictly earlier ones are waited for).
     /// `shifts`: each robot's shift onto the lattice.
-    pub(super) fn of(
-        routes: &[schedule::Route],
-        grid: &Grid,
-        shifts: &[Vec2],
-        chains: bool,
-    ) -> Turns {
+    pub(super) fn of(routes: &[schedule::Route], grid: &Grid, shifts: &[Vec2]) -> Turns {
         let dir = |a: Cell, b: Cell| {
             let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
             (bx - ax, by - ay)
@@ -65,6 +59,44 @@ impl Turns {
                 ));
             }
         }
+        // With following, two robots may leave neighbouring cells in one
+        // step, and a robot turns toward its next cell only once it may
+        // enter it, which may wait for robots ahead of it leaving in that
+        // step. Of two such turns, the one nearer the head of its train
+        // turns first, then the one on a cell of colour 0 (paper-l with
+        // target swapping's paths, seed 65: two robots of one column
+        // turning toward the same side at once, 0.2 m apart, touched;
+        // before, neither waited). A robot's departure waits only for
+        // departures nearer the head, and its turn only for turns before
+        // it in this order, so no wait closes a cycle. With alternating
+        // steps no robot follows another in one step, and neighbouring
+        // cells are left in different steps: nothing changes.
+        let leaving: HashMap<(Cell, u32), (usize, usize)> = routes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, r)| {
+                (1..r.cells.len()).map(move |k| ((r.cells[k - 1], r.enter[k]), (i, k - 1)))
+            })
+            .collect();
+        // The checkerboard colour of a cell: of a row of robots side by
+        // side turning in one step, every other one turns first, the rest
+        // after them, rather than each after the one before.
+        let colour = |c: Cell| {
+            let (x, y) = grid.coords(c);
+            (x + y).rem_euclid(2)
+        };
+        let depth = |i: usize, k: usize| {
+            let (mut at, mut d) = ((i, k), 0u32);
+            while let Some(&ahead) =
+                leaving.get(&(routes[at.0].cells[at.1 + 1], routes[at.0].enter[at.1 + 1]))
+            {
+                if d as usize > routes.len() {
+                    break;
+                }
+                (at, d) = (ahead, d + 1);
+            }
+            d
+        };
         let mut waits: Vec<Vec<Vec<(u32, u32)>>> = routes
             .iter()
             .map(|r| vec![Vec::new(); r.cells.len()])
@@ -73,10 +105,11 @@ impl Turns {
         cells.sort_unstable();
         for &c in cells {
             for &(i, k, _, l1) in &at_cell[&c] {
+                let d1 = (depth(i as usize, k as usize), colour(c));
                 for n in grid.beside(c) {
                     for &(j, kj, _, l2) in at_cell.get(&n).map_or(&[][..], Vec::as_slice) {
-                        let first = if chains { l2 < l1 } else { (l2, j) < (l1, i) };
-                        if first {
+                        let d2 = (depth(j as usize, kj as usize), colour(n));
+                        if (l2, d2, j) < (l1, d1, i) {
                             waits[i as usize][k as usize].push((j, kj));
                         }
                     }
