@@ -322,7 +322,9 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
         out.sort_unstable();
         out
     };
-    let lattice_turns = Turns::of(&routes, &grid, &shifts);
+    // Target swapping's steps follow (a robot may enter as another leaves).
+    let following = input.moves == flow::Moves::Following || paths == Paths::Swap;
+    let lattice_turns = Turns::of(&routes, &grid, &shifts, following);
     let mut robots = Vec::with_capacity(n);
     for (i, (r, lattice_after)) in routes.iter().zip(after.iter_mut()).enumerate() {
         let p = input.starts[i];

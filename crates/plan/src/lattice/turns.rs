@@ -20,8 +20,14 @@ pub(super) struct Turns {
 }
 
 impl Turns {
-    /// `shifts`: each robot's shift onto the lattice.
-    pub(super) fn of(routes: &[schedule::Route], grid: &Grid, shifts: &[Vec2]) -> Turns {
+    /// `shifts`: each robot's shift onto the lattice; `chains`: whether
+    /// a robot may enter a cell in the step its occupant leaves.
+    pub(super) fn of(
+        routes: &[schedule::Route],
+        grid: &Grid,
+        shifts: &[Vec2],
+        chains: bool,
+    ) -> Turns {
         let dir = |a: Cell, b: Cell| {
             let ((ax, ay), (bx, by)) = (grid.coords(a), grid.coords(b));
             (bx - ax, by - ay)
@@ -60,31 +66,37 @@ impl Turns {
             }
         }
         // With following, two robots may leave neighbouring cells in one
-        // step, and a robot turns toward its next cell only once it may
-        // enter it, which may wait for robots ahead of it leaving in that
-        // step. Of two such turns, the one nearer the head of its train
-        // turns first, then the one on a cell of colour 0 (paper-l with
-        // target swapping's paths, seed 65: two robots of one column
-        // turning toward the same side at once, 0.2 m apart, touched;
-        // before, neither waited). A robot's departure waits only for
-        // departures nearer the head, and its turn only for turns before
-        // it in this order, so no wait closes a cycle. With alternating
-        // steps no robot follows another in one step, and neighbouring
-        // cells are left in different steps: nothing changes.
-        let leaving: HashMap<(Cell, u32), (usize, usize)> = routes
-            .iter()
-            .enumerate()
-            .flat_map(|(i, r)| {
-                (1..r.cells.len()).map(move |k| ((r.cells[k - 1], r.enter[k]), (i, k - 1)))
-            })
-            .collect();
-        // The checkerboard colour of a cell: of a row of robots side by
-        // side turning in one step, every other one turns first, the rest
-        // after them, rather than each after the one before.
+        // step (paper-l with target swapping's paths, seed 65: two robots
+        // of one column turning toward the same side at once, 0.2 m apart,
+        // touched; before, neither waited). Of two such turns, the one
+        // nearer the head of its train (the robots that drive off in that
+        // step each into the cell the one ahead leaves) turns first, then
+        // the one on a cell of colour 0 of the checkerboard, so that a row
+        // side by side turns in two waves, not one robot after another.
+        // A robot's turn waits only for turns before it in this order and
+        // its departure only for departures nearer the head, so no wait
+        // closes a cycle, even where having turned is taken for having
+        // driven off (a robot that need not turn there, `check::acyclic`).
+        // With alternating steps neighbouring cells are left in different
+        // steps: the step alone orders them.
+        let leaving: HashMap<(Cell, u32), (usize, usize)> = if chains {
+            routes
+                .iter()
+                .enumerate()
+                .flat_map(|(i, r)| {
+                    (1..r.cells.len()).map(move |k| ((r.cells[k - 1], r.enter[k]), (i, k - 1)))
+                })
+                .collect()
+        } else {
+            HashMap::new()
+        };
         let colour = |c: Cell| {
             let (x, y) = grid.coords(c);
             (x + y).rem_euclid(2)
         };
+        // Robot i's place in the train that leaves with it from route
+        // index k: how many robots ahead of it leave in that step, each
+        // from the cell the one behind it enters.
         let depth = |i: usize, k: usize| {
             let (mut at, mut d) = ((i, k), 0u32);
             while let Some(&ahead) =
