@@ -73,11 +73,6 @@ impl Hearing {
         }
     }
 
-    /// Robots in the swarm.
-    pub fn swarm(&self) -> usize {
-        self.heard.len()
-    }
-
     /// Advances both clocks to `now`, and once every `every` seconds,
     /// where `judge`, looks at how well robot `me` hears the robots not in
     /// `failed` (without `judge` it always counts as hearing well).

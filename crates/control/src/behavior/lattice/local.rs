@@ -112,7 +112,7 @@ impl LatticeRobot {
             })
             .collect();
         Some(Message::News(Arc::new(News {
-            epoch: self.rp.epoch,
+            epoch: self.rp.epoch(),
             of,
         })))
     }

@@ -13,6 +13,7 @@
 //! [`FOLLOW_GAP_M`] behind whatever its range sensor sees ahead on its
 //! line. See docs/lattice.md.
 
+pub mod agree;
 mod giving_up;
 mod hearing;
 pub mod hold;
@@ -164,7 +165,7 @@ impl LatticeRobot {
         planner: Option<Arc<dyn Replan>>,
     ) -> LatticeRobot {
         LatticeRobot {
-            rp: Replanning::new(planner, plan.swarm),
+            rp: Replanning::new(planner, cfg.id, plan.swarm),
             halt_news: false,
             news_of: BTreeMap::new(),
             news_sent: 0,
@@ -323,7 +324,7 @@ impl LatticeRobot {
         // the paper's filter two estimates may be 3 to 4 cm off each
         // toward the other.
         let cell = self.plan.cell;
-        let replanned = self.rp.epoch > 0;
+        let replanned = self.rp.epoch() > 0;
         let band = |n: &Neighbour| {
             if replanned && n.vel.norm() < super::STANDING_SPEED {
                 (cell - replan::SAME_ROBOT_M).max(0.5 * cell)
@@ -423,7 +424,7 @@ impl LatticeRobot {
                     stuck: self.stuck,
                     turned: self.hold.turned(),
                     left: self.hold.stage() == Stage::Left,
-                    epoch: self.rp.epoch,
+                    epoch: self.rp.epoch(),
                 },
             ));
             self.next_repeat = now + self.repeat_every;
@@ -462,21 +463,21 @@ impl Controller for LatticeRobot {
                     ..
                 } => {
                     self.rp.heard_from(robot, now);
-                    if epoch == self.rp.epoch {
+                    if epoch == self.rp.epoch() {
                         self.note(robot, (index, Stage::of(turned, left)));
                     }
                     // Only news of robots it waits for, in the plan it
                     // drives, is kept: with a global channel everyone
                     // hears everyone.
                     if self.hold.waits_on(robot) {
-                        if epoch == self.rp.epoch {
+                        if epoch == self.rp.epoch() {
                             self.hold.hear(robot, index, Stage::of(turned, left));
                         }
                         self.heard.insert(robot, (now, stuck));
                     }
                 }
                 Message::Halted(h) => self.hear_halted(now, h),
-                Message::News(n) if n.epoch == self.rp.epoch => {
+                Message::News(n) if n.epoch == self.rp.epoch() => {
                     for w in &n.of {
                         if w.robot != self.cfg.id {
                             self.note(w.robot, w.progress());

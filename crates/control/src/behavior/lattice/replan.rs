@@ -23,6 +23,7 @@
 //! there; one that stopped between two points of its path takes no part:
 //! it stays, and its cells are obstacles.
 
+use super::agree::{Agreement, Report, Taken};
 use super::hearing::{Hearing, Mark};
 use super::LatticeRobot;
 use crate::{Neighbour, Twist};
@@ -58,17 +59,6 @@ pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 5.0;
 /// standing where it stood, m (the two estimates' noise).
 pub const SAME_PLACE_M: f64 = 0.01;
 
-/// One robot's HALTED.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub(super) struct Report {
-    failed: Vec<RobotId>,
-    cell: LatticeCell,
-    seen: Vec<(i32, i32)>,
-    stays: bool,
-    pose: Option<[i32; 3]>,
-    left: Option<(i32, i32)>,
-}
-
 /// Stopped for a new plan.
 #[derive(Debug, Clone)]
 pub(super) struct Halt {
@@ -78,12 +68,6 @@ pub(super) struct Halt {
     since: f64,
     /// When it stopped, on both of its hearing's clocks.
     since_mark: Mark,
-    /// Its own HALTED for the current set, once sent.
-    pub(super) mine: Option<Report>,
-    /// The newest HALTED heard from each robot.
-    heard: BTreeMap<RobotId, Report>,
-    /// Something changed since the last look for agreement.
-    dirty: bool,
     /// When next to look for robots silent too long, s.
     next_check: f64,
     /// Where each robot it sees stands, and since when, s.
@@ -98,16 +82,14 @@ pub(super) struct Halt {
 }
 
 /// A lattice robot's re-planning state.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub(super) struct Replanning {
     /// The planner, if it was handed one; without it a robot that waits in
     /// vain gives up.
     pub planner: Option<Arc<dyn Replan>>,
-    /// Robots taken for crashed.
-    pub failed: BTreeSet<RobotId>,
-    /// The epoch of the plan being driven: the size of `failed` when it was
-    /// made (0: the first plan).
-    pub epoch: u32,
+    /// Robots taken for crashed, the epoch of the plan driven, and the
+    /// reports heard while stopped.
+    pub agree: Agreement,
     /// When each robot was last heard from, and how well it hears them.
     pub hearing: Hearing,
     /// Stopped for a new plan.
@@ -120,20 +102,30 @@ pub(super) struct Replanning {
 
 impl Replanning {
     /// Re-planning with `planner` in a swarm of `swarm` robots.
-    pub fn new(planner: Option<Arc<dyn Replan>>, swarm: u32) -> Replanning {
+    pub fn new(planner: Option<Arc<dyn Replan>>, me: RobotId, swarm: u32) -> Replanning {
         Replanning {
             planner: planner.filter(|_| swarm > 0),
+            agree: Agreement::new(me, swarm),
             hearing: Hearing::new(swarm),
-            ..Replanning::default()
+            halt: None,
+            last: None,
+            next_check: 0.0,
         }
     }
 
     /// Whether it stays where it stopped, taking no part in the plan.
     pub fn stays(&self) -> bool {
-        self.halt
-            .as_ref()
-            .and_then(|h| h.mine.as_ref())
-            .is_some_and(|r| r.stays)
+        self.agree.stays()
+    }
+
+    /// The robots it takes for crashed.
+    pub fn failed(&self) -> &BTreeSet<RobotId> {
+        self.agree.failed()
+    }
+
+    /// The epoch of the plan it drives.
+    pub fn epoch(&self) -> u32 {
+        self.agree.epoch()
     }
 
     /// `robot` was heard from at `now`.
@@ -146,7 +138,8 @@ impl Replanning {
     /// planner (on the global channel, where every robot is heard).
     pub fn tick(&mut self, now: f64, every: f64, me: RobotId) {
         let judge = self.planner.is_some();
-        self.hearing.tick(now, every, me, &self.failed, judge);
+        self.hearing
+            .tick(now, every, me, self.agree.failed(), judge);
     }
 }
 
@@ -155,47 +148,37 @@ impl LatticeRobot {
     /// crashed itself, gives up). Nothing changes if it knew them all and
     /// is stopped already.
     pub(super) fn halt_for(&mut self, now: f64, crashed: &[RobotId]) {
-        let before = self.rp.failed.len();
-        self.rp.failed.extend(crashed.iter().copied());
-        let grew = self.rp.failed.len() > before;
-        if self.rp.failed.contains(&self.cfg.id) {
-            // The others plan without it: it must not move again.
-            self.rp.halt = None;
-            self.stuck = true;
-            return;
-        }
-        self.failed = self.rp.failed.len() as u32;
-        if grew {
-            // Spread the news at once: robots that wait on none of the
-            // crashed robots stop only when told.
-            self.announce_halt(None);
-        }
-        match &mut self.rp.halt {
-            Some(h) if grew => {
-                // It reports again, for the larger set, and asks again
-                // for room if it needs it.
-                h.mine = None;
-                h.asks = None;
-                h.dirty = true;
+        match self.rp.agree.take_for_crashed(crashed) {
+            Taken::Itself => {
+                // The others plan without it: it must not move again.
+                self.rp.halt = None;
+                self.stuck = true;
             }
-            Some(_) => {}
-            None if grew => {
-                let at = self.stop_index();
-                self.rp.halt = Some(Halt {
-                    at,
-                    since: now,
-                    since_mark: self.rp.hearing.mark(),
-                    mine: None,
-                    heard: BTreeMap::new(),
-                    dirty: true,
-                    next_check: now,
-                    standing: Vec::new(),
-                    left: None,
-                    asks: None,
-                    asked: BTreeMap::new(),
-                });
+            Taken::Known => {}
+            Taken::Grew => {
+                self.failed = self.rp.failed().len() as u32;
+                // Spread the news at once: robots that wait on none of the
+                // crashed robots stop only when told.
+                self.announce_halt(None);
+                match &mut self.rp.halt {
+                    // It reports again, for the larger set, and asks again
+                    // for room if it needs it.
+                    Some(h) => h.asks = None,
+                    None => {
+                        let at = self.stop_index();
+                        self.rp.halt = Some(Halt {
+                            at,
+                            since: now,
+                            since_mark: self.rp.hearing.mark(),
+                            next_check: now,
+                            standing: Vec::new(),
+                            left: None,
+                            asks: None,
+                            asked: BTreeMap::new(),
+                        });
+                    }
+                }
             }
-            None => {}
         }
     }
 
@@ -203,18 +186,7 @@ impl LatticeRobot {
     /// yet `stopped`: the robots it takes for crashed, and with `room` the
     /// cell behind it that it asks the robot standing there to leave.
     pub(super) fn announce_halt(&mut self, room: Option<LatticeCell>) {
-        self.rp.last = Some(Message::Halted(Arc::new(Halted {
-            robot: self.cfg.id,
-            failed: self.rp.failed.iter().copied().collect(),
-            cell: room.unwrap_or((0, 0)),
-            seen: Vec::new(),
-            stays: false,
-            pose: None,
-            left: None,
-            stopped: false,
-            room: room.is_some(),
-            repeat: false,
-        })));
+        self.rp.last = Some(Message::Halted(Arc::new(self.rp.agree.announce(room))));
         self.halt_news = true;
     }
 
@@ -251,48 +223,22 @@ impl LatticeRobot {
 
     /// Folds in a HALTED.
     pub(super) fn hear_halted(&mut self, now: f64, msg: &Halted) {
-        let Halted {
-            robot,
-            failed,
-            cell,
-            seen,
-            stays,
-            pose,
-            left,
-            stopped,
-            room,
-            ..
-        } = msg;
-        let robot = *robot;
         if self.rp.planner.is_none() {
             return;
         }
-        self.rp.heard_from(robot, now);
-        if failed.iter().any(|r| !self.rp.failed.contains(r)) {
-            self.halt_for(now, failed);
+        self.rp.heard_from(msg.robot, now);
+        if self.rp.agree.news_in(msg) {
+            self.halt_for(now, &msg.failed);
         }
-        if !*stopped {
+        if !msg.stopped {
             if let Some(h) = &mut self.rp.halt {
-                if *room && *failed == self.rp.failed.iter().copied().collect::<Vec<_>>() {
-                    h.asked.insert(robot, *cell);
+                if msg.room && msg.failed.iter().eq(self.rp.agree.failed().iter()) {
+                    h.asked.insert(msg.robot, msg.cell);
                 }
             }
             return;
         }
-        if let Some(h) = &mut self.rp.halt {
-            h.heard.insert(
-                robot,
-                Report {
-                    failed: failed.clone(),
-                    cell: *cell,
-                    seen: seen.clone(),
-                    stays: *stays,
-                    pose: *pose,
-                    left: *left,
-                },
-            );
-            h.dirty = true;
-        }
+        self.rp.agree.hear(msg);
     }
 
     /// One step stopped for a new plan: the command, and whether there is
@@ -317,7 +263,7 @@ impl LatticeRobot {
             .rp
             .halt
             .as_ref()
-            .map_or((true, now), |h| (h.mine.is_some(), h.since));
+            .map_or((true, now), |h| (self.rp.agree.reported(), h.since));
         let stuck_between = now - since > STOP_TIMEOUT_S;
         if (standing || stuck_between) && still && !reported {
             self.report(neighbours, !standing);
@@ -369,33 +315,19 @@ impl LatticeRobot {
         seen.extend(self.crashed_ahead().into_iter().map(millimetres));
         seen.sort_unstable();
         seen.dedup();
-        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
         let left = self.rp.halt.as_ref().and_then(|h| h.left).map(millimetres);
         let report = Report {
-            failed: failed.clone(),
-            cell,
-            seen: seen.clone(),
-            stays,
-            pose,
-            left,
-        };
-        self.rp.last = Some(Message::Halted(Arc::new(Halted {
-            robot: self.cfg.id,
-            failed,
+            failed: Vec::new(),
             cell,
             seen,
             stays,
             pose,
             left,
-            stopped: true,
-            room: false,
-            repeat: false,
-        })));
-        if let Some(h) = &mut self.rp.halt {
-            h.mine = Some(report);
-            h.dirty = true;
+        };
+        if let Some(msg) = self.rp.agree.report(report) {
+            self.rp.last = Some(Message::Halted(Arc::new(msg)));
+            self.halt_news = true;
         }
-        self.halt_news = true;
     }
 
     /// Takes for crashed every robot it still lacks a HALTED from that
@@ -410,12 +342,14 @@ impl LatticeRobot {
             return;
         }
         h.next_check = now + every;
-        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
+        let since = h.since_mark;
         let hearing = &self.rp.hearing;
-        let silent: Vec<RobotId> = (0..hearing.swarm() as RobotId)
-            .filter(|&r| r != self.cfg.id && !self.rp.failed.contains(&r))
-            .filter(|r| h.heard.get(r).is_none_or(|rep| rep.failed != failed))
-            .filter(|&r| hearing.silent(r, now, timeout, Some(h.since_mark)))
+        let silent: Vec<RobotId> = self
+            .rp
+            .agree
+            .awaiting()
+            .into_iter()
+            .filter(|&r| hearing.silent(r, now, timeout, Some(since)))
             .collect();
         if !silent.is_empty() {
             self.halt_for(now, &silent);
@@ -425,35 +359,13 @@ impl LatticeRobot {
     /// Plans anew once every robot not taken for crashed has said it has
     /// stopped for the same set; drives its part from then on.
     fn replan_if_agreed(&mut self, now: f64) {
-        let Some(h) = &mut self.rp.halt else {
+        let Some(reports) = self.rp.agree.agreed() else {
             return;
         };
-        if !h.dirty {
-            return;
-        }
-        h.dirty = false;
-        let Some(mine) = h.mine.clone() else {
-            return;
-        };
-        if mine.stays {
-            return;
-        }
-        let failed: Vec<RobotId> = self.rp.failed.iter().copied().collect();
         let mut robots = Vec::new();
         let mut others = Vec::new();
         let mut left = Vec::new();
-        for r in 0..self.rp.hearing.swarm() as RobotId {
-            if self.rp.failed.contains(&r) {
-                continue;
-            }
-            let rep = if r == self.cfg.id {
-                &mine
-            } else {
-                match h.heard.get(&r) {
-                    Some(rep) if rep.failed == failed => rep,
-                    _ => return,
-                }
-            };
+        for (r, rep) in reports {
             if !rep.stays {
                 robots.push(ReplanRobot {
                     robot: r,
@@ -462,7 +374,7 @@ impl LatticeRobot {
                 });
             }
             left.extend(rep.left);
-            others.extend_from_slice(&rep.seen);
+            others.extend(rep.seen);
         }
         let Some(planner) = self.rp.planner.clone() else {
             return;
@@ -501,7 +413,7 @@ impl LatticeRobot {
         self.hold =
             super::hold::Holding::new(self.cfg.id, plan.after.clone(), plan.turn_after.clone());
         self.plan = plan;
-        self.rp.epoch = self.rp.failed.len() as u32;
+        self.rp.agree.adopt();
         self.rp.halt = None;
         self.heard.clear();
         self.run = None;

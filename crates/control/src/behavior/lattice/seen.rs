@@ -62,7 +62,7 @@ impl LatticeRobot {
         let from = (self.hold.reached() as usize + 1).max(ON_LATTICE as usize + 1);
         let mut out = Vec::new();
         for (k, waits) in self.plan.after.iter().enumerate().skip(from) {
-            for w in waits.iter().filter(|w| self.rp.failed.contains(&w.robot)) {
+            for w in waits.iter().filter(|w| self.rp.failed().contains(&w.robot)) {
                 // The index of that robot on this cell (a plan comes over
                 // the network to a robot process: nothing here may panic).
                 let Some(on) = w.index.checked_sub(u32::from(!w.left)) else {

@@ -55,7 +55,7 @@ impl LatticeRobot {
         let planner = self.rp.planner.clone()?;
         let h = self.rp.halt.as_ref()?;
         let at = h.at;
-        if !self.parked || self.run.is_some() || h.mine.is_some() || at == 0 {
+        if !self.parked || self.run.is_some() || self.rp.agree.reported() || at == 0 {
             return None;
         }
         if at != self.hold.reached() as usize {
@@ -64,7 +64,7 @@ impl LatticeRobot {
         // It followed a robot into this cell (H5) that has not crashed:
         // that robot may need the cell back. Or a robot that stood here
         // before it asked for room: it would back off onto this cell.
-        let before_here = |c: &Reached| !self.rp.failed.contains(&c.robot);
+        let before_here = |c: &Reached| !self.rp.failed().contains(&c.robot);
         let waits = self.plan.after.get(at).map_or(&[][..], Vec::as_slice);
         let followed = waits.iter().any(|c| c.left && before_here(c));
         let path = &self.plan.path;
