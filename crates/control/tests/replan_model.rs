@@ -271,6 +271,7 @@ impl Swarm {
                     cell: Self::cell(i, r.pos),
                     seen: Vec::new(),
                     stays,
+                    ahead: Vec::new(),
                     pose: None,
                     left: None,
                 };

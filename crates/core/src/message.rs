@@ -254,6 +254,12 @@ pub struct Halted {
     pub seen: Vec<(i32, i32)>,
     /// It stays where it is: an obstacle, not a robot to plan for.
     pub stays: bool,
+    /// Where its entry conditions put robots it takes for crashed, on
+    /// cells of its path ahead, as if seen there, mm, sorted: a robot
+    /// that sees all round such a point and no robot on it tells the
+    /// planner it is none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ahead: Vec<(i32, i32)>,
     /// Stopped on its way onto the lattice, off every cell, or 3 to 6 cm
     /// off the point of its path it stopped on: where it stands, mm, and
     /// its heading, mrad. The new plan moves it onto the lattice from
@@ -434,6 +440,7 @@ mod tests {
                 cell: (3, -4),
                 seen: vec![(-70, -1408), (250, 0)],
                 stays: false,
+                ahead: vec![(-69, -2500)],
                 pose: None,
                 left: None,
                 stopped: true,
@@ -446,6 +453,7 @@ mod tests {
                 cell: (1, -4),
                 seen: vec![(-630, -1372)],
                 stays: false,
+                ahead: Vec::new(),
                 pose: Some([-573, -1880, -1570]),
                 left: Some((-570, -1625)),
                 stopped: true,

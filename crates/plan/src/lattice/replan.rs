@@ -214,17 +214,21 @@ impl Replanner {
             if let Some(onto) = self.onto_cells(&positions, &taken, &obstacles) {
                 break (blocked, onto);
             }
-            // Where no choice suits them all, those backing out stay
-            // first, then those with no cell of their own, then those
-            // that do not fit beside the ones before them in order.
-            let mut stay: Vec<usize> = backs.drain(..).map(|b| b.0).collect();
+            // Where no choice suits them all, those with no cell of their
+            // own stay first, then those backing out, then those that do
+            // not fit beside the ones before them in order.
+            let mut stay: Vec<usize> = off
+                .iter()
+                .copied()
+                .filter(|&k| {
+                    self.onto_cells(&[from(&backs, k)], &taken, &obstacles)
+                        .is_none()
+                })
+                .collect();
             if stay.is_empty() {
-                stay = off
-                    .iter()
-                    .copied()
-                    .filter(|&k| self.onto_cells(&[at(k)], &taken, &obstacles).is_none())
-                    .collect();
+                stay = backs.iter().map(|b| b.0).collect();
             }
+            backs.retain(|b| !stay.contains(&b.0));
             if stay.is_empty() {
                 let mut kept: Vec<Vec2> = Vec::new();
                 for &k in &off {

@@ -28,6 +28,8 @@ pub struct Report {
     pub seen: Vec<(i32, i32)>,
     /// It stays where it is, an obstacle.
     pub stays: bool,
+    /// Where its entry conditions put crashed robots, mm.
+    pub ahead: Vec<(i32, i32)>,
     /// Where it stands off the lattice, mm, and its heading, mrad.
     pub pose: Option<[i32; 3]>,
     /// The cell it backed off from to make room, mm.
@@ -41,6 +43,7 @@ impl Report {
             cell: msg.cell,
             seen: msg.seen.clone(),
             stays: msg.stays,
+            ahead: msg.ahead.clone(),
             pose: msg.pose,
             left: msg.left,
         }
@@ -170,6 +173,7 @@ impl Agreement {
             cell: room.unwrap_or((0, 0)),
             seen: Vec::new(),
             stays: false,
+            ahead: Vec::new(),
             pose: None,
             left: None,
             stopped: false,
@@ -189,6 +193,7 @@ impl Agreement {
             cell: report.cell,
             seen: report.seen.clone(),
             stays: report.stays,
+            ahead: report.ahead.clone(),
             pose: report.pose,
             left: report.left,
             stopped: true,

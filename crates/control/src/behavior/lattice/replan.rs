@@ -26,6 +26,7 @@
 use super::agree::{Agreement, Report, Taken};
 use super::hearing::{Hearing, Mark};
 use super::LatticeRobot;
+use crate::drive::guard::GUARD_RANGE_M;
 use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -312,15 +313,19 @@ impl LatticeRobot {
         if stays {
             seen.push(millimetres(here));
         }
-        seen.extend(self.crashed_ahead().into_iter().map(millimetres));
         seen.sort_unstable();
         seen.dedup();
+        let mut ahead: Vec<(i32, i32)> =
+            self.crashed_ahead().into_iter().map(millimetres).collect();
+        ahead.sort_unstable();
+        ahead.dedup();
         let left = self.rp.halt.as_ref().and_then(|h| h.left).map(millimetres);
         let report = Report {
             failed: Vec::new(),
             cell,
             seen,
             stays,
+            ahead,
             pose,
             left,
         };
@@ -362,34 +367,37 @@ impl LatticeRobot {
         let Some(reports) = self.rp.agree.agreed() else {
             return;
         };
-        let mut robots = Vec::new();
-        let mut others = Vec::new();
-        let mut left = Vec::new();
-        for (r, rep) in reports {
-            if !rep.stays {
-                robots.push(ReplanRobot {
-                    robot: r,
-                    cell: rep.cell,
-                    pose: rep.pose,
-                });
-            }
-            left.extend(rep.left);
-            others.extend(rep.seen);
-        }
         let Some(planner) = self.rp.planner.clone() else {
             return;
         };
+        let mut robots = Vec::new();
+        let mut others = Vec::new();
+        let mut left = Vec::new();
+        let mut ahead = Vec::new();
+        // Where each robot taking part stands, and the robots it sees.
+        let mut lookouts: Vec<(Vec2, Vec<Vec2>)> = Vec::new();
+        for (r, rep) in reports {
+            if !rep.stays {
+                let robot = ReplanRobot {
+                    robot: r,
+                    cell: rep.cell,
+                    pose: rep.pose,
+                };
+                let seen = rep.seen.iter().map(|&q| metres(q)).collect();
+                lookouts.push((robot.at(|c| planner.centre(c)), seen));
+                robots.push(robot);
+            }
+            left.extend(rep.left);
+            ahead.extend(rep.ahead);
+            others.extend(rep.seen);
+        }
+        let ahead = seen_ahead(ahead, &lookouts, self.plan.cell);
+        others.extend(ahead);
         // Robots seen where robots taking part stand, or stood before they
         // made room, are those robots.
         let mut centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
-        centres.extend(
-            left.iter()
-                .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
-        );
-        others.retain(|&q| {
-            let p = Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
-            centres.iter().all(|c| c.dist(p) >= SAME_ROBOT_M)
-        });
+        centres.extend(left.iter().map(|&q| metres(q)));
+        others.retain(|&q| centres.iter().all(|c| c.dist(metres(q)) >= SAME_ROBOT_M));
         others.sort_unstable();
         others.dedup();
         let request = ReplanRequest { robots, others };
@@ -441,4 +449,35 @@ impl LatticeRobot {
 /// A position to the millimetre, as HALTED carries it.
 fn millimetres(p: Vec2) -> (i32, i32) {
     ((p.x * 1e3).round() as i32, (p.y * 1e3).round() as i32)
+}
+
+/// Of the points where robots' entry conditions put crashed robots (HALTED's
+/// `ahead`), those no robot taking part contradicts. A crashed robot put on
+/// a cell ahead is on its way there, within a `cell` of it; a robot taking
+/// part that stands near enough the point to see all round it (its range
+/// sensor's reach, less the estimates' noise and that cell), and sees no
+/// robot on it, tells that the crashed robot is not there: it stands
+/// elsewhere on its way, where that robot sees it, and reports it.
+/// `lookouts`: where each robot taking part stands, and where it sees
+/// robots, m.
+pub(super) fn seen_ahead(
+    ahead: Vec<(i32, i32)>,
+    lookouts: &[(Vec2, Vec<Vec2>)],
+    cell: f64,
+) -> Vec<(i32, i32)> {
+    let all_round = GUARD_RANGE_M - SAME_ROBOT_M - cell;
+    ahead
+        .into_iter()
+        .filter(|&q| {
+            let q = metres(q);
+            !lookouts.iter().any(|(at, seen)| {
+                at.dist(q) <= all_round && seen.iter().all(|s| s.dist(q) >= SAME_ROBOT_M)
+            })
+        })
+        .collect()
+}
+
+/// A position HALTED carries, m.
+fn metres((x, y): (i32, i32)) -> Vec2 {
+    Vec2::new(f64::from(x), f64::from(y)) * 1e-3
 }

@@ -262,3 +262,24 @@ fn on_a_local_radio_news_travels_on_with_the_robots_that_heard_it() {
     hear(&mut r, 0.04, &[news(0, 1, 1)]);
     assert!(r.hold.may_enter(1));
 }
+
+#[test]
+fn a_crashed_robot_put_ahead_where_a_robot_beside_it_sees_none_is_dropped() {
+    use super::replan::seen_ahead;
+    let cell = 0.25;
+    // Seed 129 of three random crashes: robot 26 stands 0.124 m from the
+    // point where robot 33's entry conditions put crashed robot 32, and
+    // sees robot 32 0.125 m short of it, not on it.
+    let point = (-69, -2500);
+    let here = Vec2::new(-0.069, -2.376);
+    let sees = vec![Vec2::new(-0.079, -2.625), Vec2::new(0.174, -2.376)];
+    assert!(seen_ahead(vec![point], &[(here, sees.clone())], cell).is_empty());
+    // Seeing a robot on the point, it keeps it.
+    let on_it = vec![Vec2::new(-0.072, -2.49)];
+    assert_eq!(seen_ahead(vec![point], &[(here, on_it)], cell), vec![point]);
+    // Too far to see all round it (a cell beyond it is out of reach), or
+    // with nobody near it, the point stays.
+    let far = Vec2::new(0.173, -2.625);
+    assert_eq!(seen_ahead(vec![point], &[(far, sees)], cell), vec![point]);
+    assert_eq!(seen_ahead(vec![point], &[], cell), vec![point]);
+}

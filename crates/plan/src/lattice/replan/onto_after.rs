@@ -79,7 +79,8 @@ impl Replanner {
     /// that keeps them clear. Where none does, the robots of each column
     /// (after the x legs, all rounded the same way) may round their y legs
     /// their own way: columns are a cell apart, and robots on two of them
-    /// pass side by side as on the lattice (since 2026-12-24).
+    /// pass side by side as on the lattice (since 2026-12-24); so may the
+    /// robots of a column on either side of something that stays on it.
     pub(super) fn onto_cells(
         &self,
         positions: &[Vec2],
@@ -116,9 +117,19 @@ impl Replanner {
                 .iter()
                 .map(|&p| [-1, 1].map(|wy| self.onto_one(p, wx, wy, taken, &obstacles)))
                 .collect();
-            // A robot's column does not depend on its way round in y.
-            let column = |k: usize| both[k].iter().flatten().next().map(|o| o.cell.0);
-            let mut columns: Vec<i32> = (0..positions.len()).filter_map(column).collect();
+            // A robot's column does not depend on its way round in y. Robots
+            // of a column with something that stays between them on it
+            // never meet: each part of the column rounds its own way.
+            let column = |k: usize| {
+                let c = both[k].iter().flatten().next()?.cell.0;
+                let x = self.centre((c, 0)).x;
+                let below = obstacles
+                    .iter()
+                    .filter(|o| (o.x - x).abs() < 0.5 * self.setup.cell && o.y < positions[k].y)
+                    .count();
+                Some((c, below))
+            };
+            let mut columns: Vec<(i32, usize)> = (0..positions.len()).filter_map(column).collect();
             if columns.len() < positions.len() {
                 continue;
             }
