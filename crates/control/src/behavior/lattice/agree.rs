@@ -145,7 +145,7 @@ impl Agreement {
         Taken::Grew
     }
 
-    /// The robots `msg` takes for crashed that it does not, if any.
+    /// Whether `msg` takes robots for crashed that it does not.
     pub fn news_in(&self, msg: &Halted) -> bool {
         msg.failed.iter().any(|r| !self.failed.contains(r))
     }
