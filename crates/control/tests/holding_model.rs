@@ -21,6 +21,8 @@
 //! is sent reaches the state where every robot stands on its last cell
 //! (no robot waits forever, every target fills).
 
+mod common;
+
 use rustc_hash::FxHashMap;
 use std::collections::{BTreeSet, HashMap};
 use std::rc::Rc;
@@ -288,25 +290,11 @@ fn check(inst: &Instance, faults: bool) -> usize {
     if !faults {
         // Liveness: every state reaches the end (backward search from the
         // final states over the reversed edges).
-        let mut live = vec![false; order.len()];
-        let mut stack: Vec<u32> = (0..order.len() as u32)
-            .filter(|&i| inst.done(&order[i as usize]))
-            .collect();
+        let live = common::reaching(&back, |i| inst.done(&order[i]));
         assert!(
-            !stack.is_empty(),
+            live.iter().any(|&l| l),
             "no state has every robot on its last cell"
         );
-        for &i in &stack {
-            live[i as usize] = true;
-        }
-        while let Some(i) = stack.pop() {
-            for &p in &back[i as usize] {
-                if !live[p as usize] {
-                    live[p as usize] = true;
-                    stack.push(p);
-                }
-            }
-        }
         let stuck = live.iter().filter(|&&l| !l).count();
         assert_eq!(stuck, 0, "{stuck} states cannot reach the end");
     }

@@ -31,6 +31,8 @@
 //! without exactly the crashed robots (none waits forever for a report,
 //! none is left behind).
 
+mod common;
+
 use rustc_hash::FxHashMap;
 use std::collections::{BTreeMap, BTreeSet};
 use std::rc::Rc;
@@ -455,21 +457,7 @@ fn check(swarm: &Swarm) -> usize {
             eprintln!("{at} of {} states", order.len());
         }
     }
-    let mut live = vec![false; order.len()];
-    let mut stack: Vec<u32> = (0..order.len() as u32)
-        .filter(|&i| swarm.done(&order[i as usize]))
-        .collect();
-    for &i in &stack {
-        live[i as usize] = true;
-    }
-    while let Some(i) = stack.pop() {
-        for &p in &back[i as usize] {
-            if !live[p as usize] {
-                live[p as usize] = true;
-                stack.push(p);
-            }
-        }
-    }
+    let live = common::reaching(&back, |i| swarm.done(&order[i]));
     let stuck = live.iter().filter(|&&l| !l).count();
     if let Some(first) = live.iter().position(|&l| !l) {
         let mut path = vec![first as u32];
