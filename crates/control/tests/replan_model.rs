@@ -506,7 +506,8 @@ fn robots_agree_on_one_plan_from_where_they_stand_and_none_waits_forever() {
 }
 
 /// Four robots, two crashes and robots that stay: 4.7 million states,
-/// 2.8 minutes and 15.6 GB on this machine (run with `--ignored`).
+/// 2.8 to 3.3 minutes and 15.6 to 18.2 GB on this machine (run with
+/// `--ignored`).
 #[test]
 #[ignore]
 fn four_robots_two_crashes_and_robots_that_stay() {
