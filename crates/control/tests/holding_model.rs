@@ -268,19 +268,10 @@ fn check(inst: &Instance, faults: bool) -> usize {
         let m = order[at].clone();
         inst.safe(&m).unwrap();
         for s in inst.next(&m, faults) {
-            let id = match seen.get(&s) {
-                Some(&id) => id,
-                None => {
-                    let id = order.len() as u32;
-                    let s = Rc::new(s);
-                    seen.insert(s.clone(), id);
-                    order.push(s);
-                    if !faults {
-                        back.push(Vec::new());
-                    }
-                    id
-                }
-            };
+            let (id, new) = common::number(&mut seen, &mut order, s);
+            if new && !faults {
+                back.push(Vec::new());
+            }
             if !faults {
                 back[id as usize].push(at as u32);
             }

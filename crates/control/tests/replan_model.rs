@@ -438,18 +438,11 @@ fn check(swarm: &Swarm) -> usize {
             panic!("state {at}: {e}");
         }
         for s in swarm.next(&m, &mut t) {
-            let id = match seen.get(&s) {
-                Some(&id) => id,
-                None => {
-                    let id = order.len() as u32;
-                    let s = Rc::new(s);
-                    seen.insert(s.clone(), id);
-                    order.push(s);
-                    back.push(Vec::new());
-                    parent.push(at as u32);
-                    id
-                }
-            };
+            let (id, new) = common::number(&mut seen, &mut order, s);
+            if new {
+                back.push(Vec::new());
+                parent.push(at as u32);
+            }
             back[id as usize].push(at as u32);
         }
         at += 1;

@@ -1,5 +1,9 @@
 //! What the exhaustive model checks share.
 
+use rustc_hash::FxHashMap;
+use std::hash::Hash;
+use std::rc::Rc;
+
 /// Which states can reach a state `done` says is one, over the reversed
 /// edges `back` (`back[s]`: the states with an edge into `s`): a search
 /// backward from every such state.
@@ -20,4 +24,21 @@ pub fn reaching(back: &[Vec<u32>], done: impl Fn(usize) -> bool) -> Vec<bool> {
         }
     }
     live
+}
+
+/// The number of state `s` among those `seen`, in the `order` found,
+/// numbering it next if it is new (then also `true`).
+pub fn number<M: Eq + Hash>(
+    seen: &mut FxHashMap<Rc<M>, u32>,
+    order: &mut Vec<Rc<M>>,
+    s: M,
+) -> (u32, bool) {
+    if let Some(&id) = seen.get(&s) {
+        return (id, false);
+    }
+    let id = order.len() as u32;
+    let s = Rc::new(s);
+    seen.insert(s.clone(), id);
+    order.push(s);
+    (id, true)
 }
