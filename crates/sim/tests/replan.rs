@@ -233,6 +233,28 @@ fn a_robot_held_short_of_a_crashed_robot_no_one_reported_gives_up_untouched() {
 }
 
 #[test]
+fn robots_left_one_cell_between_two_crashed_ones_step_aside() {
+    // Three crashes drawn in [0, 20] s. Seed 178: robots 7 and 13 stopped
+    // half a cell off the lattice in their column, between crashed robots
+    // 1 and 19 that leave them one cell; seed 194: robots 14, 20 and 26
+    // between crashed 8 and 32, two cells. The robots with no cell left in
+    // the column turn and step aside to the column beside it. Before,
+    // all of them stayed: 4 and 6 targets unfilled.
+    for seed in [178, 194] {
+        let seed_s = format!("seed={seed}");
+        let set = [
+            seed_s.as_str(),
+            "output.trajectory_dt=10000",
+            "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
+        ];
+        let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert!(m.targets - m.targets_filled <= 3, "{what}");
+    }
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

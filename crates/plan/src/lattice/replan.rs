@@ -201,13 +201,16 @@ impl Replanner {
             .copied()
             .filter(|&k| robots[k].pose.is_some())
             .collect();
+        // Those stepping aside to the column beside theirs, and where to.
+        let mut sides: Vec<(usize, (Vec2, LatticeCell))> = Vec::new();
         let (blocked, onto) = loop {
             let blocked = self.blocked_cells(request, &fixed, &moving);
-            let taken: BTreeSet<LatticeCell> = moving
+            let mut taken: BTreeSet<LatticeCell> = moving
                 .iter()
                 .filter(|&&k| robots[k].pose.is_none())
                 .map(|&k| cell_of(k))
                 .chain(blocked.iter().copied())
+                .chain(sides.iter().map(|s| s.1 .1))
                 .collect();
             let obstacles = self.obstacles(request, &fixed);
             let positions: Vec<Vec2> = off.iter().map(|&k| from(&backs, k)).collect();
@@ -242,6 +245,21 @@ impl Replanner {
             if stay.is_empty() {
                 stay = off.clone();
             }
+            // One that would stay for want of a cell in its own column
+            // steps aside to a column beside it instead, where it can.
+            let mut stepped = Vec::new();
+            for &k in &stay {
+                if backs.iter().any(|b| b.0 == k) {
+                    continue;
+                }
+                if let Some(side) = self.side_step(request, k, &taken, &obstacles) {
+                    taken.insert(side.1);
+                    sides.push((k, side));
+                    stepped.push(k);
+                }
+            }
+            stay.retain(|k| !stepped.contains(k));
+            off.retain(|k| !stepped.contains(k));
             fixed.extend_from_slice(&stay);
             fixed.sort_unstable();
             moving.retain(|k| !stay.contains(k));
@@ -265,9 +283,10 @@ impl Replanner {
         }
         let (mut starts, mut headings, mut cells) = (Vec::new(), Vec::new(), Vec::new());
         for &k in &moving {
+            let side = sides.iter().find(|s| s.0 == k).map(|s| s.1);
             let (mut start, cell) = match off.iter().position(|&o| o == k) {
                 Some(j) if j < onto.len() => onto[j],
-                _ => (self.centre(cell_of(k)), cell_of(k)),
+                _ => side.unwrap_or_else(|| (self.centre(cell_of(k)), cell_of(k))),
             };
             // One backing out starts where it stands: its first leg runs
             // back along its line to the cells chosen from further back.

@@ -92,8 +92,9 @@ fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
 fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
     let targets = [(2, 0), (3, 0)];
     let planner = setup(&targets, 4);
-    // Crashed robots half a cell above and below it: both cells it could
-    // move onto are too near one of them.
+    // Crashed robots 0.22 m above and below it: both cells it could move
+    // onto are too near one of them, and it is too near them to turn
+    // toward a column beside it.
     let request = ReplanRequest {
         robots: vec![
             off(0, 0, -125, &planner),
@@ -103,7 +104,7 @@ fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
                 pose: None,
             },
         ],
-        others: vec![(0, -375), (0, 125)],
+        others: vec![(0, -345), (0, 95)],
     };
     let plans = planner.replan(&request).unwrap();
     let here = Vec2::new(0.0, -0.125);
@@ -269,9 +270,36 @@ fn columns_stopped_off_the_lattice_may_move_onto_it_opposite_ways() {
 #[test]
 fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
     // Robots 0 and 1 of column 0 both can take only cell (0, 1) (crashed
-    // robots below and above); robot 2, two columns on, could take any.
-    // The two stay, and robot 2 moves onto the lattice (before, all
-    // three stayed).
+    // robots 0.225 m below and above, too near for either to turn toward
+    // a column beside it); robot 2, two columns on, could take any. The
+    // two stay, and robot 2 moves onto the lattice (before 2026-12-24,
+    // all three stayed).
+    let targets = [(4, 0), (4, 1), (4, 2)];
+    let planner = setup(&targets, 5);
+    let request = ReplanRequest {
+        robots: vec![
+            off(0, 0, 125, &planner),
+            off(1, 0, 375, &planner),
+            off(2, 500, 125, &planner),
+        ],
+        others: vec![(0, -100), (0, 600)],
+    };
+    let plans = planner.replan(&request).unwrap();
+    assert_eq!(plans[0].path, vec![Vec2::new(0.0, 0.125); 3]);
+    assert_eq!(plans[1].path, vec![Vec2::new(0.0, 0.375); 3]);
+    assert_ne!(plans[2].path[2], plans[2].path[0]);
+    assert!(targets
+        .iter()
+        .any(|&t| plans[2].path.last() == Some(&planner.centre(t))));
+}
+
+#[test]
+fn a_robot_off_the_lattice_with_no_cell_left_in_its_column_steps_aside() {
+    // Robots 0 and 1 of column 0 both can take only cell (0, 1) (crashed
+    // robots 0.275 m below and above them): robot 0 takes it, and robot
+    // 1, far enough from everything to turn, steps aside to the column
+    // beside it, an x leg of a cell, then up or down half a cell. Every
+    // robot reaches a target.
     let targets = [(4, 0), (4, 1), (4, 2)];
     let planner = setup(&targets, 5);
     let request = ReplanRequest {
@@ -283,10 +311,10 @@ fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
         others: vec![(0, -150), (0, 650)],
     };
     let plans = planner.replan(&request).unwrap();
-    assert_eq!(plans[0].path, vec![Vec2::new(0.0, 0.125); 3]);
-    assert_eq!(plans[1].path, vec![Vec2::new(0.0, 0.375); 3]);
-    assert_ne!(plans[2].path[2], plans[2].path[0]);
-    assert!(targets
-        .iter()
-        .any(|&t| plans[2].path.last() == Some(&planner.centre(t))));
+    assert_eq!(plans[0].path[2], planner.centre((0, 1)));
+    let p = &plans[1].path;
+    assert_eq!(p[0], Vec2::new(0.0, 0.375));
+    assert_eq!(p[1], Vec2::new(-0.25, 0.375));
+    assert_eq!(p[2], planner.centre((-1, 1)));
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
 }

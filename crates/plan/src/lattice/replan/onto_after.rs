@@ -175,6 +175,70 @@ impl Replanner {
         best.map(|(_, out)| out)
     }
 
+    /// For robot `k` of the request, stopped on its way onto the lattice
+    /// on a lattice line in x, where no cell of its own column suits it
+    /// (crashed robots above and below leave one cell between them for two
+    /// robots): a cell of a column beside it, reached by turning where it
+    /// stands, an x leg of a cell and then its y leg, if that cell is not
+    /// `taken`, it turns only [`Self::turning_reach`] clear of every robot
+    /// at `obstacles` (mm) and of every other robot of the request, and its
+    /// legs keep [`Self::standing_reach`] from them all. Clear of the
+    /// robots of the request too, for the reason [`Self::back_out`] gives.
+    /// Of the cells that suit it, the one with the shortest legs.
+    pub(super) fn side_step(
+        &self,
+        request: &ReplanRequest,
+        k: usize,
+        taken: &BTreeSet<LatticeCell>,
+        obstacles: &[(i32, i32)],
+    ) -> Option<(Vec2, LatticeCell)> {
+        const ON_LINE: f64 = 0.1;
+        let s = &self.setup;
+        let [x, y, _] = request.robots[k].pose?;
+        let p = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
+        let q = (p - s.origin) * (1.0 / s.cell);
+        if (q.x - q.x.round()).abs() > ON_LINE {
+            return None;
+        }
+        let rows = if (q.y - q.y.round()).abs() <= ON_LINE {
+            vec![q.y.round()]
+        } else {
+            vec![q.y.floor(), q.y.ceil()]
+        };
+        let (turning, standing) = (self.turning_reach(), self.standing_reach());
+        let others: Vec<Vec2> = obstacles
+            .iter()
+            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .filter(|o| o.dist(p) > 2e-3)
+            .chain(
+                (0..request.robots.len())
+                    .filter(|&j| j != k)
+                    .map(|j| request.robots[j].at(|c| self.centre(c))),
+            )
+            .collect();
+        let mut best: Option<(f64, LatticeCell)> = None;
+        for dc in [-1, 1] {
+            for &row in &rows {
+                let cell = (q.x.round() as i32 + dc, row as i32);
+                let end = self.centre(cell);
+                let corner = Vec2::new(end.x, p.y);
+                let turns = corner.dist(end) > 1e-9;
+                let clear = !taken.contains(&cell)
+                    && others.iter().all(|o| {
+                        o.dist(p) >= turning
+                            && o.dist_to_segment(p, corner) >= standing
+                            && o.dist_to_segment(corner, end) >= standing
+                            && (!turns || o.dist(corner) >= turning)
+                    });
+                let legs = p.dist(corner) + corner.dist(end);
+                if clear && best.is_none_or(|(l, _)| legs < l - 1e-9) {
+                    best = Some((legs, cell));
+                }
+            }
+        }
+        best.map(|(_, cell)| (p, cell))
+    }
+
     /// One robot at `p`, m, rounding `wx` and `wy` (-1 down, 1 up) onto
     /// the lattice: where its legs start, the cell they end on and their
     /// length, if that cell is not `taken` and its legs keep clear of
