@@ -218,8 +218,9 @@ impl Replanner {
                 break (blocked, onto);
             }
             // Where no choice suits them all, those with no cell of their
-            // own stay first, then those backing out, then those that do
-            // not fit beside the ones before them in order.
+            // own stay first, then those that do not fit beside the ones
+            // before them in order (a robot backing out counted from where
+            // it backs out to).
             let mut stay: Vec<usize> = off
                 .iter()
                 .copied()
@@ -229,13 +230,9 @@ impl Replanner {
                 })
                 .collect();
             if stay.is_empty() {
-                stay = backs.iter().map(|b| b.0).collect();
-            }
-            backs.retain(|b| !stay.contains(&b.0));
-            if stay.is_empty() {
                 let mut kept: Vec<Vec2> = Vec::new();
                 for &k in &off {
-                    kept.push(at(k));
+                    kept.push(from(&backs, k));
                     if self.onto_cells(&kept, &taken, &obstacles).is_none() {
                         kept.pop();
                         stay.push(k);
@@ -260,6 +257,7 @@ impl Replanner {
             }
             stay.retain(|k| !stepped.contains(k));
             off.retain(|k| !stepped.contains(k));
+            backs.retain(|b| !stay.contains(&b.0));
             fixed.extend_from_slice(&stay);
             fixed.sort_unstable();
             moving.retain(|k| !stay.contains(k));
