@@ -255,6 +255,29 @@ fn robots_left_one_cell_between_two_crashed_ones_step_aside() {
 }
 
 #[test]
+fn a_robot_whose_way_back_is_taken_backs_out_once_the_rest_have_arrived() {
+    // One crash drawn in [0, 20] s, seed 226 (and seed 154 at 30 % loss):
+    // a robot ended its x leg 0.2 m behind the robot that crashed ahead of
+    // it on its row, too near it to turn, and its way back a cell passes
+    // 0.13 m from a robot on the lattice in the column behind it. It
+    // stays in the new plan until every robot that moves has arrived, and
+    // then backs out onto a free target; before, it stayed for good, off
+    // every target (2 unfilled).
+    for (seed, loss) in [(226, "0.0"), (154, "0.3")] {
+        let seed_s = format!("seed={seed}");
+        let loss_s = format!("radio.loss={loss}");
+        let set = [
+            seed_s.as_str(),
+            loss_s.as_str(),
+            "output.trajectory_dt=10000",
+            "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]",
+        ];
+        let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+        only_the_crashed_target_unfilled(&m);
+    }
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

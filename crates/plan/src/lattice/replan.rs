@@ -18,6 +18,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
 use swarmform_core::{Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, Vec2};
 
+mod late;
 mod onto_after;
 
 type Answer = Result<Arc<Vec<LatticeAssignment>>, String>;
@@ -114,6 +115,13 @@ impl Replanner {
     }
 
     fn plan(&self, request: &ReplanRequest) -> Answer {
+        let mut plans = self.plan_stage(request)?;
+        self.move_after_the_rest(request, &mut plans);
+        Ok(Arc::new(plans))
+    }
+
+    /// The plan of every robot of the request, those that stay included.
+    fn plan_stage(&self, request: &ReplanRequest) -> Result<Vec<LatticeAssignment>, String> {
         let s = &self.setup;
         let robots = &request.robots;
         let at = |k: usize| robots[k].at(|c| self.centre(c));
@@ -359,7 +367,7 @@ impl Replanner {
                 seen: Vec::new(),
             });
         }
-        Ok(Arc::new(out.into_iter().flatten().collect()))
+        Ok(out.into_iter().flatten().collect())
     }
 
     /// For robot `k` of the request, standing on its cell too near a robot

@@ -243,11 +243,29 @@ fn a_robot_off_the_lattice_too_near_a_crashed_one_on_its_line_backs_out() {
 }
 
 #[test]
-fn a_robot_off_the_lattice_with_a_robot_behind_it_on_its_line_stays() {
-    // The way back runs into robot 1: robot 0 stays where it is.
-    let (_, plans) = beside_a_crash_on_the_x_legs((250, 125));
+fn a_robot_off_the_lattice_with_a_robot_behind_it_on_its_line_backs_out_once_that_one_has_arrived()
+{
+    // The way back runs into robot 1: robot 0 stays where it is until
+    // robot 1 has reached the end of its path, and then backs out (before
+    // 2026-12-24 it stayed for good, off every target).
+    let targets = [(2, 3), (3, 3)];
+    let (planner, plans) = beside_a_crash_on_the_x_legs((250, 125));
     let plans = plans.unwrap();
-    assert_eq!(plans[0].path, vec![Vec2::new(0.5, 0.125); 3]);
+    let (first, second) = (&plans[0], &plans[1]);
+    assert_eq!(first.path[0], Vec2::new(0.5, 0.125));
+    assert_eq!(first.path[1], Vec2::new(0.25, 0.125));
+    let end = second.path.len() as u32 - 1;
+    assert!(
+        first.after[1]
+            .iter()
+            .any(|w| w.robot == 1 && w.index == end && !w.left),
+        "{:?}",
+        first.after[1]
+    );
+    // Robot 1 never waits on robot 0: it moves as if robot 0 stayed.
+    let waits = second.after.iter().chain(&second.turn_after).flatten();
+    assert!(waits.clone().all(|w| w.robot != 0), "{:?}", second.after);
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
 }
 
 #[test]
