@@ -278,6 +278,24 @@ fn a_robot_whose_way_back_is_taken_backs_out_once_the_rest_have_arrived() {
 }
 
 #[test]
+fn a_robot_settling_on_its_cell_when_it_reports_again_takes_part() {
+    // Robots 5 (at 3 s) and 14 (at 6 s) crash, seed 85: the second crash
+    // is noticed after the robots had stopped and reported for the first.
+    // Robot 23, standing on its cell, had started a correction of a
+    // centimetre when it reported again, for both; it took itself for
+    // stopped between two cells and stayed for good, off every target (3
+    // unfilled). Within 3 cm of its cell it now stands on it.
+    let set = [
+        "seed=85",
+        "output.trajectory_dt=10000",
+        "faults=[{kind=\"crash\",robot=14,at=6.0},{kind=\"crash\",robot=5,at=3.0}]",
+    ];
+    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 2, "{:?}", m.reason);
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

@@ -155,7 +155,8 @@ impl Replanner {
         moving.sort_unstable();
         // Robots that will not move again may stand on more targets than
         // crashed: then as many robots as there are targets move, and
-        // those farthest from any target left stay where they are.
+        // those backing out, then those farthest from any target left,
+        // stay where they are.
         let cell_of = |k: usize| robots[k].cell;
         let near = self.blocked(&self.obstacles(request, &fixed));
         let free: Vec<LatticeCell> = s
@@ -172,7 +173,10 @@ impl Replanner {
                     .min()
                     .unwrap_or(i32::MAX)
             };
-            moving.sort_by_key(|&k| (std::cmp::Reverse(far(k)), k));
+            // One that would back out stays first: where it stays, no robot
+            // must leave the cell it would back out to for it.
+            let backs_out = |k: usize| exits.iter().any(|e| e.0 == k);
+            moving.sort_by_key(|&k| (!backs_out(k), std::cmp::Reverse(far(k)), k));
             let extra = moving.len() - free.len();
             fixed.extend(moving.drain(..extra));
             moving.sort_unstable();

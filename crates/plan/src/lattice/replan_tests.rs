@@ -189,10 +189,11 @@ fn a_robot_too_near_a_crashed_one_beside_its_line_stays() {
 }
 
 #[test]
-fn a_way_out_onto_the_cell_of_a_robot_that_stays_is_none() {
-    // One target for two robots: robot 1, farther from it, stays, on the
-    // cell robot 0 would back out onto; so robot 0 stays too (before, the
-    // plan failed: robot 0 could reach no target).
+fn one_target_for_a_robot_backing_out_and_the_one_behind_it_goes_to_the_one_behind() {
+    // One target for two robots: robot 0, which would back out onto robot
+    // 1's cell, stays, and robot 1 takes the target. Before 2026-12-24
+    // robot 1, farther from it, stayed, on the cell robot 0 would back out
+    // onto, so robot 0 stayed too and the target was left unfilled.
     let targets = [(1, 0)];
     let planner = setup(&targets, 3);
     let request = ReplanRequest {
@@ -200,13 +201,12 @@ fn a_way_out_onto_the_cell_of_a_robot_that_stays_is_none() {
         others: vec![(2, 210)],
     };
     let plans = planner.replan(&request).unwrap();
-    for (k, here) in [(0, Vec2::ZERO), (1, planner.centre((0, -1)))] {
-        assert!(
-            plans[k].path.iter().all(|&p| p == here),
-            "robot {k}: {:?}",
-            plans[k].path
-        );
-    }
+    assert!(
+        plans[0].path.iter().all(|&p| p == Vec2::ZERO),
+        "{:?}",
+        plans[0].path
+    );
+    assert_eq!(plans[1].path.last(), Some(&planner.centre((1, 0))));
 }
 
 /// Robot 0 stopped half a cell off the lattice at (0.5, 0.125) m facing

@@ -292,6 +292,10 @@ impl LatticeRobot {
         let cell = planner.cell_of(spot);
         let here = self.estimate.p;
         let on_spot = spot.dist(here) <= 0.5 * SAME_ROBOT_M;
+        // That near, it stands on it, even while it still settles there
+        // (after a report for a smaller set, an estimate that wandered
+        // while it stood may start a correction of a centimetre or two).
+        let between = between && !on_spot;
         // Standing where its path has it stop on its way onto the lattice
         // (off every cell's centre), it takes part from where it stands;
         // so does one standing off the point it stops on by more than that
