@@ -129,19 +129,18 @@ impl Replanner {
                     .count();
                 Some((c, below))
             };
-            let mut columns: Vec<(i32, usize)> = (0..positions.len()).filter_map(column).collect();
-            if columns.len() < positions.len() {
+            let of: Vec<(i32, usize)> = (0..positions.len()).filter_map(column).collect();
+            if of.len() < positions.len() {
                 continue;
             }
+            let mut columns = of.clone();
             columns.sort_unstable();
             columns.dedup();
             let mut out: Vec<Option<Onto>> = vec![None; positions.len()];
             let mut total = 0.0;
             let mut clear = true;
             for &c in &columns {
-                let members: Vec<usize> = (0..positions.len())
-                    .filter(|&k| column(k) == Some(c))
-                    .collect();
+                let members: Vec<usize> = (0..positions.len()).filter(|&k| of[k] == c).collect();
                 let choice = (0..2)
                     .filter_map(|w| {
                         let legs: Option<Vec<Onto>> =
