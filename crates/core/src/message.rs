@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 11;
+pub const PROTOCOL_VERSION: u32 = 12;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -263,7 +263,8 @@ pub struct Halted {
     /// Stopped on its way onto the lattice, off every cell, or 3 to 6 cm
     /// off the point of its path it stopped on: where it stands, mm, and
     /// its heading, mrad. The new plan moves it onto the lattice from
-    /// there.
+    /// there. With `stays`: where it stands, an obstacle (since version
+    /// 12).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose: Option<[i32; 3]>,
     /// Where it stood, on a cell's centre, before it backed off to make

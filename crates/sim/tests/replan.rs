@@ -296,6 +296,24 @@ fn a_robot_settling_on_its_cell_when_it_reports_again_takes_part() {
 }
 
 #[test]
+fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle() {
+    // Three crashes drawn in [0, 20] s, seed 259: robot 26 stays for good
+    // on the cell a robot made room from. The others took what was seen
+    // there for that robot, so the new plan sent robot 32 into robot 26;
+    // it was held short behind it and gave up (4 unfilled, 64.5 s). A
+    // robot that stays now says where it stands (HALTED's `pose`).
+    let set = [
+        "seed=259",
+        "output.trajectory_dt=10000",
+        "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
+    ];
+    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 3, "{:?}", m.reason);
+    assert!(m.end_time_s < 50.0, "ended at {}", m.end_time_s);
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

@@ -303,13 +303,15 @@ impl LatticeRobot {
         // which crashed there): the new plan moves it onto the lattice.
         let near_spot = !on_spot && spot.dist(here) <= SAME_ROBOT_M;
         let onto = !between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6));
-        let pose = onto.then(|| {
+        // Between two points of its path, or not on its cell after all
+        // (stopped short behind a robot): it stays. One that stays says
+        // where it stands too: an obstacle wherever it is, even where a
+        // robot that made room stood before (`left`).
+        let stays = !onto && (between || !on_spot || planner.centre(cell).dist(spot) > 1e-6);
+        let pose = (onto || stays).then(|| {
             let (x, y) = millimetres(here);
             [x, y, (self.estimate.theta * 1e3).round() as i32]
         });
-        // Between two points of its path, or not on its cell after all
-        // (stopped short behind a robot): it stays.
-        let stays = !onto && (between || !on_spot || planner.centre(cell).dist(spot) > 1e-6);
         let mut seen: Vec<(i32, i32)> = neighbours
             .iter()
             .map(|n| millimetres(here + n.rel_pos))
@@ -380,8 +382,12 @@ impl LatticeRobot {
         let mut ahead = Vec::new();
         // Where each robot taking part stands, and the robots it sees.
         let mut lookouts: Vec<(Vec2, Vec<Vec2>)> = Vec::new();
+        // Where the robots that stay stand, in their own words.
+        let mut staying = Vec::new();
         for (r, rep) in reports {
-            if !rep.stays {
+            if rep.stays {
+                staying.extend(rep.pose.map(|[x, y, _]| (x, y)));
+            } else {
                 let robot = ReplanRobot {
                     robot: r,
                     cell: rep.cell,
@@ -402,6 +408,7 @@ impl LatticeRobot {
         let mut centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
         centres.extend(left.iter().map(|&q| metres(q)));
         others.retain(|&q| centres.iter().all(|c| c.dist(metres(q)) >= SAME_ROBOT_M));
+        others.extend(staying);
         others.sort_unstable();
         others.dedup();
         let request = ReplanRequest { robots, others };
