@@ -314,6 +314,24 @@ fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle() {
 }
 
 #[test]
+fn a_robot_held_short_of_its_cell_behind_the_crashed_one_takes_part() {
+    // One crash drawn in [0, 20] s, seed 130 at 30 % loss: robot 4 dies
+    // on its y leg onto the lattice, and robot 10, following it, is held
+    // 3.3 cm short of its cell, 0.21 m behind it. Between two points of
+    // its path, it stayed for good, off every target (2 unfilled). Held
+    // still within 6 cm of its point, it now says where it stands, and,
+    // once the robots that move have arrived, backs out along its column.
+    let set = [
+        "seed=130",
+        "radio.loss=0.3",
+        "output.trajectory_dt=10000",
+        "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]",
+    ];
+    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    only_the_crashed_target_unfilled(&m);
+}
+
+#[test]
 fn a_robot_stopped_off_its_line_beside_the_crashed_one_takes_part() {
     // Seed 9: robot 32, passing beside the crashed robot 14, had shifted
     // its line away from it and stopped 3.4 cm off its cell's centre,

@@ -60,6 +60,11 @@ pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 5.0;
 /// standing where it stood, m (the two estimates' noise).
 pub const SAME_PLACE_M: f64 = 0.01;
 
+/// How long a halted robot still between two points of its path, held
+/// there short of the point it stops on, must not have moved a
+/// centimetre to count as standing where it is, s.
+pub const HELD_STILL_S: f64 = 2.0;
+
 /// Stopped for a new plan.
 #[derive(Debug, Clone)]
 pub(super) struct Halt {
@@ -80,6 +85,8 @@ pub(super) struct Halt {
     pub(super) asks: Option<LatticeCell>,
     /// The robots heard asking for room, with the cell each asks for.
     pub(super) asked: BTreeMap<RobotId, LatticeCell>,
+    /// Where it last moved a centimetre from, and when, s.
+    still: (Vec2, f64),
 }
 
 /// A lattice robot's re-planning state.
@@ -176,6 +183,7 @@ impl LatticeRobot {
                             left: None,
                             asks: None,
                             asked: BTreeMap::new(),
+                            still: (self.estimate.p, now),
                         });
                     }
                 }
@@ -266,8 +274,19 @@ impl LatticeRobot {
             .as_ref()
             .map_or((true, now), |h| (self.rp.agree.reported(), h.since));
         let stuck_between = now - since > STOP_TIMEOUT_S;
+        // Held where it is (short of its point behind a robot it keeps its
+        // gap from), it stands there.
+        let p = self.estimate.p;
+        let held = match &mut self.rp.halt {
+            Some(h) if h.still.0.dist(p) > SAME_PLACE_M => {
+                h.still = (p, now);
+                false
+            }
+            Some(h) => now - h.still.1 > HELD_STILL_S,
+            None => false,
+        };
         if (standing || stuck_between) && still && !reported {
-            self.report(neighbours, !standing);
+            self.report(neighbours, !standing, held);
         }
         if self.rp.stays() {
             return (Twist::default(), news);
@@ -280,8 +299,9 @@ impl LatticeRobot {
     }
 
     /// Says it has stopped (HALTED), for its current set; `between`: not
-    /// on a cell, so it stays.
-    fn report(&mut self, neighbours: &[Neighbour], between: bool) {
+    /// on a cell, so it stays, unless `held` there, still, within
+    /// `SAME_ROBOT_M` of the point of its path it stops on.
+    fn report(&mut self, neighbours: &[Neighbour], between: bool, held: bool) {
         let Some(planner) = self.rp.planner.clone() else {
             return;
         };
@@ -302,7 +322,8 @@ impl LatticeRobot {
         // but within SAME_ROBOT_M (its line shifted from a robot beside it,
         // which crashed there): the new plan moves it onto the lattice.
         let near_spot = !on_spot && spot.dist(here) <= SAME_ROBOT_M;
-        let onto = !between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6));
+        let onto = (!between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6)))
+            || (between && held && near_spot);
         // Between two points of its path, or not on its cell after all
         // (stopped short behind a robot): it stays. One that stays says
         // where it stands too: an obstacle wherever it is, even where a
