@@ -23,6 +23,17 @@ fn crashed(seed: u64, more: &[&str]) -> swarmform_sim::Scenario {
     common::load("lattice", &set)
 }
 
+/// scenarios/lattice.toml with `count` robots drawn at random crashing,
+/// each at a time drawn in [0, 20] s (the robustness table's random rows),
+/// and `more` overrides.
+fn drawn(seed: u64, count: u32, more: &[&str]) -> swarmform_sim::Scenario {
+    let seed = format!("seed={seed}");
+    let faults = format!("faults=[{{kind=\"crash\",count={count},between=[0.0,20.0]}}]");
+    let mut set = vec![seed.as_str(), "output.trajectory_dt=10000", faults.as_str()];
+    set.extend_from_slice(more);
+    common::load("lattice", &set)
+}
+
 /// No contact, and every target filled but the crashed robot's.
 fn only_the_crashed_target_unfilled(m: &swarmform_sim::metrics::Metrics) {
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
@@ -222,12 +233,7 @@ fn a_robot_held_short_of_a_crashed_robot_no_one_reported_gives_up_untouched() {
     // (a re-planned path counts a robot standing within 0.19 m of its
     // line) and, held there, gives up after three failure timeouts;
     // before, it grazed robot 24, and then waited to max_time (300 s).
-    let set = [
-        "seed=101",
-        "output.trajectory_dt=10000",
-        "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
-    ];
-    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    let (m, _) = run_in_memory(drawn(101, 3, &[])).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert!(m.end_time_s < 120.0, "ended at {}", m.end_time_s);
 }
@@ -241,13 +247,7 @@ fn robots_left_one_cell_between_two_crashed_ones_step_aside() {
     // the column turn and step aside to the column beside it. Before,
     // all of them stayed: 4 and 6 targets unfilled.
     for seed in [178, 194] {
-        let seed_s = format!("seed={seed}");
-        let set = [
-            seed_s.as_str(),
-            "output.trajectory_dt=10000",
-            "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
-        ];
-        let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+        let (m, _) = run_in_memory(drawn(seed, 3, &[])).unwrap();
         let what = format!("seed {seed}: {:?}", m.reason);
         assert_eq!(m.collisions, 0, "{what}");
         assert!(m.targets - m.targets_filled <= 3, "{what}");
@@ -263,16 +263,8 @@ fn a_robot_whose_way_back_is_taken_backs_out_once_the_rest_have_arrived() {
     // stays in the new plan until every robot that moves has arrived, and
     // then backs out onto a free target; before, it stayed for good, off
     // every target (2 unfilled).
-    for (seed, loss) in [(226, "0.0"), (154, "0.3")] {
-        let seed_s = format!("seed={seed}");
-        let loss_s = format!("radio.loss={loss}");
-        let set = [
-            seed_s.as_str(),
-            loss_s.as_str(),
-            "output.trajectory_dt=10000",
-            "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]",
-        ];
-        let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    for (seed, loss) in [(226, "radio.loss=0.0"), (154, "radio.loss=0.3")] {
+        let (m, _) = run_in_memory(drawn(seed, 1, &[loss])).unwrap();
         only_the_crashed_target_unfilled(&m);
     }
 }
@@ -302,12 +294,7 @@ fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle() {
     // there for that robot, so the new plan sent robot 32 into robot 26;
     // it was held short behind it and gave up (4 unfilled, 64.5 s). A
     // robot that stays now says where it stands (HALTED's `pose`).
-    let set = [
-        "seed=259",
-        "output.trajectory_dt=10000",
-        "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]",
-    ];
-    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    let (m, _) = run_in_memory(drawn(259, 3, &[])).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 3, "{:?}", m.reason);
     assert!(m.end_time_s < 50.0, "ended at {}", m.end_time_s);
@@ -321,13 +308,7 @@ fn a_robot_held_short_of_its_cell_behind_the_crashed_one_takes_part() {
     // its path, it stayed for good, off every target (2 unfilled). Held
     // still within 6 cm of its point, it now says where it stands, and,
     // once the robots that move have arrived, backs out along its column.
-    let set = [
-        "seed=130",
-        "radio.loss=0.3",
-        "output.trajectory_dt=10000",
-        "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]",
-    ];
-    let (m, _) = run_in_memory(common::load("lattice", &set)).unwrap();
+    let (m, _) = run_in_memory(drawn(130, 1, &["radio.loss=0.3"])).unwrap();
     only_the_crashed_target_unfilled(&m);
 }
 

@@ -285,13 +285,10 @@ fn columns_stopped_off_the_lattice_may_move_onto_it_opposite_ways() {
     assert_each_ends_on_a_target(&plans, &targets, &planner);
 }
 
-#[test]
-fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
-    // Robots 0 and 1 of column 0 both can take only cell (0, 1) (crashed
-    // robots 0.225 m below and above, too near for either to turn toward
-    // a column beside it); robot 2, two columns on, could take any. The
-    // two stay, and robot 2 moves onto the lattice (before 2026-12-24,
-    // all three stayed).
+/// Robots 0 and 1 of column 0 stopped half a cell off the lattice, at
+/// 0.125 and 0.375 m, and robot 2 two columns on; crashed robots at
+/// `crashed` (mm), below and above the two. The targets and the plans.
+fn two_in_a_column_between(crashed: [(i32, i32); 2]) -> ([LatticeCell; 3], Replanner, Plans) {
     let targets = [(4, 0), (4, 1), (4, 2)];
     let planner = setup(&targets, 5);
     let request = ReplanRequest {
@@ -300,9 +297,19 @@ fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
             off(1, 0, 375, &planner),
             off(2, 500, 125, &planner),
         ],
-        others: vec![(0, -100), (0, 600)],
+        others: crashed.to_vec(),
     };
     let plans = planner.replan(&request).unwrap();
+    (targets, planner, plans)
+}
+
+#[test]
+fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
+    // Robots 0 and 1 both can take only cell (0, 1) (crashed robots
+    // 0.225 m below and above, too near for either to turn toward a column
+    // beside it); robot 2 could take any. The two stay, and robot 2 moves
+    // onto the lattice (before 2026-12-24, all three stayed).
+    let (targets, planner, plans) = two_in_a_column_between([(0, -100), (0, 600)]);
     assert_eq!(plans[0].path, vec![Vec2::new(0.0, 0.125); 3]);
     assert_eq!(plans[1].path, vec![Vec2::new(0.0, 0.375); 3]);
     assert_ne!(plans[2].path[2], plans[2].path[0]);
@@ -313,22 +320,12 @@ fn robots_off_the_lattice_that_do_not_fit_together_stay_and_the_rest_move() {
 
 #[test]
 fn a_robot_off_the_lattice_with_no_cell_left_in_its_column_steps_aside() {
-    // Robots 0 and 1 of column 0 both can take only cell (0, 1) (crashed
-    // robots 0.275 m below and above them): robot 0 takes it, and robot
-    // 1, far enough from everything to turn, steps aside to the column
-    // beside it, an x leg of a cell, then up or down half a cell. Every
-    // robot reaches a target.
-    let targets = [(4, 0), (4, 1), (4, 2)];
-    let planner = setup(&targets, 5);
-    let request = ReplanRequest {
-        robots: vec![
-            off(0, 0, 125, &planner),
-            off(1, 0, 375, &planner),
-            off(2, 500, 125, &planner),
-        ],
-        others: vec![(0, -150), (0, 650)],
-    };
-    let plans = planner.replan(&request).unwrap();
+    // Robots 0 and 1 both can take only cell (0, 1) (crashed robots 0.275
+    // m below and above them): robot 0 takes it, and robot 1, far enough
+    // from everything to turn, steps aside to the column beside it, an x
+    // leg of a cell, then up or down half a cell. Every robot reaches a
+    // target.
+    let (targets, planner, plans) = two_in_a_column_between([(0, -150), (0, 650)]);
     assert_eq!(plans[0].path[2], planner.centre((0, 1)));
     let p = &plans[1].path;
     assert_eq!(p[0], Vec2::new(0.0, 0.375));
