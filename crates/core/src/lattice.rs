@@ -162,10 +162,20 @@ impl ReplanRobot {
     /// Where it stands, m: its pose, or its cell's centre.
     pub fn at(&self, centre: impl Fn(LatticeCell) -> Vec2) -> Vec2 {
         match self.pose {
-            Some([x, y, _]) => Vec2::new(f64::from(x), f64::from(y)) * 1e-3,
+            Some([x, y, _]) => metres((x, y)),
             None => centre(self.cell),
         }
     }
+}
+
+/// A position to the millimetre, as HALTED and a [`ReplanRequest`] carry it.
+pub fn millimetres(p: Vec2) -> (i32, i32) {
+    ((p.x * 1e3).round() as i32, (p.y * 1e3).round() as i32)
+}
+
+/// A position HALTED or a [`ReplanRequest`] carries, m.
+pub fn metres((x, y): (i32, i32)) -> Vec2 {
+    Vec2::new(f64::from(x), f64::from(y)) * 1e-3
 }
 
 /// The planner a lattice robot calls to re-plan (ours). It lives outside

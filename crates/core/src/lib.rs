@@ -18,7 +18,8 @@ pub mod shape;
 
 pub use geom::{wrap_angle, Pose, Vec2};
 pub use lattice::{
-    LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest, ReplanRobot, Sighting, Stage,
+    metres, millimetres, LatticeAssignment, LatticeCell, Reached, Replan, ReplanRequest,
+    ReplanRobot, Sighting, Stage,
 };
 pub use message::{
     Channel, Envelope, Halted, Heartbeat, Message, News, Progress, RobotId, Side, PROTOCOL_VERSION,

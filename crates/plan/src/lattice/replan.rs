@@ -16,7 +16,9 @@ use super::{plan_lattice, LatticeInput, Paths, ARC_BUDGET};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
-use swarmform_core::{Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, Vec2};
+use swarmform_core::{
+    metres, Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, Vec2,
+};
 
 mod late;
 mod onto_after;
@@ -80,7 +82,7 @@ impl Replanner {
         let targets: BTreeSet<LatticeCell> = self.setup.targets.iter().copied().collect();
         let mut out = BTreeSet::new();
         for &(x, y) in others {
-            let q = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
+            let q = metres((x, y));
             let (c, r) = self.cell_of(q);
             for dc in -1..=1 {
                 for dr in -1..=1 {
@@ -130,7 +132,7 @@ impl Replanner {
         // stays where it is too: the others plan round it, and the target
         // it stands on, if any, is filled.
         let too_near = self.standing_reach();
-        let seen = |q: &(i32, i32)| Vec2::new(f64::from(q.0), f64::from(q.1)) * 1e-3;
+        let seen = |&q: &(i32, i32)| metres(q);
         let (mut fixed, mut moving): (Vec<usize>, Vec<usize>) = (0..robots.len()).partition(|&k| {
             request
                 .others
@@ -396,10 +398,7 @@ impl Replanner {
         let (c, r) = robots[k].cell;
         let p = self.centre((c, r));
         let reach = self.standing_reach();
-        let all: Vec<Vec2> = obstacles
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
+        let all: Vec<Vec2> = obstacles.iter().map(|&q| metres(q)).collect();
         let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all.iter().partition(|q| q.dist(p) < reach);
         let dirs = [(1, 0), (0, 1), (-1, 0), (0, -1)];
         let &(dx, dy) = dirs.iter().find(|&&(dx, dy)| {

@@ -31,7 +31,8 @@ use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 use swarmform_core::{
-    Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot, RobotId, Vec2,
+    metres, millimetres, Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot,
+    RobotId, Vec2,
 };
 
 /// A robot seen this close to the centre of the cell a robot taking part
@@ -478,11 +479,6 @@ impl LatticeRobot {
     }
 }
 
-/// A position to the millimetre, as HALTED carries it.
-fn millimetres(p: Vec2) -> (i32, i32) {
-    ((p.x * 1e3).round() as i32, (p.y * 1e3).round() as i32)
-}
-
 /// Of the points where robots' entry conditions put crashed robots (HALTED's
 /// `ahead`), those no robot taking part contradicts. A crashed robot put on
 /// a cell ahead is on its way there, within a `cell` of it; a robot taking
@@ -507,9 +503,4 @@ pub(super) fn seen_ahead(
             })
         })
         .collect()
-}
-
-/// A position HALTED carries, m.
-fn metres((x, y): (i32, i32)) -> Vec2 {
-    Vec2::new(f64::from(x), f64::from(y)) * 1e-3
 }

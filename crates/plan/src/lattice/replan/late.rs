@@ -5,16 +5,11 @@
 //! end of its path.
 
 use super::Replanner;
-use swarmform_core::{LatticeAssignment, Reached, ReplanRequest, Vec2};
+use swarmform_core::{millimetres, LatticeAssignment, Reached, ReplanRequest};
 
 /// Whether a plan keeps its robot where it stands.
 fn stays(plan: &LatticeAssignment) -> bool {
     plan.path.windows(2).all(|w| w[0] == w[1])
-}
-
-/// A point in the request's millimetres.
-fn mm(p: Vec2) -> (i32, i32) {
-    ((p.x * 1e3).round() as i32, (p.y * 1e3).round() as i32)
 }
 
 impl Replanner {
@@ -45,7 +40,7 @@ impl Replanner {
         for (k, plan) in plans.iter().enumerate() {
             if !late.contains(&k) {
                 if let Some(&end) = plan.path.last() {
-                    others.push(mm(end));
+                    others.push(millimetres(end));
                 }
             }
         }

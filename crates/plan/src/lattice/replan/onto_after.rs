@@ -4,7 +4,7 @@
 
 use super::{Replanner, LINE_M};
 use std::collections::BTreeSet;
-use swarmform_core::{LatticeCell, Replan, ReplanRequest, Vec2};
+use swarmform_core::{metres, LatticeCell, Replan, ReplanRequest, Vec2};
 
 impl Replanner {
     /// For robot `k` of the request, stopped on its way onto the lattice
@@ -27,13 +27,10 @@ impl Replanner {
         const ON_LINE: f64 = 0.1;
         let robot = &request.robots[k];
         let [x, y, th] = robot.pose?;
-        let p = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
+        let p = metres((x, y));
         let facing = Vec2::from_angle(f64::from(th) * 1e-3);
         let reach = self.standing_reach();
-        let all: Vec<Vec2> = obstacles
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
+        let all: Vec<Vec2> = obstacles.iter().map(|&q| metres(q)).collect();
         // (Itself among them: it stays until it backs out.)
         let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all
             .iter()
@@ -87,10 +84,7 @@ impl Replanner {
         taken: &BTreeSet<LatticeCell>,
         obstacles: &[(i32, i32)],
     ) -> Option<Vec<(Vec2, LatticeCell)>> {
-        let obstacles: Vec<Vec2> = obstacles
-            .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
-            .collect();
+        let obstacles: Vec<Vec2> = obstacles.iter().map(|&q| metres(q)).collect();
         let ways = [(-1, -1), (-1, 1), (1, -1), (1, 1)];
         let mut best: Option<(f64, Vec<(Vec2, LatticeCell)>)> = None;
         for (wx, wy) in ways {
@@ -194,7 +188,7 @@ impl Replanner {
         const ON_LINE: f64 = 0.1;
         let s = &self.setup;
         let [x, y, _] = request.robots[k].pose?;
-        let p = Vec2::new(f64::from(x), f64::from(y)) * 1e-3;
+        let p = metres((x, y));
         let q = (p - s.origin) * (1.0 / s.cell);
         if (q.x - q.x.round()).abs() > ON_LINE {
             return None;
@@ -207,7 +201,7 @@ impl Replanner {
         let (turning, standing) = (self.turning_reach(), self.standing_reach());
         let others: Vec<Vec2> = obstacles
             .iter()
-            .map(|&(x, y)| Vec2::new(f64::from(x), f64::from(y)) * 1e-3)
+            .map(|&q| metres(q))
             .filter(|o| o.dist(p) > 2e-3)
             .chain(
                 (0..request.robots.len())
