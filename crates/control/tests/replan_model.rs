@@ -276,6 +276,7 @@ impl Swarm {
                     ahead: Vec::new(),
                     pose: None,
                     left: None,
+                    heard: Vec::new(),
                 };
                 s.robots[i].stays = stays;
                 if let Some(msg) = s.robots[i].agree.report(report) {

@@ -193,4 +193,7 @@ pub trait Replan: Send + Sync + std::fmt::Debug {
         &self,
         request: &ReplanRequest,
     ) -> Result<std::sync::Arc<Vec<LatticeAssignment>>, String>;
+    /// `robot`'s path in the first plan, m (empty where there is none): a
+    /// robot's own share of the plan holds only its own.
+    fn first_path(&self, robot: RobotId) -> Vec<Vec2>;
 }

@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 12;
+pub const PROTOCOL_VERSION: u32 = 13;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -272,6 +272,15 @@ pub struct Halted {
     /// left were this robot.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub left: Option<(i32, i32)>,
+    /// How far it heard each robot it takes for crashed get in the plan it
+    /// drove, by that robot's REACHED: the robot, the index, and whether
+    /// it had left the point of that index, sorted (since version 13).
+    /// The robots that plan take the furthest any report has, and keep
+    /// clear of that point, or of that leg, where no robot taking part
+    /// sees it empty: a robot that crashed on its way onto the lattice may
+    /// be seen by none, and be in no robot's entry conditions.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub heard: Vec<(RobotId, u32, bool)>,
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
@@ -444,6 +453,7 @@ mod tests {
                 ahead: vec![(-69, -2500)],
                 pose: None,
                 left: None,
+                heard: vec![(2, 1, true)],
                 stopped: true,
                 room: false,
                 repeat: true,
@@ -457,6 +467,7 @@ mod tests {
                 ahead: Vec::new(),
                 pose: Some([-573, -1880, -1570]),
                 left: Some((-570, -1625)),
+                heard: Vec::new(),
                 stopped: true,
                 room: false,
                 repeat: false,

@@ -14,7 +14,7 @@ use swarmform_control::estimation::EkfNoise;
 use swarmform_control::spec::{Behavior, RobotSpec};
 use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
-use swarmform_core::{Replan, Vec2};
+use swarmform_core::{millimetres, LatticeAssignment, Replan, Vec2};
 use swarmform_plan::lattice::replan::{ReplanSetup, Replanner};
 use swarmform_plan::lattice::{plan_lattice, LatticeInput, LatticePlan, ARC_BUDGET};
 use swarmform_plan::rows::{plan_rows, RowsInput, RowsPlan};
@@ -148,8 +148,9 @@ impl Plan {
     /// lattice robots with `planner.replan` on and the global channel.
     pub fn replan_setup(&self, s: &Scenario) -> Option<ReplanSetup> {
         match &self.planned {
-            Planned::Lattice(_) if s.planner.replan && s.radio.global => {
-                Some(crate::replan::setup(s))
+            Planned::Lattice(p) if s.planner.replan && s.radio.global => {
+                let path = |a: &LatticeAssignment| a.path.iter().map(|&q| millimetres(q)).collect();
+                Some(crate::replan::setup(s, p.robots.iter().map(path).collect()))
             }
             _ => None,
         }

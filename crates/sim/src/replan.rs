@@ -8,8 +8,9 @@ use crate::scenario::Scenario;
 use swarmform_plan::lattice::replan::ReplanSetup;
 
 /// The re-planning setup of `s`: its robots' footprint, target cells,
-/// lattice and planner settings.
-pub fn setup(s: &Scenario) -> ReplanSetup {
+/// lattice and planner settings, and each robot's path in the first plan
+/// (`first_paths`, by id, mm).
+pub fn setup(s: &Scenario, first_paths: Vec<Vec<(i32, i32)>>) -> ReplanSetup {
     ReplanSetup {
         footprint: s.robot.footprint,
         clearance: LATTICE_CLEARANCE_M,
@@ -21,5 +22,6 @@ pub fn setup(s: &Scenario) -> ReplanSetup {
         paths: s.planner.paths,
         sight: (!s.radio.global).then_some(swarmform_control::drive::guard::GUARD_RANGE_M),
         swarm: s.start.len() as u32,
+        first_paths,
     }
 }

@@ -225,17 +225,25 @@ fn a_robot_beside_a_crash_on_the_x_legs_backs_out_and_takes_part() {
 }
 
 #[test]
-fn a_robot_held_short_of_a_crashed_robot_no_one_reported_gives_up_untouched() {
-    // Seed 101, three crashes drawn in [0, 20] s: robot 24 dies between two
-    // lines on its way onto the lattice, where no robot taking part sees
-    // it and no entry condition puts it, so the new plan sends robot 26
-    // past it, 0.15 m to the side. Robot 26 keeps its follow gap from it
-    // (a re-planned path counts a robot standing within 0.19 m of its
-    // line) and, held there, gives up after three failure timeouts;
-    // before, it grazed robot 24, and then waited to max_time (300 s).
-    let (m, _) = run_in_memory(drawn(101, 3, &[])).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert!(m.end_time_s < 120.0, "ended at {}", m.end_time_s);
+fn a_crashed_robot_no_one_sees_on_its_way_onto_the_lattice_is_kept_clear_of() {
+    // Three crashes drawn in [0, 20] s. Seed 101: robot 24 dies between
+    // two lines on its way onto the lattice; seed 205: robot 10 just past
+    // its first cell; seed 236: robot 12 turning toward its y leg. No
+    // robot taking part sees them when the swarm re-plans, and no entry
+    // condition puts them anywhere, so the new plan sent a robot past each,
+    // 0.07 to 0.15 m from it. It kept its follow gap (a re-planned path
+    // counts a robot standing within 0.19 m of its line) and gave up held
+    // there: 3, 4 and 4 targets unfilled, ending at 68.5, 111.1 and 89.1 s.
+    // Every report now says how far it heard each crashed robot get, and
+    // the plan keeps clear of the leg of its path the furthest news puts
+    // it on.
+    for (seed, unfilled) in [(101, 2), (205, 3), (236, 3)] {
+        let (m, _) = run_in_memory(drawn(seed, 3, &[])).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert!(m.targets - m.targets_filled <= unfilled, "{what}");
+        assert!(m.end_time_s < 80.0, "{what}: ended at {}", m.end_time_s);
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
 use swarmform_core::{
-    metres, Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, Vec2,
+    metres, Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, RobotId, Vec2,
 };
 
 mod late;
@@ -56,6 +56,11 @@ pub struct ReplanSetup {
     pub sight: Option<f64>,
     /// Robots in the whole swarm (repeats and timeouts stay the swarm's).
     pub swarm: u32,
+    /// Per robot, by id, its path in the first plan, mm: where a robot
+    /// that crashed may stand, by the last news of it, where no robot
+    /// taking part sees it.
+    #[serde(default)]
+    pub first_paths: Vec<Vec<(i32, i32)>>,
 }
 
 /// The lattice planner of a [`ReplanSetup`], for re-planning.
@@ -466,6 +471,11 @@ impl Replan for Replanner {
     fn centre(&self, (c, r): LatticeCell) -> Vec2 {
         let cell = self.setup.cell;
         self.setup.origin + Vec2::new(c as f64 * cell, r as f64 * cell)
+    }
+
+    fn first_path(&self, robot: RobotId) -> Vec<Vec2> {
+        let path = self.setup.first_paths.get(robot as usize);
+        path.map_or_else(Vec::new, |p| p.iter().map(|&q| metres(q)).collect())
     }
 
     fn replan(&self, request: &ReplanRequest) -> Answer {

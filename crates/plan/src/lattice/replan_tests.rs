@@ -20,6 +20,7 @@ fn setup(targets: &[LatticeCell], swarm: u32) -> Replanner {
         paths: Paths::Flow,
         sight: None,
         swarm,
+        first_paths: Vec::new(),
     })
 }
 

@@ -34,6 +34,9 @@ pub struct Report {
     pub pose: Option<[i32; 3]>,
     /// The cell it backed off from to make room, mm.
     pub left: Option<(i32, i32)>,
+    /// How far it heard each robot it takes for crashed get: the robot,
+    /// the index, and whether it had left that point.
+    pub heard: Vec<(RobotId, u32, bool)>,
 }
 
 impl Report {
@@ -46,6 +49,7 @@ impl Report {
             ahead: msg.ahead.clone(),
             pose: msg.pose,
             left: msg.left,
+            heard: msg.heard.clone(),
         }
     }
 }
@@ -176,6 +180,7 @@ impl Agreement {
             ahead: Vec::new(),
             pose: None,
             left: None,
+            heard: Vec::new(),
             stopped: false,
             room: room.is_some(),
             repeat: false,
@@ -196,6 +201,7 @@ impl Agreement {
             ahead: report.ahead.clone(),
             pose: report.pose,
             left: report.left,
+            heard: report.heard.clone(),
             stopped: true,
             room: false,
             repeat: false,

@@ -465,6 +465,11 @@ impl Controller for LatticeRobot {
                     self.rp.heard_from(robot, now);
                     if epoch == self.rp.epoch() {
                         self.note(robot, (index, Stage::of(turned, left)));
+                        if self.rp.planner.is_some() {
+                            let at = (index, Stage::of(turned, left));
+                            let e = self.rp.furthest.entry(robot).or_insert(at);
+                            *e = (*e).max(at);
+                        }
                     }
                     // Only news of robots it waits for, in the plan it
                     // drives, is kept: with a global channel everyone

@@ -31,8 +31,8 @@ use crate::{Neighbour, Twist};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 use swarmform_core::{
-    metres, millimetres, Channel, Halted, LatticeCell, Message, Replan, ReplanRequest, ReplanRobot,
-    RobotId, Vec2,
+    metres, millimetres, Channel, Halted, LatticeAssignment, LatticeCell, Message, Replan,
+    ReplanRequest, ReplanRobot, RobotId, Stage, Vec2,
 };
 
 /// A robot seen this close to the centre of the cell a robot taking part
@@ -107,6 +107,13 @@ pub(super) struct Replanning {
     pub last: Option<Message>,
     /// When next to look for silent robots on its way, s.
     pub next_check: f64,
+    /// How far each robot was heard to have got in the plan it drives,
+    /// by its REACHED: where a crashed robot no robot sees may be.
+    pub furthest: BTreeMap<RobotId, (u32, Stage)>,
+    /// The plan it drives, once it has re-planned: every robot's share,
+    /// with the robots in its order (before: the first plan, whose paths
+    /// the planner holds).
+    pub plans: Option<(Vec<RobotId>, Arc<Vec<LatticeAssignment>>)>,
 }
 
 impl Replanning {
@@ -119,6 +126,8 @@ impl Replanning {
             halt: None,
             last: None,
             next_check: 0.0,
+            furthest: BTreeMap::new(),
+            plans: None,
         }
     }
 
@@ -348,6 +357,11 @@ impl LatticeRobot {
         ahead.sort_unstable();
         ahead.dedup();
         let left = self.rp.halt.as_ref().and_then(|h| h.left).map(millimetres);
+        let failed = self.rp.failed();
+        let heard = (self.rp.furthest.iter())
+            .filter(|(r, _)| failed.contains(r))
+            .map(|(&r, &(index, stage))| (r, index, stage == Stage::Left))
+            .collect();
         let report = Report {
             failed: Vec::new(),
             cell,
@@ -356,6 +370,7 @@ impl LatticeRobot {
             ahead,
             pose,
             left,
+            heard,
         };
         if let Some(msg) = self.rp.agree.report(report) {
             self.rp.last = Some(Message::Halted(Arc::new(msg)));
@@ -402,6 +417,8 @@ impl LatticeRobot {
         let mut others = Vec::new();
         let mut left = Vec::new();
         let mut ahead = Vec::new();
+        // The furthest any robot heard each crashed robot get.
+        let mut heard: BTreeMap<RobotId, (u32, bool)> = BTreeMap::new();
         // Where each robot taking part stands, and the robots it sees.
         let mut lookouts: Vec<(Vec2, Vec<Vec2>)> = Vec::new();
         // Where the robots that stay stand, in their own words.
@@ -421,10 +438,17 @@ impl LatticeRobot {
             }
             left.extend(rep.left);
             ahead.extend(rep.ahead);
+            for &(robot, index, gone) in &rep.heard {
+                let e = heard.entry(robot).or_insert((index, gone));
+                *e = (*e).max((index, gone));
+            }
             others.extend(rep.seen);
         }
         let ahead = seen_ahead(ahead, &lookouts, self.plan.cell);
         others.extend(ahead);
+        let heard = self.crashed_as_heard(&heard);
+        let heard = unseen(heard, &lookouts, self.plan.cell);
+        others.extend(heard);
         // Robots seen where robots taking part stand, or stood before they
         // made room, are those robots.
         let mut centres: Vec<Vec2> = robots.iter().map(|r| r.at(|c| planner.centre(c))).collect();
@@ -437,7 +461,12 @@ impl LatticeRobot {
         let me = request.robots.iter().position(|r| r.robot == self.cfg.id);
         match (planner.replan(&request), me) {
             (Ok(plans), Some(i)) => match plans.get(i) {
-                Some(a) => self.adopt(now, a.clone()),
+                Some(a) => {
+                    let a = a.clone();
+                    let ids = request.robots.iter().map(|r| r.robot).collect();
+                    self.rp.plans = Some((ids, plans));
+                    self.adopt(now, a)
+                }
                 None => self.stuck = true,
             },
             // No plan (a robot seen standing where targets are, leaving
@@ -455,6 +484,7 @@ impl LatticeRobot {
             super::hold::Holding::new(self.cfg.id, plan.after.clone(), plan.turn_after.clone());
         self.plan = plan;
         self.rp.agree.adopt();
+        self.rp.furthest.clear();
         self.rp.halt = None;
         self.heard.clear();
         self.run = None;
@@ -477,6 +507,21 @@ impl LatticeRobot {
             _ => None,
         }
     }
+}
+
+/// Of the points where crashed robots may stand by the news heard of them
+/// ([`LatticeRobot::crashed_as_heard`]), mm, those no robot taking part
+/// stands within a `cell` of: nearer, no robot fits between them, and it
+/// sees any robot standing there, which it reports where it sees it.
+pub(super) fn unseen(
+    points: Vec<Vec2>,
+    lookouts: &[(Vec2, Vec<Vec2>)],
+    cell: f64,
+) -> Vec<(i32, i32)> {
+    (points.into_iter())
+        .filter(|&q| lookouts.iter().all(|(at, _)| at.dist(q) > cell))
+        .map(millimetres)
+        .collect()
 }
 
 /// Of the points where robots' entry conditions put crashed robots (HALTED's

@@ -5,12 +5,17 @@
 use super::replan::{SAME_PLACE_M, SAME_ROBOT_M, SETTLED_OFF_CELL_S, STANDING_SPEED};
 use super::LatticeRobot;
 use crate::Neighbour;
-use swarmform_core::{Stage, Vec2};
+use std::collections::BTreeMap;
+use swarmform_core::{RobotId, Stage, Vec2};
 
 /// The path index of a lattice robot's first lattice cell (the plan's
 /// `onto::ON_LATTICE`: index 0 is where it was deployed, 1 the end of its
 /// x leg onto the lattice).
 const ON_LATTICE: u32 = 2;
+
+/// How far apart the points put along the leg a crashed robot was last
+/// heard on are, m.
+const ALONG_WAY_M: f64 = 0.01;
 
 impl LatticeRobot {
     /// Whether every robot it sees stands, each on a cell's centre or, off
@@ -78,6 +83,47 @@ impl LatticeRobot {
                     out.push(cell);
                 }
             }
+        }
+        out
+    }
+
+    /// Where robots it takes for crashed may stand, by the furthest the
+    /// robots that report heard each get (`heard`: the index of its path,
+    /// and whether it had left that point): every point, a centimetre
+    /// apart, of the leg it was on, or the point it stood on (heard of by
+    /// none, its first leg). The robots that plan keep clear of them, as
+    /// of HALTED's `ahead`, where no robot taking part stands near enough
+    /// to see them empty: a robot that crashed on its way onto the
+    /// lattice, before the robots around it moved on, is seen by none and
+    /// in no entry condition of theirs (since 2026-12-24). A robot not in
+    /// the plan driven (one that crashed before it) has no path here.
+    pub(super) fn crashed_as_heard(&self, heard: &BTreeMap<RobotId, (u32, bool)>) -> Vec<Vec2> {
+        let Some(planner) = &self.rp.planner else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for &r in self.rp.failed() {
+            let path = match &self.rp.plans {
+                Some((ids, plans)) => ids
+                    .iter()
+                    .position(|&id| id == r)
+                    .and_then(|i| plans.get(i))
+                    .map_or_else(Vec::new, |p| p.path.clone()),
+                None => planner.first_path(r),
+            };
+            let (index, gone) = heard.get(&r).copied().unwrap_or((0, true));
+            let from = index as usize;
+            // Past its last point (its news came over the network), none.
+            let Some(&a) = path.get(from) else {
+                continue;
+            };
+            let b = if gone {
+                path.get(from + 1).copied().unwrap_or(a)
+            } else {
+                a
+            };
+            let steps = (a.dist(b) / ALONG_WAY_M).ceil().max(1.0) as u32;
+            out.extend((0..=steps).map(|k| a + (b - a) * (f64::from(k) / f64::from(steps))));
         }
         out
     }

@@ -283,3 +283,26 @@ fn a_crashed_robot_put_ahead_where_a_robot_beside_it_sees_none_is_dropped() {
     assert_eq!(seen_ahead(vec![point], &[(far, sees)], cell), vec![point]);
     assert_eq!(seen_ahead(vec![point], &[], cell), vec![point]);
 }
+
+#[test]
+fn a_point_a_crashed_robot_may_stand_on_is_kept_where_no_robot_stands_within_a_cell() {
+    use super::replan::unseen;
+    let cell = 0.25;
+    // Seed 158 of three random crashes: robot 13 was last heard leaving
+    // its cell at y = -0.25 for the one at 0, and stands 2 cm up the leg.
+    // Robot 7 stands on the cell at 0, sees it, and is within a cell of
+    // every point of the leg: it would see a robot on any of them, so
+    // none is kept (where it sees robot 13 is reported as seen).
+    let leg: Vec<Vec2> = (0..=25)
+        .map(|k| Vec2::new(-0.319, -0.25 + 0.01 * f64::from(k)))
+        .collect();
+    let robot_7 = (Vec2::new(-0.319, 0.0), vec![Vec2::new(-0.319, -0.23)]);
+    assert!(unseen(leg.clone(), &[robot_7], cell).is_empty());
+    // From a cell and a half away, the far end of the leg is out of reach.
+    let farther = (Vec2::new(-0.319, 0.125), Vec::new());
+    let kept = unseen(leg.clone(), &[farther], cell);
+    assert_eq!(kept.len(), 13, "{kept:?}");
+    assert!(kept.iter().all(|&(_, y)| y < -120));
+    // With nobody near it, all of it.
+    assert_eq!(unseen(leg, &[], cell).len(), 26);
+}
