@@ -11,8 +11,14 @@ use swarmform_core::Stage;
 use swarmform_sim::run::run_to_dir;
 
 /// Runs `name` with `set` over `seeds` and checks every run.
-fn check(name: &str, set: &[&str], seeds: std::ops::RangeInclusive<u64>) {
-    let dir = common::temp_dir(&format!("lattice-{name}-{}", set.len()));
+fn check(name: &str, set: &[&str], seeds: impl IntoIterator<Item = u64>) {
+    // One folder per test: two tests with settings as many run at once.
+    let settings: String = set
+        .concat()
+        .chars()
+        .filter(char::is_ascii_alphanumeric)
+        .collect();
+    let dir = common::temp_dir(&format!("lattice-{name}-{settings}"));
     for seed in seeds {
         let seed_s = format!("seed={seed}");
         let mut all = vec![
@@ -114,5 +120,24 @@ fn a_local_only_radio_of_half_a_metre_with_relays_is_enough() {
         "lattice",
         &["radio.global=false", "radio.local_range=0.5"],
         1..=10,
+    );
+}
+
+/// At 0.3 m a robot hears only the robots on the cells beside it. The
+/// seeds where, until 2026-12-24, a robot gave up on one it waited for,
+/// alive but out of earshot (9 runs of 100 did not complete): in seed 5
+/// robot 7 followed robot 1 up its column beyond radio range and gave up
+/// on it just as it came back within reach, turning onto the cell robot
+/// 7 waited for; in seed 20 robot 10 came to where it waited on robot 3
+/// (last heard 10 s before, diagonally a cell away at its end) and gave
+/// up at once. Silence now counts from when a robot parked where it
+/// waits, and not while it sees a robot driving along the way of the one
+/// it waits for.
+#[test]
+fn a_local_only_radio_of_a_third_of_a_metre_is_enough() {
+    check(
+        "lattice",
+        &["radio.global=false", "radio.local_range=0.3"],
+        [5, 20, 34, 42, 52, 65, 73, 89, 97],
     );
 }

@@ -34,6 +34,12 @@ impl LatticeRobot {
                     return stuck || self.rp.hearing.silent(*r, now, timeout, None);
                 }
                 let t = self.rp.hearing.last_heard(*r).map_or(t, |h| h.max(t));
+                // On a local-only radio a robot out of reach is silent
+                // however alive: silence counts from when it parked here.
+                let t = match self.cfg.radio_range {
+                    Some(_) => t.max(self.parked_since),
+                    None => t,
+                };
                 stuck || now - t > timeout
             })
             .collect();

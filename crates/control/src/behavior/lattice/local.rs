@@ -31,12 +31,13 @@ impl LatticeRobot {
     /// sensor's reach of where it stands. It then knows that robot has got
     /// as far as the wait asks, as if it had heard it (H2: news only
     /// grows).
-    pub(super) fn look(&mut self, neighbours: &[Neighbour]) {
+    pub(super) fn look(&mut self, now: f64, neighbours: &[Neighbour]) {
         if !self.parked || self.run.is_some() || self.plan.seen.is_empty() {
             return;
         }
         let here = self.hold.reached();
         let mut met = Vec::new();
+        let mut alive = Vec::new();
         for s in &self.plan.seen {
             let due = if s.turn {
                 s.at == here
@@ -50,10 +51,23 @@ impl LatticeRobot {
             let way = s.route.get(start as usize..).unwrap_or(&[]);
             if due && way_clear(way, self.estimate.p, neighbours) {
                 met.push(s.wait);
+            } else if due && way_driven(way, self.estimate.p, neighbours) {
+                alive.push(s.wait.robot);
             }
         }
         for w in met {
             self.hold.hear(w.robot, w.index, w.progress().1);
+        }
+        // A robot driving along the way of the robot it waits for: that
+        // robot, or one ahead of it on its way, is alive, and the wait is
+        // not in vain however long that robot has been out of earshot
+        // (since 2026-12-24: a robot followed another up its column out
+        // of radio range, and gave up on it as it came back within reach,
+        // turning onto the cell it waited for).
+        for r in alive {
+            if let Some(h) = self.heard.get_mut(&r) {
+                h.0 = h.0.max(now);
+            }
         }
     }
 }
@@ -79,6 +93,21 @@ pub(super) fn way_clear(route: &[Vec2], here: Vec2, neighbours: &[Neighbour]) ->
             let past_end = k + 1 == legs && q.along(seg[0], seg[1]) > 1.0;
             !past_end && q.dist_to_segment(seg[0], seg[1]) < SIGHT_HALF_WIDTH_M
         })
+    })
+}
+
+/// Whether a robot the range sensor sees (`neighbours`, relative to
+/// `here`) drives along `route` (within [`SIGHT_HALF_WIDTH_M`] of it, not
+/// past its flat end, faster than a robot standing).
+pub(super) fn way_driven(route: &[Vec2], here: Vec2, neighbours: &[Neighbour]) -> bool {
+    let legs = route.len().saturating_sub(1);
+    neighbours.iter().any(|nb| {
+        let q = here + nb.rel_pos;
+        nb.vel.norm() >= crate::behavior::STANDING_SPEED
+            && route.windows(2).enumerate().any(|(k, seg)| {
+                let past_end = k + 1 == legs && q.along(seg[0], seg[1]) > 1.0;
+                !past_end && q.dist_to_segment(seg[0], seg[1]) < SIGHT_HALF_WIDTH_M
+            })
     })
 }
 

@@ -125,6 +125,8 @@ pub struct LatticeRobot {
     run: Option<Vec2>,
     /// Standing still on the cell reached, the route's next cell not held.
     parked: bool,
+    /// When it last parked, s.
+    parked_since: f64,
     next_repeat: f64,
     /// [`repeat_period`] of its plan's swarm, s.
     repeat_every: f64,
@@ -190,6 +192,7 @@ impl LatticeRobot {
             progress: (cfg.initial.p, 0.0),
             run: None,
             parked: false,
+            parked_since: 0.0,
             next_repeat: 0.0,
             repeat_every: repeat_period(plan.swarm),
             heard: BTreeMap::new(),
@@ -244,7 +247,7 @@ impl LatticeRobot {
     /// One step of driving: on along the run it holds, or onto the cell
     /// reached and, standing there, turned toward its next leg when
     /// allowed, then off along it when it holds the next cell.
-    fn drive(&mut self, neighbours: &[Neighbour]) -> Twist {
+    fn drive(&mut self, now: f64, neighbours: &[Neighbour]) -> Twist {
         let from = self.hold.reached() as usize;
         let path = &self.plan.path;
         let next = path.get(from + 1).and_then(|&b| direction(path[from], b));
@@ -276,6 +279,7 @@ impl LatticeRobot {
             if !arrived {
                 return cmd;
             }
+            self.parked_since = now;
             self.run = None;
             self.axis.reset();
         }
@@ -511,14 +515,14 @@ impl Controller for LatticeRobot {
             news |= self.hold.arrive().is_some();
         }
         let was_turned = self.hold.turned();
-        let cmd = self.drive(inputs.neighbours);
+        let cmd = self.drive(now, inputs.neighbours);
         news |= self.hold.turned() && !was_turned;
         if self.left() {
             news |= self.hold.leave();
         }
         // Before it counts a silent robot against the wait: it may see
         // that robot's way empty (it has just parked where it waits).
-        self.look(inputs.neighbours);
+        self.look(now, inputs.neighbours);
         self.give_up_if_waiting_in_vain(now);
         self.give_up_if_held_for_good(now);
         let silent = self.silent_on_the_way(now);
