@@ -23,6 +23,7 @@ mod seen;
 mod stopping;
 #[cfg(test)]
 mod tests;
+mod track;
 
 use super::{Localizer, RobotConfig};
 use crate::drive::{AxisAligned, AxisOrder, Leg};
@@ -500,6 +501,7 @@ impl Controller for LatticeRobot {
             }
         }
         if self.stuck {
+            self.stuck_step(now, inputs.neighbours);
             return self.announce(now, false, Twist::default());
         }
         if self.rp.halt.is_some() {

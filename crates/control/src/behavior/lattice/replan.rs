@@ -25,6 +25,7 @@
 
 use super::agree::{Agreement, Report, Taken};
 use super::hearing::{Hearing, Mark};
+use super::track::Track;
 use super::LatticeRobot;
 use crate::drive::guard::GUARD_RANGE_M;
 use crate::{Neighbour, Twist};
@@ -86,8 +87,8 @@ pub(super) struct Halt {
     pub(super) asks: Option<LatticeCell>,
     /// The robots heard asking for room, with the cell each asks for.
     pub(super) asked: BTreeMap<RobotId, LatticeCell>,
-    /// Where it last moved a centimetre from, and when, s.
-    still: (Vec2, f64),
+    /// Where it stood over the last [`HELD_STILL_S`].
+    track: Track,
 }
 
 /// A lattice robot's re-planning state.
@@ -193,7 +194,7 @@ impl LatticeRobot {
                             left: None,
                             asks: None,
                             asked: BTreeMap::new(),
-                            still: (self.estimate.p, now),
+                            track: Track::default(),
                         });
                     }
                 }
@@ -287,14 +288,7 @@ impl LatticeRobot {
         // Held where it is (short of its point behind a robot it keeps its
         // gap from), it stands there.
         let p = self.estimate.p;
-        let held = match &mut self.rp.halt {
-            Some(h) if h.still.0.dist(p) > SAME_PLACE_M => {
-                h.still = (p, now);
-                false
-            }
-            Some(h) => now - h.still.1 > HELD_STILL_S,
-            None => false,
-        };
+        let held = self.rp.halt.as_mut().is_some_and(|h| h.track.held(now, p));
         if (standing || stuck_between) && still && !reported {
             self.report(neighbours, !standing, held);
         }
@@ -306,6 +300,19 @@ impl LatticeRobot {
             self.replan_if_agreed(now);
         }
         (cmd, news)
+    }
+
+    /// One step of a robot that gave up held short for good (G2) while
+    /// the swarm stops for a new plan: once every robot it sees stands, it
+    /// says it stays where it is (the others wait for its report, as for
+    /// every robot they do not take for crashed), and takes no part.
+    pub(super) fn stuck_step(&mut self, now: f64, neighbours: &[Neighbour]) {
+        if self.rp.halt.is_none() || self.rp.agree.reported() {
+            return;
+        }
+        if self.neighbours_settled(now, neighbours) {
+            self.report(neighbours, true, false);
+        }
     }
 
     /// Says it has stopped (HALTED), for its current set; `between`: not
@@ -332,13 +339,16 @@ impl LatticeRobot {
         // but within SAME_ROBOT_M (its line shifted from a robot beside it,
         // which crashed there): the new plan moves it onto the lattice.
         let near_spot = !on_spot && spot.dist(here) <= SAME_ROBOT_M;
-        let onto = (!between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6)))
-            || (between && held && near_spot);
+        let onto = !self.stuck
+            && ((!between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6)))
+                || (between && held && near_spot));
         // Between two points of its path, or not on its cell after all
         // (stopped short behind a robot): it stays. One that stays says
         // where it stands too: an obstacle wherever it is, even where a
         // robot that made room stood before (`left`).
-        let stays = !onto && (between || !on_spot || planner.centre(cell).dist(spot) > 1e-6);
+        // One that gave up held short for good (G2) stays wherever it is.
+        let stays = self.stuck
+            || (!onto && (between || !on_spot || planner.centre(cell).dist(spot) > 1e-6));
         let pose = (onto || stays).then(|| {
             let (x, y) = millimetres(here);
             [x, y, (self.estimate.theta * 1e3).round() as i32]

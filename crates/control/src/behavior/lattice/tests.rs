@@ -5,11 +5,18 @@ use super::*;
 use crate::behavior::DriveKind;
 use crate::estimation::{EkfNoise, EstimatorKind};
 use crate::Sensors;
-use swarmform_core::{Channel, Envelope, Message, News, Reached, RobotParams};
+use swarmform_core::{
+    Channel, Envelope, LatticeCell, Message, News, Reached, ReplanRequest, RobotParams,
+};
 
 /// Robot 0 on the first of two cells, waiting for robot 1 to have left
 /// the second, in a plan of `swarm` robots.
 fn waiting_robot(swarm: u32) -> LatticeRobot {
+    waiting_robot_planning(swarm, None)
+}
+
+/// [`waiting_robot`], handed `planner` to re-plan with.
+fn waiting_robot_planning(swarm: u32, planner: Option<Arc<dyn Replan>>) -> LatticeRobot {
     let cfg = RobotConfig {
         id: 0,
         params: RobotParams::turtlebot3_burger(),
@@ -42,7 +49,7 @@ fn waiting_robot(swarm: u32) -> LatticeRobot {
         swarm,
         seen: Vec::new(),
     };
-    LatticeRobot::new(cfg, plan)
+    LatticeRobot::with_replanner(cfg, plan, planner)
 }
 
 /// When it sends a REACHED, and when it gives up, over `until` seconds of
@@ -305,4 +312,49 @@ fn a_point_a_crashed_robot_may_stand_on_is_kept_where_no_robot_stands_within_a_c
     assert!(kept.iter().all(|&(_, y)| y < -120));
     // With nobody near it, all of it.
     assert_eq!(unseen(leg, &[], cell).len(), 26);
+}
+
+/// A lattice of 0.25 m cells that never plans: enough for a robot to
+/// stop and report.
+#[derive(Debug)]
+struct Grid;
+
+impl Replan for Grid {
+    fn cell_of(&self, p: Vec2) -> LatticeCell {
+        ((p.x / 0.25).round() as i32, (p.y / 0.25).round() as i32)
+    }
+    fn centre(&self, (i, j): LatticeCell) -> Vec2 {
+        Vec2::new(f64::from(i), f64::from(j)) * 0.25
+    }
+    fn replan(&self, _: &ReplanRequest) -> Result<Arc<Vec<LatticeAssignment>>, String> {
+        Err("no plan in this test".into())
+    }
+    fn first_path(&self, _: RobotId) -> Vec<Vec2> {
+        Vec::new()
+    }
+}
+
+#[test]
+fn a_robot_that_gave_up_held_short_says_it_stays_when_the_swarm_stops() {
+    // Seed 4 of paper-faults.toml with TSWAP's paths and a 5 s stop
+    // timeout: robots 12 and 24 gave up held short (G2) before the swarm
+    // stopped for a second crash; they never reported, and the other 33
+    // waited for their reports until max_time.
+    let mut r = waiting_robot_planning(3, Some(Arc::new(Grid)));
+    r.stuck = true;
+    let mut robot_1 = agree::Agreement::new(1, 3);
+    robot_1.take_for_crashed(&[2]);
+    let news = Message::Halted(Arc::new(robot_1.announce(None)));
+    let mut sent = hear(&mut r, 0.02, &[news]);
+    sent.extend(hear(&mut r, 0.04, &[]));
+    let report = sent.iter().find_map(|m| match m {
+        Message::Halted(h) if h.stopped => Some(h.clone()),
+        _ => None,
+    });
+    let report = report.expect("a report for the new set");
+    assert_eq!(report.failed, vec![2]);
+    assert!(report.stays, "{report:?}");
+    // It says where it stands, an obstacle to the new plan.
+    assert_eq!(report.pose, Some([0, 0, 0]));
+    assert_eq!(r.status().phase, Phase::Blocked);
 }
