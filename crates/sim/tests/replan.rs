@@ -247,6 +247,24 @@ fn a_crashed_robot_no_one_sees_on_its_way_onto_the_lattice_is_kept_clear_of() {
 }
 
 #[test]
+fn the_swarm_waits_for_robots_stopped_off_a_cell_no_longer_than_it_must() {
+    // Robot 14 crashes at 6 s and is taken for crashed at 16 s. A robot
+    // that could not stop on a cell gives up trying after 7 s, and one
+    // seen standing off a cell counts as settled 3 s after that. With 10 s
+    // and 5 s more, each of these runs ended at 40.0 s, give or take 0.1 s
+    // (now 34.9 to 35.8 s).
+    for seed in 1..=6 {
+        let (m, _) = run_in_memory(crashed(seed, &[])).unwrap();
+        only_the_crashed_target_unfilled(&m);
+        assert!(
+            m.end_time_s < 37.0,
+            "seed {seed}: ended at {}",
+            m.end_time_s
+        );
+    }
+}
+
+#[test]
 fn robots_left_one_cell_between_two_crashed_ones_step_aside() {
     // Three crashes drawn in [0, 20] s. Seed 178: robots 7 and 13 stopped
     // half a cell off the lattice in their column, between crashed robots

@@ -328,18 +328,23 @@ impl LatticeRobot {
         // cell: robots on the next line pass it side by side, and with
         // the paper's filter two estimates may be 3 to 4 cm off each
         // toward the other.
+        // The wider band is measured from the line it drives, not from
+        // where it is: a robot off its line toward one standing beside it
+        // would take that one for ahead of it, and stay held short of it.
         let cell = self.plan.cell;
         let replanned = self.rp.epoch() > 0;
-        let band = |n: &Neighbour| {
+        let off_line = (self.estimate.p - goal).dot(dir.perp());
+        let on_line = |n: &Neighbour| {
+            let side = n.rel_pos.dot(dir.perp());
             if replanned && n.vel.norm() < super::STANDING_SPEED {
-                (cell - replan::SAME_ROBOT_M).max(0.5 * cell)
+                (side + off_line).abs() < (cell - replan::SAME_ROBOT_M).max(0.5 * cell)
             } else {
-                0.5 * cell
+                side.abs() < 0.5 * cell
             }
         };
         let room = neighbours
             .iter()
-            .filter(|n| n.rel_pos.dot(dir.perp()).abs() < band(n))
+            .filter(|n| on_line(n))
             .map(|n| n.rel_pos.dot(dir))
             .filter(|&ahead| ahead > 0.0)
             .fold(f64::INFINITY, f64::min)

@@ -45,8 +45,13 @@ pub const SAME_ROBOT_M: f64 = 0.06;
 /// A robot still not standing on a cell this long after it stopped for a
 /// new plan stays where it is and takes no part, s: one in a train behind
 /// a robot that crashed between two cells may find neither the cell ahead
-/// nor the one behind free.
-pub const STOP_TIMEOUT_S: f64 = 10.0;
+/// nor the one behind free. The swarm waits this long and
+/// [`SETTLED_OFF_CELL_S`] for such robots before it plans (10 s and 15 s
+/// until 2026-12-24: every re-planned run ended 3 to 7 s later). Shorter
+/// gives up sooner on a robot only stalled between two cells: with 5 s,
+/// robot 4 of paper-faults.toml, stalled from 10 s to 30 s, and the three
+/// robots held behind it stayed (seed 69 with TSWAP's paths).
+pub const STOP_TIMEOUT_S: f64 = 7.0;
 
 pub use crate::behavior::STANDING_SPEED;
 
@@ -56,7 +61,7 @@ pub use crate::behavior::STANDING_SPEED;
 /// its cell or to give up doing so ([`STOP_TIMEOUT_S`]), with room for the
 /// news of the stop to reach it late. Before, it may be a robot still on
 /// its way, and where it was seen would be out of date.
-pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 5.0;
+pub const SETTLED_OFF_CELL_S: f64 = STOP_TIMEOUT_S + 3.0;
 
 /// How far a robot seen standing may seem to move and still count as
 /// standing where it stood, m (the two estimates' noise).

@@ -358,3 +358,37 @@ fn a_robot_that_gave_up_held_short_says_it_stays_when_the_swarm_stops() {
     assert_eq!(report.pose, Some([0, 0, 0]));
     assert_eq!(r.status().phase, Phase::Blocked);
 }
+
+#[test]
+fn driving_a_new_plan_a_robot_off_its_line_is_not_held_by_one_standing_on_the_next() {
+    // Seed 4 of paper-faults.toml with TSWAP's paths and a 5 s stop
+    // timeout: robot 12, driving a new plan up its column 4.5 cm off its
+    // line (3 cm of it its estimate's error), saw robot 34, standing on the
+    // next column 0.227 m from its line, 0.18 m to its side: within the
+    // 0.19 m a robot standing counts as on the line after a crash. It kept
+    // its follow gap from it, was held there for good and gave up.
+    let goal_beside = |off_line: f64, standing_at: Vec2| {
+        let mut r = waiting_robot(3);
+        r.rp.agree.take_for_crashed(&[2]);
+        r.rp.agree.adopt();
+        assert!(r.rp.epoch() > 0);
+        r.estimate.p = Vec2::new(0.0, off_line);
+        let n = Neighbour {
+            rel_pos: standing_at - r.estimate.p,
+            vel: Vec2::default(),
+        };
+        r.goal(Vec2::new(0.25, 0.0), Vec2::new(1.0, 0.0), &[n])
+    };
+    let next_line = Vec2::new(0.3, -0.227);
+    let far_end = |g: Vec2| (g.x - 0.25).abs() < 1e-9;
+    assert!(far_end(goal_beside(0.0, next_line)));
+    assert!(
+        far_end(goal_beside(-0.045, next_line)),
+        "held short of the next line"
+    );
+    // One standing 0.15 m from its line, as a crashed robot between two
+    // lines may, still holds it short, wherever it drives.
+    let between = Vec2::new(0.3, -0.15);
+    assert!(!far_end(goal_beside(0.0, between)));
+    assert!(!far_end(goal_beside(0.03, between)));
+}
