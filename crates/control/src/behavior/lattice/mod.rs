@@ -327,10 +327,10 @@ impl LatticeRobot {
         // of it, does (R5). Otherwise, and for a moving one, within half a
         // cell: robots on the next line pass it side by side, and with
         // the paper's filter two estimates may be 3 to 4 cm off each
-        // toward the other.
-        // The wider band is measured from the line it drives, not from
-        // where it is: a robot off its line toward one standing beside it
-        // would take that one for ahead of it, and stay held short of it.
+        // toward the other. The wider band is measured from the line it
+        // drives, not from where it is: a robot off its line toward one
+        // standing on the next would take that one for ahead of it, and be
+        // held short of it for good.
         let cell = self.plan.cell;
         let replanned = self.rp.epoch() > 0;
         let off_line = (self.estimate.p - goal).dot(dir.perp());

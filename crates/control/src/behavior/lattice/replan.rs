@@ -47,10 +47,11 @@ pub const SAME_ROBOT_M: f64 = 0.06;
 /// a robot that crashed between two cells may find neither the cell ahead
 /// nor the one behind free. The swarm waits this long and
 /// [`SETTLED_OFF_CELL_S`] for such robots before it plans (10 s and 15 s
-/// until 2026-12-24: every re-planned run ended 3 to 7 s later). Shorter
-/// gives up sooner on a robot only stalled between two cells: with 5 s,
-/// robot 4 of paper-faults.toml, stalled from 10 s to 30 s, and the three
-/// robots held behind it stayed (seed 69 with TSWAP's paths).
+/// until 2026-12-24: each crash row of docs/results.md ended 0.8 to 5 s
+/// later on average). Shorter gives up sooner on a robot only stalled
+/// between two cells: with 5 s, robot 4 of paper-faults.toml, stalled
+/// from 10 s to 30 s, and the three robots held behind it stayed (seed 69
+/// with TSWAP's paths).
 pub const STOP_TIMEOUT_S: f64 = 7.0;
 
 pub use crate::behavior::STANDING_SPEED;
