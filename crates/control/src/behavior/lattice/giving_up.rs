@@ -2,8 +2,28 @@
 //! waits on a robot that gave up or fell silent, or that is held short
 //! between two cells for good, holds its cells for good and says so.
 
+use super::track::Track;
 use super::{direction, LatticeRobot, HELD_GIVE_UP_TIMEOUTS};
 use swarmform_core::{RobotId, Vec2};
+
+/// How far a robot held short may have stood, over the window of rule
+/// G2, from where it stands, m: a fifth of a cell. A robot on its way
+/// drives a cell in seconds; one held short creeps with its estimate's
+/// wander, about a centimetre in ten seconds.
+pub(super) const HELD_MOVED_M: f64 = 0.05;
+
+/// How often a robot held short keeps where it stands for rule G2, s.
+const HELD_SAMPLE_S: f64 = 0.5;
+
+/// The window of rule G2 for a robot of failure timeout `fail_timeout`,
+/// s: [`HELD_GIVE_UP_TIMEOUTS`] of them.
+pub(super) fn held_short(fail_timeout: f64) -> Track {
+    Track::new(
+        HELD_GIVE_UP_TIMEOUTS * fail_timeout,
+        HELD_SAMPLE_S,
+        HELD_MOVED_M,
+    )
+}
 
 impl LatticeRobot {
     /// Standing, waiting to enter its next cell (or to turn toward it):
@@ -54,13 +74,13 @@ impl LatticeRobot {
         }
     }
 
-    /// Between two cells, not parked, and not a centimetre on for
-    /// [`HELD_GIVE_UP_TIMEOUTS`] failure timeouts: it gives up.
+    /// Between two cells, not parked, and within [`HELD_MOVED_M`] of
+    /// where it stands for [`HELD_GIVE_UP_TIMEOUTS`] failure timeouts: it
+    /// gives up.
     pub(super) fn give_up_if_held_for_good(&mut self, now: f64) {
-        let p = self.estimate.p;
-        if self.parked || p.dist(self.progress.0) > 0.01 {
-            self.progress = (p, now);
-        } else if now - self.progress.1 > HELD_GIVE_UP_TIMEOUTS * self.fail_timeout() {
+        if self.parked {
+            self.held_short.clear();
+        } else if self.held_short.held(now, self.estimate.p) {
             self.stuck = true;
         }
     }

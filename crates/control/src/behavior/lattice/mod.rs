@@ -90,8 +90,8 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 /// (it crashed, or its estimate lags), never in a plan kept.
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
-/// A robot held short between two cells, not parked, that has not moved
-/// a centimetre for this many failure timeouts gives up (it holds both
+/// A robot held short between two cells, not parked, that has stood
+/// within 5 cm of where it stands for this many failure timeouts gives up (it holds both
 /// cells for good, and says so): the robot ahead of it will not move
 /// again, and no rule stopped the swarm for it (one that crashed where
 /// no robot taking part saw it to report it, after a re-plan; or, with
@@ -111,6 +111,12 @@ pub const REPEAT_PERIOD_S: f64 = 0.5;
 /// silent robot is taken for failed, that much later.
 pub fn repeat_period(swarm: u32) -> f64 {
     REPEAT_PERIOD_S.max(f64::from(swarm) / crate::behavior::rows::SWARM_HEARTBEATS_PER_S)
+}
+
+/// The failure timeout of a robot repeating its news every `repeat_every`
+/// s: [`FAIL_TIMEOUT_S`], stretched as its repeats are.
+fn fail_timeout(repeat_every: f64) -> f64 {
+    FAIL_TIMEOUT_S * repeat_every / REPEAT_PERIOD_S
 }
 
 /// One robot running its part of a lattice plan.
@@ -148,9 +154,9 @@ pub struct LatticeRobot {
     news_of: BTreeMap<RobotId, (u32, Stage)>,
     /// Repeats of NEWS sent, to pick each one's window of robots.
     news_sent: u32,
-    /// Where it last stood parked or moved from, and when, s
-    /// ([`HELD_GIVE_UP_TIMEOUTS`]).
-    progress: (Vec2, f64),
+    /// Where it stood, not parked, over the last
+    /// [`HELD_GIVE_UP_TIMEOUTS`] failure timeouts (rule G2).
+    held_short: track::Track,
 }
 
 impl LatticeRobot {
@@ -190,7 +196,7 @@ impl LatticeRobot {
                 a
             },
             estimate: cfg.initial,
-            progress: (cfg.initial.p, 0.0),
+            held_short: giving_up::held_short(fail_timeout(repeat_period(plan.swarm))),
             run: None,
             parked: false,
             parked_since: 0.0,
@@ -404,7 +410,7 @@ impl LatticeRobot {
     /// How long a robot it waits for may stay silent, s:
     /// [`FAIL_TIMEOUT_S`] times its repeats' stretch.
     pub fn fail_timeout(&self) -> f64 {
-        FAIL_TIMEOUT_S * self.repeat_every / REPEAT_PERIOD_S
+        fail_timeout(self.repeat_every)
     }
 
     /// How often it repeats its newest REACHED, s ([`repeat_period`]).

@@ -505,7 +505,7 @@ impl LatticeRobot {
         self.heard.clear();
         self.run = None;
         self.parked = false;
-        self.progress = (self.estimate.p, now);
+        self.held_short.clear();
         self.axis.reset();
         self.next_repeat = now;
     }

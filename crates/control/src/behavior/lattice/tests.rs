@@ -392,3 +392,34 @@ fn driving_a_new_plan_a_robot_off_its_line_is_not_held_by_one_standing_on_the_ne
     assert!(!far_end(goal_beside(0.0, between)));
     assert!(!far_end(goal_beside(0.03, between)));
 }
+
+#[test]
+fn a_robot_held_short_gives_up_though_it_creeps_and_one_on_its_way_never() {
+    // When it gives up, between two cells, standing at `at(t)` for `secs`.
+    let gives_up = |at: &dyn Fn(f64) -> f64, secs: f64| {
+        let mut r = waiting_robot(3);
+        r.parked = false;
+        let steps = (secs / 0.02).round() as usize;
+        (0..=steps).find_map(|k| {
+            let now = k as f64 * 0.02;
+            r.estimate.p = Vec2::new(0.05 + at(now), 0.0);
+            r.give_up_if_held_for_good(now);
+            r.stuck.then_some(now)
+        })
+    };
+    let limit = HELD_GIVE_UP_TIMEOUTS * FAIL_TIMEOUT_S;
+    let standing = gives_up(&|_| 0.0, 2.0 * limit).expect("standing, it gives up");
+    assert!((standing - limit).abs() < 0.05, "{standing}");
+    // A centimetre in ten seconds: with a centimetre's mark it was on its
+    // way again every ten seconds, for good.
+    let creeping = gives_up(&|t| 0.001 * t, 2.0 * limit).expect("creeping, it gives up");
+    assert!((creeping - limit).abs() < 0.05, "{creeping}");
+    // Held short after 10 s on its way, its estimate wandering 2 cm on in
+    // the 20 s after: a mark 5 cm apart, set before it stopped, was passed
+    // (robot 33 of lattice.toml on a local radio, seed 72).
+    let stopped = |t: f64| 0.1 * t.min(10.0) + 0.001 * (t - 10.0).clamp(0.0, 20.0);
+    let after_stop = gives_up(&stopped, 3.0 * limit).expect("stopped, it gives up");
+    assert!((after_stop - 10.0 - limit).abs() < 1.0, "{after_stop}");
+    // A centimetre a second is slow, but on its way.
+    assert_eq!(gives_up(&|t| 0.01 * t, 4.0 * limit), None);
+}

@@ -1,33 +1,77 @@
-//! Where a halted robot stood over the last [`HELD_STILL_S`], to tell one
-//! held still between two points of its path from one still on its way.
+//! Where a robot stood over a window of time, to tell one held still from
+//! one still on its way: a halted robot between two points of its path
+//! (over [`HELD_STILL_S`]), and one held short between two cells for good
+//! (rule G2, over three failure timeouts).
 //!
 //! A window, not a mark it last moved a centimetre from: a robot held short
 //! behind the robot it keeps its gap from may creep a centimetre in ten
 //! seconds (its estimate wanders, its controller presses on), and with a
-//! mark would seem, for [`HELD_STILL_S`] after each centimetre, to be on
-//! its way. A robot that reports in such a moment takes itself for stopped
-//! between two cells and stays for good.
+//! mark would seem, for a window after each centimetre, to be on its way.
+//! A halted robot that reports in such a moment takes itself for stopped
+//! between two cells and stays for good; a robot held short would never
+//! give up. A mark set farther apart lags: set a few centimetres before the
+//! robot stopped, its estimate's wander carries it past the mark later.
 
 use super::replan::{HELD_STILL_S, SAME_PLACE_M};
 use std::collections::VecDeque;
 use swarmform_core::Vec2;
 
-/// The positions of the last [`HELD_STILL_S`], and the newest one older.
-#[derive(Debug, Clone, Default)]
-pub(super) struct Track(VecDeque<(f64, Vec2)>);
+/// The positions of the last window, one every so often, and the newest
+/// one older.
+#[derive(Debug, Clone)]
+pub(super) struct Track {
+    positions: VecDeque<(f64, Vec2)>,
+    /// How long it must have stood, s.
+    window: f64,
+    /// The least time between two positions kept, s (0: every one).
+    every: f64,
+    /// How far from where it stands now any position of the window may
+    /// lie, m.
+    near: f64,
+}
+
+impl Default for Track {
+    /// A halted robot's: [`SAME_PLACE_M`] over [`HELD_STILL_S`], every
+    /// position kept.
+    fn default() -> Track {
+        Track::new(HELD_STILL_S, 0.0, SAME_PLACE_M)
+    }
+}
 
 impl Track {
-    /// Adds where it stands at `now`, s; whether every position of the
-    /// last [`HELD_STILL_S`] lies within [`SAME_PLACE_M`] of this one.
-    pub(super) fn held(&mut self, now: f64, p: Vec2) -> bool {
-        self.0.push_back((now, p));
-        while self.0.len() > 1 && self.0[1].0 <= now - HELD_STILL_S {
-            self.0.pop_front();
+    /// Held once every position of the last `window`, s, lies within
+    /// `near`, m, of where it stands, keeping one position every `every`
+    /// s.
+    pub(super) fn new(window: f64, every: f64, near: f64) -> Track {
+        Track {
+            positions: VecDeque::new(),
+            window,
+            every,
+            near,
         }
-        self.0
-            .front()
-            .is_some_and(|&(t, _)| now - t >= HELD_STILL_S)
-            && self.0.iter().all(|(_, q)| q.dist(p) <= SAME_PLACE_M)
+    }
+
+    /// Forgets every position: it starts its window again.
+    pub(super) fn clear(&mut self) {
+        self.positions.clear();
+    }
+
+    /// Adds where it stands at `now`, s; whether every position of the
+    /// window lies within its reach of this one.
+    pub(super) fn held(&mut self, now: f64, p: Vec2) -> bool {
+        if self
+            .positions
+            .back()
+            .is_none_or(|&(t, _)| now - t >= self.every)
+        {
+            self.positions.push_back((now, p));
+        }
+        let q = &mut self.positions;
+        while q.len() > 1 && q[1].0 <= now - self.window {
+            q.pop_front();
+        }
+        q.front().is_some_and(|&(t, _)| now - t >= self.window)
+            && q.iter().all(|(_, o)| o.dist(p) <= self.near)
     }
 }
 
