@@ -55,6 +55,7 @@ fn plan(bencher: divan::Bencher, n: usize) {
             width: 0.178,
         },
         clearance: 0.01,
+        turn_margin: 0.0,
         targets: &targets,
         cell: CELL,
         origin: Vec2::ZERO,

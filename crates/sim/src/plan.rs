@@ -11,6 +11,7 @@ use crate::scenario::{Moves, Paths, PlannerKind, Scenario};
 use std::sync::Arc;
 use swarmform_control::behavior::RobotConfig;
 use swarmform_control::estimation::EkfNoise;
+use swarmform_control::estimation::EstimatorKind;
 use swarmform_control::spec::{Behavior, RobotSpec};
 use swarmform_control::Controller;
 use swarmform_core::scene::{Scene, SceneRobot};
@@ -24,6 +25,20 @@ use swarmform_plan::{bottleneck_assignment, min_sum_assignment};
 /// may sweep at once while moving onto the lattice, m: a centimetre, what
 /// the Burger's footprint leaves when its neighbours stand a cell away.
 pub const LATTICE_CLEARANCE_M: f64 = 0.01;
+
+/// The more gap kept between two robots turning on the spot at once while
+/// moving onto the lattice, m, for robots acting on `estimator`. Two
+/// neighbours a cell apart that turn at once leave each other 2.5 cm,
+/// less the errors of their x legs' ends: the paper's complementary
+/// filter, settled, ended them up to 4.5 cm nearer (0.205 m apart,
+/// lattice.toml seed 17; 7 contacts in 100 runs), so its robots' turns
+/// there go in two waves. The EKF's legs end within millimetres.
+pub fn lattice_turn_margin(estimator: EstimatorKind) -> f64 {
+    match estimator {
+        EstimatorKind::Complementary => 0.03,
+        EstimatorKind::Ekf | EstimatorKind::Odometry => 0.0,
+    }
+}
 
 /// Why a scenario cannot be planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -217,6 +232,7 @@ pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticeP
         headings: &headings,
         footprint: s.robot.footprint,
         clearance: LATTICE_CLEARANCE_M,
+        turn_margin: lattice_turn_margin(s.sensors.estimator),
         targets: &s.target.cells,
         cell: s.target.cell,
         origin: s.target.origin,

@@ -3,7 +3,7 @@
 //! targets and planner ([`swarmform_plan::lattice::replan`]). A robot
 //! process gets the same setup in its `Assign` frame and plans alike.
 
-use crate::plan::LATTICE_CLEARANCE_M;
+use crate::plan::{lattice_turn_margin, LATTICE_CLEARANCE_M};
 use crate::scenario::Scenario;
 use swarmform_plan::lattice::replan::ReplanSetup;
 
@@ -14,6 +14,7 @@ pub fn setup(s: &Scenario, first_paths: Vec<Vec<(i32, i32)>>) -> ReplanSetup {
     ReplanSetup {
         footprint: s.robot.footprint,
         clearance: LATTICE_CLEARANCE_M,
+        turn_margin: lattice_turn_margin(s.sensors.estimator),
         targets: s.target.cells.clone(),
         cell: s.target.cell,
         origin: s.target.origin,

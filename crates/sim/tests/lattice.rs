@@ -141,3 +141,17 @@ fn a_local_only_radio_of_a_third_of_a_metre_is_enough() {
         [5, 20, 34, 42, 52, 65, 73, 89, 97],
     );
 }
+
+/// With the paper's complementary filter two neighbours a cell apart,
+/// turning toward their columns at the ends of their x legs onto the
+/// lattice, stood nearer than the plan had them by their estimates'
+/// errors (0.205 to 0.22 m apart; two Burgers turning at once need
+/// 0.225 m): until 2026-12-24 seven runs of 100 of paper.toml touched
+/// there, ten of paper-left. Such turns now go in two waves (the turn
+/// margin). These are the seeds that touched.
+#[test]
+fn with_the_paper_s_filter_neighbours_turn_onto_the_lattice_in_two_waves() {
+    let complementary = ["sensors.estimator=complementary"];
+    check("paper", &complementary, [1, 17, 22, 27, 60, 81, 100]);
+    check("paper-left", &complementary, [4, 77, 96]);
+}

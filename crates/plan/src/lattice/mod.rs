@@ -75,6 +75,11 @@ pub struct LatticeInput<'a> {
     /// Least gap kept between the regions two robots may cover at once
     /// while moving onto the lattice, m.
     pub clearance: f64,
+    /// More gap kept between two robots turning on the spot at once while
+    /// moving onto the lattice, m, for their estimates' error: where two
+    /// turns are nearer, the robot on a cell of colour 1 turns once the
+    /// one of colour 0 has (0: none).
+    pub turn_margin: f64,
     /// Target cells, lattice coordinates.
     pub targets: &'a [(i32, i32)],
     /// Lattice spacing, m.
@@ -246,12 +251,14 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
             .collect(),
         None => vec![shift; n],
     };
+    let colours: Vec<bool> = start_cells.iter().map(|&(c, r)| (c + r) & 1 == 1).collect();
     let onto = Onto::new(
         input.starts,
         input.headings,
         &shifts,
+        &colours,
         body,
-        input.clearance,
+        (input.clearance, input.turn_margin),
         input.follow,
     );
     let release = match input.moves {

@@ -9,11 +9,16 @@
 //! instead every turn, leg and standing pose is given the region it may
 //! cover ([`super::region`]) and the turns and legs are put in one order:
 //! turns toward x, x legs, turns toward y, y legs, then every lattice
-//! move; among those of one kind, the robot further ahead in the
-//! direction of travel first. A turn or leg waits for each other robot to
-//! have left every state it conflicts with that comes earlier in that
-//! order. Waits only point backward in the order, so they cannot
-//! deadlock.
+//! move; among the legs of one kind, the robot further ahead in the
+//! direction of travel first, and among the turns of one kind, the robots
+//! on cells of the checkerboard's colour 0 first, then those further
+//! ahead. A turn or leg waits for each other robot to have left every
+//! state it conflicts with that comes earlier in that order; a turn
+//! nearer an earlier turn than the turn margin allows (two robots' estimate
+//! errors), though clear of it by the plan, waits for that robot to have
+//! turned. Waits only point backward in the order, so they cannot
+//! deadlock. Robots on 4-neighbouring cells are of two colours, so turns
+//! held apart by the margin go in two waves, not down a row one by one.
 
 use super::region::{apart, Body, Region};
 use swarmform_core::{Reached, Vec2};
@@ -66,12 +71,21 @@ pub struct Onto {
     pub points: Vec<[Vec2; 2]>,
     body: Body,
     margin: f64,
+    /// More gap kept between two turns, m.
+    turn_margin: f64,
     /// Whether a leg may follow the leg ahead on its line (rule H5).
     follow: bool,
 }
 
 fn key(kind: u8, p: Vec2, dir: Vec2, robot: u32) -> Key {
     (kind, -(p.dot(dir) * 1e6).round() as i64, robot)
+}
+
+/// The key of a turn: [`key`], with robots on cells of colour 1 after
+/// every robot of colour 0 (a distance ahead is under 2^41 micrometres).
+fn turn_key(kind: u8, p: Vec2, dir: Vec2, robot: u32, colour: bool) -> Key {
+    let (kind, ahead, robot) = key(kind, p, dir, robot);
+    (kind, (i64::from(colour) << 42) + ahead, robot)
 }
 
 /// Whether leg `ahead` is on the same line as leg `leg`, driven the same
@@ -93,19 +107,23 @@ fn parallel(a: Vec2, b: Vec2) -> bool {
 impl Onto {
     /// The move onto the lattice of robots deployed at `starts` facing
     /// `headings`, each shifted by its `shifts` (one rigid shift, or, when
-    /// re-planning, each robot's own); `follow`: a leg may follow the leg
-    /// ahead of it on its line (rule H5).
+    /// re-planning, each robot's own) onto a cell of the checkerboard's
+    /// colour `colours` (true: 1); `margins`: the gap kept between any two
+    /// regions and the more kept between two turns; `follow`: a leg may
+    /// follow the leg ahead of it on its line (rule H5).
     pub fn new(
         starts: &[Vec2],
         headings: &[f64],
         shifts: &[Vec2],
+        colours: &[bool],
         body: Body,
-        margin: f64,
+        (margin, turn_margin): (f64, f64),
         follow: bool,
     ) -> Onto {
         let mut states = Vec::with_capacity(starts.len());
         let mut points = Vec::with_capacity(starts.len());
-        for (i, ((&p, &th), &shift)) in starts.iter().zip(headings).zip(shifts).enumerate() {
+        let robots = starts.iter().zip(headings).zip(shifts).zip(colours);
+        for (i, (((&p, &th), &shift), &colour)) in robots.enumerate() {
             let id = i as u32;
             let x = p + Vec2::new(shift.x, 0.0);
             let s = x + Vec2::new(0.0, shift.y);
@@ -126,7 +144,7 @@ impl Onto {
                     continue;
                 }
                 if !parallel(heading, dir) {
-                    let k = key(kind, p, dir, id);
+                    let k = turn_key(kind, p, dir, id, colour);
                     st.push(State {
                         region: body.turning(a),
                         key: k,
@@ -179,6 +197,7 @@ impl Onto {
             points,
             body,
             margin,
+            turn_margin,
             follow,
         }
     }
@@ -226,7 +245,7 @@ impl Onto {
     /// `to` (1: the x leg, 2: the y leg), among robots `near`.
     pub fn leg_waits(&self, i: usize, to: u32, near: &[usize]) -> Vec<Reached> {
         match self.states[i].iter().find(|s| s.what == What::Leg { to }) {
-            Some(leg) => self.waits_of(&leg.region, leg.key, Some(leg), i, near),
+            Some(leg) => self.waits_of(&leg.region, leg.key, Some(leg), false, i, near),
             None => Vec::new(),
         }
     }
@@ -235,32 +254,35 @@ impl Onto {
     /// (0 or 1), among robots `near`.
     pub fn turn_waits(&self, i: usize, at: u32, near: &[usize]) -> Vec<Reached> {
         match self.states[i].iter().find(|s| s.what == What::Turn { at }) {
-            Some(turn) => self.waits(&turn.region, turn.key, i, near),
+            // Where it was deployed a robot stands where it was put: no
+            // estimate's error to allow for there.
+            Some(turn) => self.waits_of(&turn.region, turn.key, None, at > 0, i, near),
             None => Vec::new(),
         }
     }
 
     /// The waits of a lattice move of robot `i` from `from` to `to`.
     pub fn lattice_waits(&self, i: usize, from: Vec2, to: Vec2, near: &[usize]) -> Vec<Reached> {
-        self.waits(&self.body.drive(from, to), LATTICE, i, near)
+        let region = self.body.drive(from, to);
+        self.waits_of(&region, LATTICE, None, false, i, near)
     }
 
-    /// The waits of a turn on the spot on the lattice at `at`.
+    /// The waits of a turn on the spot on the lattice at `at` (the turn
+    /// margin is the move onto the lattice's: on the lattice, turns are
+    /// ordered between neighbours, `turns.rs`).
     pub fn lattice_turn_waits(&self, i: usize, at: Vec2, near: &[usize]) -> Vec<Reached> {
-        self.waits(&self.body.turning(at), LATTICE, i, near)
-    }
-
-    fn waits(&self, region: &Region, key: Key, i: usize, near: &[usize]) -> Vec<Reached> {
-        self.waits_of(region, key, None, i, near)
+        self.waits_of(&self.body.turning(at), LATTICE, None, false, i, near)
     }
 
     /// The waits of `region` at `key`; `leg`: it is a leg onto the
-    /// lattice, which may follow a robot's leg ahead of it on its line.
+    /// lattice, which may follow a robot's leg ahead of it on its line;
+    /// `turn`: it is a turn on the spot, kept the turn margin from turns.
     fn waits_of(
         &self,
         region: &Region,
         key: Key,
         leg: Option<&State>,
+        turn: bool,
         i: usize,
         near: &[usize],
     ) -> Vec<Reached> {
@@ -295,7 +317,88 @@ impl Onto {
                     left: behind,
                 });
             }
+            if !turn || self.turn_margin <= 0.0 {
+                continue;
+            }
+            // Clear of an earlier turn by the plan, but not by the turn
+            // margin: it turns once that robot has turned.
+            let wide = self.margin + self.turn_margin;
+            let turns = self.states[k].iter().filter_map(|s| match s.what {
+                What::Turn { at } if at > 0 && s.key < key => Some((at, &s.region)),
+                _ => None,
+            });
+            for (at, r) in turns {
+                if apart(region, r, self.margin) && !apart(region, r, wide) {
+                    out.push(Reached {
+                        robot: k as u32,
+                        index: at,
+                        turned: true,
+                        left: false,
+                    });
+                }
+            }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarmform_core::Footprint;
+
+    /// Three robots in a row a cell apart, facing up, shifted onto the
+    /// lattice by paper.toml's offset, on cells of colours 0, 1 and 0.
+    fn row(turn_margin: f64) -> Onto {
+        let starts = [0.0, 0.25, 0.5].map(|x| Vec2::new(x, 0.0));
+        let body = Body::of(Footprint {
+            length: 0.138,
+            width: 0.178,
+        });
+        let up = [std::f64::consts::FRAC_PI_2; 3];
+        let shifts = [Vec2::new(0.056, 0.125); 3];
+        let colours = [false, true, false];
+        Onto::new(
+            &starts,
+            &up,
+            &shifts,
+            &colours,
+            body,
+            (0.01, turn_margin),
+            true,
+        )
+    }
+
+    #[test]
+    fn with_a_turn_margin_neighbours_turn_after_their_x_legs_in_two_waves() {
+        let all = [0, 1, 2];
+        let turned = |robot| Reached {
+            robot,
+            index: AFTER_X,
+            turned: true,
+            left: false,
+        };
+        // The waits for a robot to have turned, of robot i's turn at `at`.
+        let on_turns = |onto: &Onto, i: usize, at: u32| -> Vec<Reached> {
+            let waits = onto.turn_waits(i, at, &all);
+            waits.into_iter().filter(|w| w.turned).collect()
+        };
+        let onto = row(0.03);
+        assert_eq!(on_turns(&onto, 1, AFTER_X), vec![turned(0), turned(2)]);
+        assert!(on_turns(&onto, 0, AFTER_X).is_empty());
+        assert!(on_turns(&onto, 2, AFTER_X).is_empty());
+        // Where they were deployed they stand where they were put.
+        assert!((0..3).all(|i| on_turns(&onto, i, 0).is_empty()));
+        // A cell apart, the plan alone leaves two turns 1.5 cm to spare.
+        let plain = row(0.0);
+        assert!((0..3).all(|i| on_turns(&plain, i, AFTER_X).is_empty()));
+        // The other waits are the plan's alone.
+        for i in 0..3 {
+            let rest = |o: &Onto| -> Vec<Reached> {
+                let waits = o.turn_waits(i, AFTER_X, &all);
+                waits.into_iter().filter(|w| !w.turned).collect()
+            };
+            assert_eq!(rest(&onto), rest(&plain));
+        }
     }
 }

@@ -40,6 +40,10 @@ pub struct ReplanSetup {
     pub footprint: Footprint,
     /// Clearance kept between footprints, m.
     pub clearance: f64,
+    /// More clearance kept between two robots turning at once while
+    /// moving onto the lattice, m ([`LatticeInput::turn_margin`]).
+    #[serde(default)]
+    pub turn_margin: f64,
     /// The target cells.
     pub targets: Vec<LatticeCell>,
     /// The lattice's spacing, m.
@@ -343,6 +347,7 @@ impl Replanner {
             headings: &headings,
             footprint: s.footprint,
             clearance: s.clearance,
+            turn_margin: s.turn_margin,
             targets: &targets,
             cell: s.cell,
             origin: s.origin,

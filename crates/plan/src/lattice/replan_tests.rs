@@ -12,6 +12,7 @@ fn setup(targets: &[LatticeCell], swarm: u32) -> Replanner {
             width: 0.178,
         },
         clearance: 0.01,
+        turn_margin: 0.0,
         targets: targets.to_vec(),
         cell: 0.25,
         origin: Vec2::ZERO,

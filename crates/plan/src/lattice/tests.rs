@@ -21,6 +21,7 @@ pub(super) fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> Lattic
         headings: &UP[..starts.len()],
         footprint: burger(),
         clearance: 0.01,
+        turn_margin: 0.0,
         targets,
         cell: 0.25,
         origin: Vec2::ZERO,
