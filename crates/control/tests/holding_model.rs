@@ -70,6 +70,7 @@ impl Instance {
                 width: 0.178,
             },
             clearance: 0.01,
+            turn_margin: 0.0,
             targets,
             cell: CELL,
             origin: Vec2::ZERO,
