@@ -148,10 +148,19 @@ fn a_local_only_radio_of_a_third_of_a_metre_is_enough() {
 /// errors (0.205 to 0.22 m apart; two Burgers turning at once need
 /// 0.225 m): until 2026-12-24 seven runs of 100 of paper.toml touched
 /// there, ten of paper-left. Such turns now go in two waves (the turn
-/// margin). These are the seeds that touched.
+/// margin), and drive off together: on a 0.3 m radio, a robot that
+/// drove off a turn behind its neighbour stayed that far behind it, out of
+/// its reach, and 80 runs of 100 of lattice.toml did not complete. These
+/// are the seeds that touched, and four that did not complete.
 #[test]
 fn with_the_paper_s_filter_neighbours_turn_onto_the_lattice_in_two_waves() {
     let complementary = ["sensors.estimator=complementary"];
     check("paper", &complementary, [1, 17, 22, 27, 60, 81, 100]);
     check("paper-left", &complementary, [4, 77, 96]);
+    let local = [
+        "sensors.estimator=complementary",
+        "radio.global=false",
+        "radio.local_range=0.3",
+    ];
+    check("lattice", &local, [1, 2, 4, 5]);
 }

@@ -245,7 +245,20 @@ impl Onto {
     /// `to` (1: the x leg, 2: the y leg), among robots `near`.
     pub fn leg_waits(&self, i: usize, to: u32, near: &[usize]) -> Vec<Reached> {
         match self.states[i].iter().find(|s| s.what == What::Leg { to }) {
-            Some(leg) => self.waits_of(&leg.region, leg.key, Some(leg), false, i, near),
+            Some(leg) => {
+                let mut waits = self.waits_of(&leg.region, leg.key, Some(leg), false, i, near);
+                // Turned in waves, it drives off with the neighbours it
+                // waited for or that waited for it, all turned: one that
+                // drove off a turn ahead would stay that far ahead, beyond
+                // a 0.3 m radio's reach of them.
+                let turn = self.states[i]
+                    .iter()
+                    .find(|s| s.what == What::Turn { at: to - 1 });
+                if let Some(turn) = turn.filter(|_| to > AFTER_X) {
+                    waits.extend(self.turns_beside(&turn.region, None, i, near));
+                }
+                waits
+            }
             None => Vec::new(),
         }
     }
@@ -317,18 +330,39 @@ impl Onto {
                     left: behind,
                 });
             }
-            if !turn || self.turn_margin <= 0.0 {
-                continue;
-            }
+        }
+        if turn {
             // Clear of an earlier turn by the plan, but not by the turn
             // margin: it turns once that robot has turned.
-            let wide = self.margin + self.turn_margin;
-            let turns = self.states[k].iter().filter_map(|s| match s.what {
-                What::Turn { at } if at > 0 && s.key < key => Some((at, &s.region)),
-                _ => None,
-            });
-            for (at, r) in turns {
-                if apart(region, r, self.margin) && !apart(region, r, wide) {
+            out.extend(self.turns_beside(region, Some(key), i, near));
+        }
+        out
+    }
+
+    /// The turns after a leg of robots `near` (other than `i`) clear of
+    /// the turn `region` by the plan but not by the turn margin, and before
+    /// `before` in the order where given: waits for each to have turned.
+    fn turns_beside(
+        &self,
+        region: &Region,
+        before: Option<Key>,
+        i: usize,
+        near: &[usize],
+    ) -> Vec<Reached> {
+        if self.turn_margin <= 0.0 {
+            return Vec::new();
+        }
+        let wide = self.margin + self.turn_margin;
+        let mut out = Vec::new();
+        for &k in near.iter().filter(|&&k| k != i) {
+            for s in &self.states[k] {
+                let What::Turn { at } = s.what else {
+                    continue;
+                };
+                let earlier = before.is_none_or(|key| s.key < key);
+                let beside =
+                    apart(region, &s.region, self.margin) && !apart(region, &s.region, wide);
+                if at > 0 && earlier && beside {
                     out.push(Reached {
                         robot: k as u32,
                         index: at,
@@ -370,7 +404,7 @@ mod tests {
     }
 
     #[test]
-    fn with_a_turn_margin_neighbours_turn_after_their_x_legs_in_two_waves() {
+    fn with_a_turn_margin_neighbours_turn_after_their_x_legs_in_two_waves_and_drive_off_together() {
         let all = [0, 1, 2];
         let turned = |robot| Reached {
             robot,
@@ -392,6 +426,16 @@ mod tests {
         // A cell apart, the plan alone leaves two turns 1.5 cm to spare.
         let plain = row(0.0);
         assert!((0..3).all(|i| on_turns(&plain, i, AFTER_X).is_empty()));
+        // Each drives off once its neighbours have all turned, side by
+        // side again.
+        let legs = |onto: &Onto, i: usize| -> Vec<Reached> {
+            let waits = onto.leg_waits(i, ON_LATTICE, &all);
+            waits.into_iter().filter(|w| w.turned).collect()
+        };
+        assert_eq!(legs(&onto, 0), vec![turned(1)]);
+        assert_eq!(legs(&onto, 1), vec![turned(0), turned(2)]);
+        assert_eq!(legs(&onto, 2), vec![turned(1)]);
+        assert!((0..3).all(|i| legs(&plain, i).is_empty()));
         // The other waits are the plan's alone.
         for i in 0..3 {
             let rest = |o: &Onto| -> Vec<Reached> {
