@@ -85,45 +85,50 @@ HEAD = ("| scenario, planner | runs | completed | runs with contact | contacts |
         "| makespan p95 (s) | lower bound (s) | mean / lower bound | messages sent | sweep wall time (s) |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|")
 
-with tempfile.TemporaryDirectory() as tmp:
-    # With --swarms only the last table is made, and so printed.
-    if not SWARMS:
-        print(f"Every scenario, {SEEDS} seeds, EKF:\n")
-        print(HEAD)
-    for sc in ([] if SWARMS else SCENARIOS):
-        path = os.path.join(ROOT, "scenarios", f"{sc}.toml")
-        for name, sets in PLANNERS:
-            if ONLY and name != ONLY:
-                continue
-            rows, wall = sweep(path, sets + ["sensors.estimator=ekf"], os.path.join(tmp, f"{sc}-{name}"), SEEDS)
-            print(row(f"{sc}, {name}", rows, wall))
+def main():
+    with tempfile.TemporaryDirectory() as tmp:
+        # With --swarms only the last table is made, and so printed.
+        if not SWARMS:
+            print(f"Every scenario, {SEEDS} seeds, EKF:\n")
+            print(HEAD)
+        for sc in ([] if SWARMS else SCENARIOS):
+            path = os.path.join(ROOT, "scenarios", f"{sc}.toml")
+            for name, sets in PLANNERS:
+                if ONLY and name != ONLY:
+                    continue
+                rows, wall = sweep(path, sets + ["sensors.estimator=ekf"], os.path.join(tmp, f"{sc}-{name}"), SEEDS)
+                print(row(f"{sc}, {name}", rows, wall))
+                sys.stdout.flush()
+
+        faults = ONLY in (None, "lattice") and not SWARMS
+        if faults:
+            print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
+            print(HEAD)
+        path = os.path.join(ROOT, "scenarios", "lattice.toml")
+        for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if faults else []:
+            rows, wall = sweep(path, sets, os.path.join(tmp, f"lf-{name}"), SEEDS)
+            print(row(f"lattice, {name}", rows, wall))
             sys.stdout.flush()
 
-    faults = ONLY in (None, "lattice") and not SWARMS
-    if faults:
-        print(f"\nThe lattice planner on scenarios/lattice.toml (EKF unless named), {SEEDS} seeds:\n")
+        print("\nSquare-to-chevron swarms (scripts/swarm.py N), EKF:\n")
         print(HEAD)
-    path = os.path.join(ROOT, "scenarios", "lattice.toml")
-    for name, sets in ([("as shipped", [])] + LATTICE_FAULTS) if faults else []:
-        rows, wall = sweep(path, sets, os.path.join(tmp, f"lf-{name}"), SEEDS)
-        print(row(f"lattice, {name}", rows, wall))
-        sys.stdout.flush()
+        swap = ("lattice + TSWAP", "lattice", ["planner.paths=swap"])
+        for n, seeds, planners in [(144, 5, ["lattice", swap, "rows", "direct"]),
+                                   (400, 3, ["lattice", swap, "rows", "direct"]),
+                                   (1024, 1, ["lattice", swap, "rows", "direct"])]:
+            for planner in planners:
+                label, kind, sets = planner if isinstance(planner, tuple) else (planner, planner, [])
+                if ONLY and label != ONLY:
+                    continue
+                path = os.path.join(tmp, f"swarm-{n}-{kind}.toml")
+                with open(path, "w") as f:
+                    longer = ["--max-time", str(ROWS_MAX_TIME)] if kind == "rows" else []
+                    subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n),
+                                    "--planner", kind] + longer, check=True, stdout=f)
+                rows, wall = sweep(path, sets, os.path.join(tmp, f"sw-{n}-{label}"), 1 if kind == "rows" else seeds)
+                print(row(f"{n} robots, {label}", rows, wall))
+                sys.stdout.flush()
 
-    print("\nSquare-to-chevron swarms (scripts/swarm.py N), EKF:\n")
-    print(HEAD)
-    swap = ("lattice + TSWAP", "lattice", ["planner.paths=swap"])
-    for n, seeds, planners in [(144, 5, ["lattice", swap, "rows", "direct"]),
-                               (400, 3, ["lattice", swap, "rows", "direct"]),
-                               (1024, 1, ["lattice", swap, "rows", "direct"])]:
-        for planner in planners:
-            label, kind, sets = planner if isinstance(planner, tuple) else (planner, planner, [])
-            if ONLY and label != ONLY:
-                continue
-            path = os.path.join(tmp, f"swarm-{n}-{kind}.toml")
-            with open(path, "w") as f:
-                longer = ["--max-time", str(ROWS_MAX_TIME)] if kind == "rows" else []
-                subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "swarm.py"), str(n),
-                                "--planner", kind] + longer, check=True, stdout=f)
-            rows, wall = sweep(path, sets, os.path.join(tmp, f"sw-{n}-{label}"), 1 if kind == "rows" else seeds)
-            print(row(f"{n} robots, {label}", rows, wall))
-            sys.stdout.flush()
+
+if __name__ == "__main__":
+    main()
