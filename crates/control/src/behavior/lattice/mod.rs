@@ -91,11 +91,12 @@ pub const FAIL_TIMEOUT_S: f64 = 10.0;
 pub const FOLLOW_GAP_M: f64 = 0.2;
 
 /// A robot held short between two cells, not parked, that has stood
-/// within 5 cm of where it stands for this many failure timeouts gives up (it holds both
-/// cells for good, and says so): the robot ahead of it will not move
-/// again, and no rule stopped the swarm for it (one that crashed where
-/// no robot taking part saw it to report it, after a re-plan; or, with
-/// no re-planning, one that crashed between two cells ahead of it).
+/// within 5 cm of where it stands for this many failure timeouts gives
+/// up (it holds both cells for good, and says so): the robot ahead of it
+/// will not move again, and no rule stopped the swarm for it (one that
+/// crashed where no robot taking part saw it to report it, after a
+/// re-plan; or, with no re-planning, one that crashed between two cells
+/// ahead of it).
 pub const HELD_GIVE_UP_TIMEOUTS: f64 = 3.0;
 
 /// How often a robot repeats its newest REACHED, s, in a swarm of up to
