@@ -277,6 +277,7 @@ impl Swarm {
                     pose: None,
                     left: None,
                     heard: Vec::new(),
+                    turned: Vec::new(),
                 };
                 s.robots[i].stays = stays;
                 if let Some(msg) = s.robots[i].agree.report(report) {

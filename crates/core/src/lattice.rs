@@ -144,6 +144,11 @@ pub struct ReplanRequest {
     /// Where robots that will not move again were seen, mm, sorted: the
     /// planner keeps every robot clear of them.
     pub others: Vec<(i32, i32)>,
+    /// Legs along an axis that robots that will not move again were last
+    /// heard to face along, each from the point of its path it turned at
+    /// or left to the next, mm, sorted: a robot seen on one, short of its
+    /// end, faces along it, for it turns only at the points of its path.
+    pub driving: Vec<((i32, i32), (i32, i32))>,
 }
 
 /// One robot a re-plan is for.

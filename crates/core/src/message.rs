@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 13;
+pub const PROTOCOL_VERSION: u32 = 14;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -281,6 +281,11 @@ pub struct Halted {
     /// be seen by none, and be in no robot's entry conditions.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub heard: Vec<(RobotId, u32, bool)>,
+    /// Of the robots of `heard` not heard to have left that point, those
+    /// heard to have turned there toward their next leg, sorted (since
+    /// version 14): they face along it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub turned: Vec<RobotId>,
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
@@ -453,7 +458,8 @@ mod tests {
                 ahead: vec![(-69, -2500)],
                 pose: None,
                 left: None,
-                heard: vec![(2, 1, true)],
+                heard: vec![(2, 1, true), (9, 4, false)],
+                turned: vec![9],
                 stopped: true,
                 room: false,
                 repeat: true,
@@ -468,6 +474,7 @@ mod tests {
                 pose: Some([-573, -1880, -1570]),
                 left: Some((-570, -1625)),
                 heard: Vec::new(),
+                turned: Vec::new(),
                 stopped: true,
                 room: false,
                 repeat: false,

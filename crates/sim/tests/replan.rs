@@ -281,6 +281,25 @@ fn robots_left_one_cell_between_two_crashed_ones_step_aside() {
 }
 
 #[test]
+fn a_robot_boxed_in_on_its_line_by_two_crashed_robots_turns_and_steps_aside() {
+    // Three crashes drawn in [0, 20] s. Seed 213: robot 7 stopped 0.21 m
+    // below crashed robot 1 and 0.23 m above crashed robot 13, in its
+    // column; seeds 215 and 225: robots 29 and 20 held still between two
+    // cells of their column, 0.20 to 0.21 m from a crashed robot each
+    // side. Too near them to turn if they might face any way, but both
+    // were last heard driving along that column (or turned toward it):
+    // they face along it, and there is room to turn by their boxes. Each
+    // turns and steps aside (the held one taking part from where it
+    // stands). Before, each stayed: 4 targets unfilled.
+    for seed in [213, 215, 225] {
+        let (m, _) = run_in_memory(drawn(seed, 3, &[])).unwrap();
+        let what = format!("seed {seed}: {:?}", m.reason);
+        assert_eq!(m.collisions, 0, "{what}");
+        assert_eq!(m.targets - m.targets_filled, 3, "{what}");
+    }
+}
+
+#[test]
 fn a_robot_whose_way_back_is_taken_backs_out_once_the_rest_have_arrived() {
     // One crash drawn in [0, 20] s, seed 226 (and seed 154 at 30 % loss):
     // a robot ended its x leg 0.2 m behind the robot that crashed ahead of
@@ -314,15 +333,20 @@ fn a_robot_settling_on_its_cell_when_it_reports_again_takes_part() {
 }
 
 #[test]
-fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle() {
-    // Three crashes drawn in [0, 20] s, seed 259: robot 26 stays for good
-    // on the cell a robot made room from. The others took what was seen
-    // there for that robot, so the new plan sent robot 32 into robot 26;
-    // it was held short behind it and gave up (4 unfilled, 64.5 s). A
-    // robot that stays now says where it stands (HALTED's `pose`).
+fn a_robot_held_where_it_made_room_from_takes_part() {
+    // Three crashes drawn in [0, 20] s, seed 259: robot 26 backed off the
+    // cell (3, -5) to make room and came to stand on it again, held still
+    // between two points of its path. Until the morning of 2026-12-24 the
+    // others took what was seen there for the robot that made room and
+    // sent robot 32 into it (4 unfilled, 64.5 s); until the evening it
+    // stayed for good, said where it stands (HALTED's `pose`; the unit
+    // test `a_robot_that_stays_where_another_made_room_from_is_an_obstacle_to_the_new_plan`
+    // keeps that), and 3 stayed unfilled. Now it takes part from where it
+    // stands (R3), and every target is filled but two (one crashed robot
+    // stands on its target).
     let (m, _) = run_in_memory(drawn(259, 3, &[])).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 3, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 2, "{:?}", m.reason);
     assert!(m.end_time_s < 50.0, "ended at {}", m.end_time_s);
 }
 

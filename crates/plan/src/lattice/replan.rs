@@ -20,6 +20,7 @@ use swarmform_core::{
     metres, Footprint, LatticeAssignment, LatticeCell, Replan, ReplanRequest, RobotId, Vec2,
 };
 
+mod facing;
 mod late;
 mod onto_after;
 
@@ -216,16 +217,45 @@ impl Replanner {
             let back = backs.iter().find(|b| b.0 == k).map_or(Vec2::ZERO, |b| b.1);
             at(k) + back * s.cell
         };
+        // Those stepping aside to the column beside theirs, and where to.
+        let mut sides: Vec<(usize, (Vec2, LatticeCell))> = Vec::new();
+        // So does one stopped off the lattice too near a robot that will
+        // not move again to turn by the disk of every heading, where the
+        // robots that near face along its line (facing.rs) and leave it
+        // room to turn and step aside, while free targets are left for it.
+        let boxed: Vec<usize> = fixed
+            .iter()
+            .copied()
+            .filter(|&k| robots[k].pose.is_some() && !request.driving.is_empty())
+            .collect();
+        for k in boxed {
+            if moving.len() >= free.len() {
+                break;
+            }
+            let rest: Vec<usize> = fixed.iter().copied().filter(|&j| j != k).collect();
+            let taken: BTreeSet<LatticeCell> = moving
+                .iter()
+                .filter(|&&j| robots[j].pose.is_none())
+                .map(|&j| cell_of(j))
+                .chain(self.blocked_cells(request, &rest, &moving))
+                .chain(sides.iter().map(|s| s.1 .1))
+                .collect();
+            let obstacles = self.obstacles(request, &rest);
+            if let Some(side) = self.side_step(request, k, &taken, &obstacles) {
+                sides.push((k, side));
+                fixed = rest;
+                moving.push(k);
+                moving.sort_unstable();
+            }
+        }
         // Robots stopped on their way onto the lattice take cells clear of
         // everything that stays (onto_after.rs). Where no choice suits
         // them all, some stay, as below, and the rest choose again.
         let mut off: Vec<usize> = moving
             .iter()
             .copied()
-            .filter(|&k| robots[k].pose.is_some())
+            .filter(|&k| robots[k].pose.is_some() && !sides.iter().any(|s| s.0 == k))
             .collect();
-        // Those stepping aside to the column beside theirs, and where to.
-        let mut sides: Vec<(usize, (Vec2, LatticeCell))> = Vec::new();
         let (blocked, onto) = loop {
             let blocked = self.blocked_cells(request, &fixed, &moving);
             let mut taken: BTreeSet<LatticeCell> = moving
@@ -266,7 +296,9 @@ impl Replanner {
                 stay = off.clone();
             }
             // One that would stay for want of a cell in its own column
-            // steps aside to a column beside it instead, where it can.
+            // steps aside to a column beside it instead, where it can; or,
+            // too near a robot that stays to move off where it stands,
+            // backs out along its line away from it first (once).
             let mut stepped = Vec::new();
             for &k in &stay {
                 if backs.iter().any(|b| b.0 == k) {
@@ -276,9 +308,11 @@ impl Replanner {
                     taken.insert(side.1);
                     sides.push((k, side));
                     stepped.push(k);
+                } else if let Some(back) = self.back_out(request, k, &obstacles) {
+                    backs.push((k, back));
                 }
             }
-            stay.retain(|k| !stepped.contains(k));
+            stay.retain(|k| !stepped.contains(k) && !backs.iter().any(|b| b.0 == *k));
             off.retain(|k| !stepped.contains(k));
             backs.retain(|b| !stay.contains(&b.0));
             fixed.extend_from_slice(&stay);

@@ -70,6 +70,7 @@ fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
             },
         ],
         others: vec![(0, -125)],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     assert_eq!(plans.len(), 3);
@@ -107,6 +108,7 @@ fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
             },
         ],
         others: vec![(0, -345), (0, 95)],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     let here = Vec2::new(0.0, -0.125);
@@ -118,6 +120,56 @@ fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
     assert!(targets
         .iter()
         .any(|&c| plans[1].path.last() == Some(&planner.centre(c))));
+}
+
+/// Robot 0 off the lattice between two crashed robots 0.22 m above and
+/// below it on its column, robot 1 on a cell beside it; the crashed
+/// robots heard driving along `driving`.
+fn boxed_in(driving: Vec<((i32, i32), (i32, i32))>) -> (Replanner, [LatticeCell; 2], Plans) {
+    let targets = [(2, 0), (3, 0)];
+    let planner = setup(&targets, 4);
+    let request = ReplanRequest {
+        robots: vec![
+            off(0, 0, -125, &planner),
+            ReplanRobot {
+                robot: 1,
+                cell: (1, 0),
+                pose: None,
+            },
+        ],
+        others: vec![(0, -345), (0, 95)],
+        driving,
+    };
+    let plans = planner.replan(&request).unwrap();
+    (planner, targets, plans)
+}
+
+#[test]
+fn a_robot_boxed_in_by_robots_facing_along_its_line_turns_and_steps_aside() {
+    // The robot below was heard driving up from (0, -500), the one above
+    // from (0, 0): both face along the column, boxes 0.22 m away, and it
+    // can turn where it stands (0.2 m is enough).
+    let (planner, targets, plans) = boxed_in(vec![((0, -500), (0, -250)), ((0, 0), (0, 250))]);
+    let here = Vec2::new(0.0, -0.125);
+    let path = &plans[0].path;
+    assert_eq!(path[0], here);
+    // Its first leg runs across its column, from where it stands.
+    assert_eq!(path[1].y, here.y, "{path:?}");
+    assert!((path[1].x - here.x).abs() > 0.2, "{path:?}");
+    assert_each_ends_on_a_target(&plans, &targets, &planner);
+}
+
+#[test]
+fn a_robot_boxed_in_stays_where_a_robot_near_it_may_be_turning() {
+    // The robot above was heard driving up to (0, 125): seen 3 cm short of
+    // that leg's end, it may be turning there, so its heading is unknown.
+    let (_, _, plans) = boxed_in(vec![((0, -500), (0, -250)), ((0, -125), (0, 125))]);
+    let here = Vec2::new(0.0, -0.125);
+    assert!(
+        plans[0].path.iter().all(|&p| p == here),
+        "{:?}",
+        plans[0].path
+    );
 }
 
 fn on(robot: u32, cell: LatticeCell) -> ReplanRobot {
@@ -139,6 +191,7 @@ fn train_with_a_crash_at(crashed: (i32, i32)) -> (Replanner, [LatticeCell; 2], P
     let request = ReplanRequest {
         robots: vec![on(0, (0, 0)), on(1, (0, -1))],
         others: vec![crashed],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     (planner, targets, plans)
@@ -201,6 +254,7 @@ fn one_target_for_a_robot_backing_out_and_the_one_behind_it_goes_to_the_one_behi
     let request = ReplanRequest {
         robots: vec![on(0, (0, 0)), on(1, (0, -1))],
         others: vec![(2, 210)],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     assert!(
@@ -226,6 +280,7 @@ fn beside_a_crash_on_the_x_legs(behind: (i32, i32)) -> (Replanner, Result<Plans,
     let request = ReplanRequest {
         robots: vec![robot(0, (500, 125)), robot(1, behind)],
         others: vec![(707, 125)],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request);
     (planner, plans)
@@ -280,6 +335,7 @@ fn columns_stopped_off_the_lattice_may_move_onto_it_opposite_ways() {
     let request = ReplanRequest {
         robots: vec![off(0, 0, 125, &planner), off(1, 250, 125, &planner)],
         others: vec![(0, -150), (250, 400)],
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     assert_eq!(plans[0].path[2], planner.centre((0, 1)));
@@ -300,6 +356,7 @@ fn two_in_a_column_between(crashed: [(i32, i32); 2]) -> ([LatticeCell; 3], Repla
             off(2, 500, 125, &planner),
         ],
         others: crashed.to_vec(),
+        driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     (targets, planner, plans)

@@ -37,6 +37,9 @@ pub struct Report {
     /// How far it heard each robot it takes for crashed get: the robot,
     /// the index, and whether it had left that point.
     pub heard: Vec<(RobotId, u32, bool)>,
+    /// Of those not heard to have left that point, the robots heard to
+    /// have turned there.
+    pub turned: Vec<RobotId>,
 }
 
 impl Report {
@@ -50,6 +53,7 @@ impl Report {
             pose: msg.pose,
             left: msg.left,
             heard: msg.heard.clone(),
+            turned: msg.turned.clone(),
         }
     }
 }
@@ -181,6 +185,7 @@ impl Agreement {
             pose: None,
             left: None,
             heard: Vec::new(),
+            turned: Vec::new(),
             stopped: false,
             room: room.is_some(),
             repeat: false,
@@ -202,6 +207,7 @@ impl Agreement {
             pose: report.pose,
             left: report.left,
             heard: report.heard.clone(),
+            turned: report.turned.clone(),
             stopped: true,
             room: false,
             repeat: false,

@@ -347,7 +347,15 @@ impl LatticeRobot {
         let near_spot = !on_spot && spot.dist(here) <= SAME_ROBOT_M;
         let onto = !self.stuck
             && ((!between && (near_spot || (on_spot && planner.centre(cell).dist(spot) > 1e-6)))
-                || (between && held && near_spot));
+                || (between && held));
+        // Held still between two points of its path, far from both (the
+        // robot ahead of it crashed, and so did the one behind it): it
+        // takes part from where it stands, on the cell nearest it.
+        let cell = if between && !near_spot {
+            planner.cell_of(here)
+        } else {
+            cell
+        };
         // Between two points of its path, or not on its cell after all
         // (stopped short behind a robot): it stays. One that stays says
         // where it stands too: an obstacle wherever it is, even where a
@@ -378,6 +386,10 @@ impl LatticeRobot {
             .filter(|(r, _)| failed.contains(r))
             .map(|(&r, &(index, stage))| (r, index, stage == Stage::Left))
             .collect();
+        let turned = (self.rp.furthest.iter())
+            .filter(|(r, &(_, stage))| failed.contains(r) && stage == Stage::Turned)
+            .map(|(&r, _)| r)
+            .collect();
         let report = Report {
             failed: Vec::new(),
             cell,
@@ -387,6 +399,7 @@ impl LatticeRobot {
             pose,
             left,
             heard,
+            turned,
         };
         if let Some(msg) = self.rp.agree.report(report) {
             self.rp.last = Some(Message::Halted(Arc::new(msg)));
@@ -434,7 +447,7 @@ impl LatticeRobot {
         let mut left = Vec::new();
         let mut ahead = Vec::new();
         // The furthest any robot heard each crashed robot get.
-        let mut heard: BTreeMap<RobotId, (u32, bool)> = BTreeMap::new();
+        let mut heard: BTreeMap<RobotId, (u32, Stage)> = BTreeMap::new();
         // Where each robot taking part stands, and the robots it sees.
         let mut lookouts: Vec<(Vec2, Vec<Vec2>)> = Vec::new();
         // Where the robots that stay stand, in their own words.
@@ -455,13 +468,21 @@ impl LatticeRobot {
             left.extend(rep.left);
             ahead.extend(rep.ahead);
             for &(robot, index, gone) in &rep.heard {
-                let e = heard.entry(robot).or_insert((index, gone));
-                *e = (*e).max((index, gone));
+                let stage = if gone {
+                    Stage::Left
+                } else if rep.turned.contains(&robot) {
+                    Stage::Turned
+                } else {
+                    Stage::Reached
+                };
+                let e = heard.entry(robot).or_insert((index, stage));
+                *e = (*e).max((index, stage));
             }
             others.extend(rep.seen);
         }
         let ahead = seen_ahead(ahead, &lookouts, self.plan.cell);
         others.extend(ahead);
+        let driving = self.crashed_driving(&heard);
         let heard = self.crashed_as_heard(&heard);
         let heard = unseen(heard, &lookouts, self.plan.cell);
         others.extend(heard);
@@ -473,7 +494,11 @@ impl LatticeRobot {
         others.extend(staying);
         others.sort_unstable();
         others.dedup();
-        let request = ReplanRequest { robots, others };
+        let request = ReplanRequest {
+            robots,
+            others,
+            driving,
+        };
         let me = request.robots.iter().position(|r| r.robot == self.cfg.id);
         match (planner.replan(&request), me) {
             (Ok(plans), Some(i)) => match plans.get(i) {

@@ -6,7 +6,7 @@ use super::replan::{SAME_PLACE_M, SAME_ROBOT_M, SETTLED_OFF_CELL_S, STANDING_SPE
 use super::LatticeRobot;
 use crate::Neighbour;
 use std::collections::BTreeMap;
-use swarmform_core::{RobotId, Stage, Vec2};
+use swarmform_core::{millimetres, RobotId, Stage, Vec2};
 
 /// The path index of a lattice robot's first lattice cell (the plan's
 /// `onto::ON_LATTICE`: index 0 is where it was deployed, 1 the end of its
@@ -97,21 +97,13 @@ impl LatticeRobot {
     /// lattice, before the robots around it moved on, is seen by none and
     /// in no entry condition of theirs (since 2026-12-24). A robot not in
     /// the plan driven (one that crashed before it) has no path here.
-    pub(super) fn crashed_as_heard(&self, heard: &BTreeMap<RobotId, (u32, bool)>) -> Vec<Vec2> {
-        let Some(planner) = &self.rp.planner else {
-            return Vec::new();
-        };
+    pub(super) fn crashed_as_heard(&self, heard: &BTreeMap<RobotId, (u32, Stage)>) -> Vec<Vec2> {
         let mut out = Vec::new();
         for &r in self.rp.failed() {
-            let path = match &self.rp.plans {
-                Some((ids, plans)) => ids
-                    .iter()
-                    .position(|&id| id == r)
-                    .and_then(|i| plans.get(i))
-                    .map_or_else(Vec::new, |p| p.path.clone()),
-                None => planner.first_path(r),
-            };
-            let (index, gone) = heard.get(&r).copied().unwrap_or((0, true));
+            let path = self.path_driven(r);
+            let (index, gone) = heard
+                .get(&r)
+                .map_or((0, true), |&(index, stage)| (index, stage == Stage::Left));
             let from = index as usize;
             // Past its last point (its news came over the network), none.
             let Some(&a) = path.get(from) else {
@@ -126,5 +118,53 @@ impl LatticeRobot {
             out.extend((0..=steps).map(|k| a + (b - a) * (f64::from(k) / f64::from(steps))));
         }
         out
+    }
+
+    /// The legs robots it takes for crashed were last heard to face
+    /// along, mm: for each heard to have turned at or left a point of its
+    /// path (by any report, `heard`), the leg from that point to the
+    /// next, where it runs along an axis. Such a robot turns again only
+    /// at that leg's end: one seen on the leg short of its end faces
+    /// along it (docs/lattice.md, R4).
+    pub(super) fn crashed_driving(
+        &self,
+        heard: &BTreeMap<RobotId, (u32, Stage)>,
+    ) -> Vec<((i32, i32), (i32, i32))> {
+        let mut out = Vec::new();
+        for &r in self.rp.failed() {
+            let Some(&(index, stage)) = heard.get(&r) else {
+                continue;
+            };
+            if stage < Stage::Turned {
+                continue;
+            }
+            let path = self.path_driven(r);
+            let from = index as usize;
+            let (Some(&a), Some(&b)) = (path.get(from), path.get(from + 1)) else {
+                continue;
+            };
+            let (a, b) = (millimetres(a), millimetres(b));
+            if a != b && (a.0 == b.0 || a.1 == b.1) {
+                out.push((a, b));
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// `robot`'s path in the plan this robot drove (the first plan's,
+    /// before any re-plan; empty where it has none).
+    fn path_driven(&self, robot: RobotId) -> Vec<Vec2> {
+        let Some(planner) = &self.rp.planner else {
+            return Vec::new();
+        };
+        match &self.rp.plans {
+            Some((ids, plans)) => ids
+                .iter()
+                .position(|&id| id == robot)
+                .and_then(|i| plans.get(i))
+                .map_or_else(Vec::new, |p| p.path.clone()),
+            None => planner.first_path(robot),
+        }
     }
 }

@@ -423,3 +423,78 @@ fn a_robot_held_short_gives_up_though_it_creeps_and_one_on_its_way_never() {
     // A centimetre a second is slow, but on its way.
     assert_eq!(gives_up(&|t| 0.01 * t, 4.0 * limit), None);
 }
+
+/// A lattice like [`Grid`] that keeps every request it is asked to plan.
+#[derive(Debug, Default)]
+struct Asked(std::sync::Mutex<Vec<ReplanRequest>>);
+
+impl Replan for Asked {
+    fn cell_of(&self, p: Vec2) -> LatticeCell {
+        Grid.cell_of(p)
+    }
+    fn centre(&self, c: LatticeCell) -> Vec2 {
+        Grid.centre(c)
+    }
+    fn replan(&self, request: &ReplanRequest) -> Result<Arc<Vec<LatticeAssignment>>, String> {
+        if let Ok(mut asked) = self.0.lock() {
+            asked.push(request.clone());
+        }
+        Err("kept, not planned".into())
+    }
+    fn first_path(&self, _: RobotId) -> Vec<Vec2> {
+        Vec::new()
+    }
+}
+
+#[test]
+fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle_to_the_new_plan() {
+    // Seed 259 of three random crashes, on the build of the morning of
+    // 2026-12-24: robot 26 backed off cell (3, -5) to make room, then
+    // stood there again for good. The robots that plan take what is seen
+    // near where a robot made room from for that robot, and so dropped
+    // robot 26, and the new plan sent robot 32 into it. Here robot 1 made
+    // room from (0.25, 0) and robot 2 stays there; robot 3 crashed.
+    let asked = Arc::new(Asked::default());
+    let mut r = waiting_robot_planning(4, Some(asked.clone()));
+    let report = |me: u32, report: agree::Report| {
+        let mut a = agree::Agreement::new(me, 4);
+        a.take_for_crashed(&[3]);
+        Message::Halted(Arc::new(a.report(report).expect("a round")))
+    };
+    let blank = agree::Report {
+        failed: Vec::new(),
+        cell: (0, 0),
+        seen: Vec::new(),
+        stays: false,
+        ahead: Vec::new(),
+        pose: None,
+        left: None,
+        heard: Vec::new(),
+        turned: Vec::new(),
+    };
+    let made_room = agree::Report {
+        cell: (2, 0),
+        seen: vec![(252, 1)],
+        left: Some((250, 0)),
+        ..blank.clone()
+    };
+    let stays = agree::Report {
+        cell: (1, 0),
+        seen: vec![(252, 1)],
+        stays: true,
+        pose: Some([252, 1, 0]),
+        ..blank
+    };
+    let inbox = [report(1, made_room), report(2, stays)];
+    hear(&mut r, 0.02, &inbox);
+    for k in 2..20 {
+        hear(&mut r, 0.02 * f64::from(k), &inbox);
+    }
+    let asked = asked.0.lock().unwrap();
+    let request = asked.first().expect("a re-plan");
+    assert_eq!(
+        request.robots.iter().map(|r| r.robot).collect::<Vec<_>>(),
+        vec![0, 1]
+    );
+    assert!(request.others.contains(&(252, 1)), "{request:?}");
+}

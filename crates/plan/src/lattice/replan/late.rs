@@ -49,6 +49,7 @@ impl Replanner {
         let after = ReplanRequest {
             robots: late.iter().map(|&k| robots[k]).collect(),
             others,
+            driving: request.driving.clone(),
         };
         let Ok(later) = self.plan_stage(&after) else {
             return;

@@ -53,11 +53,15 @@ impl Replanner {
         // Clear of every other robot too: the order of the move onto the
         // lattice (onto.rs) is that of a rigid shift, under half a cell,
         // and a leg a cell long into a robot still standing there would
-        // wait on it while it waits on the leg.
+        // wait on it while it waits on the leg. A robot of the request
+        // behind it on its line, the way it backs away from, is none in
+        // its way.
         let end = p + back * self.setup.cell;
+        let behind = |o: Vec2| (o - p).dot(back) <= 0.0 && (o - p).cross(back).abs() < LINE_M;
         let others = (0..request.robots.len())
             .filter(|&j| j != k)
-            .map(|j| request.robots[j].at(|c| self.centre(c)));
+            .map(|j| request.robots[j].at(|c| self.centre(c)))
+            .filter(|&o| !behind(o));
         (rest.iter().all(|o| o.dist_to_segment(p, end) >= reach)
             && others
                 .into_iter()
@@ -175,9 +179,11 @@ impl Replanner {
     /// stands, an x leg of a cell and then its y leg, if that cell is not
     /// `taken`, it turns only [`Self::turning_reach`] clear of every robot
     /// at `obstacles` (mm) and of every other robot of the request, and its
-    /// legs keep [`Self::standing_reach`] from them all. Clear of the
-    /// robots of the request too, for the reason [`Self::back_out`] gives.
-    /// Of the cells that suit it, the one with the shortest legs.
+    /// legs keep [`Self::standing_reach`] from them all; from one known to
+    /// face along an axis (facing.rs), the clearance from its box. Clear
+    /// of the robots of the request too, for the reason
+    /// [`Self::back_out`] gives. Of the cells that suit it, the one with
+    /// the shortest legs.
     pub(super) fn side_step(
         &self,
         request: &ReplanRequest,
@@ -199,14 +205,18 @@ impl Replanner {
             vec![q.y.floor(), q.y.ceil()]
         };
         let (turning, standing) = (self.turning_reach(), self.standing_reach());
-        let others: Vec<Vec2> = obstacles
+        // A robot that will not move again facing along a leg it was
+        // heard driving is a box (facing.rs); any other robot the disk of
+        // every heading.
+        let others: Vec<(Vec2, Option<Vec2>)> = obstacles
             .iter()
             .map(|&q| metres(q))
             .filter(|o| o.dist(p) > 2e-3)
+            .map(|o| (o, self.facing(request, o)))
             .chain(
                 (0..request.robots.len())
                     .filter(|&j| j != k)
-                    .map(|j| request.robots[j].at(|c| self.centre(c))),
+                    .map(|j| (request.robots[j].at(|c| self.centre(c)), None)),
             )
             .collect();
         let mut best: Option<(f64, LatticeCell)> = None;
@@ -217,11 +227,14 @@ impl Replanner {
                 let corner = Vec2::new(end.x, p.y);
                 let turns = corner.dist(end) > 1e-9;
                 let clear = !taken.contains(&cell)
-                    && others.iter().all(|o| {
-                        o.dist(p) >= turning
-                            && o.dist_to_segment(p, corner) >= standing
-                            && o.dist_to_segment(corner, end) >= standing
-                            && (!turns || o.dist(corner) >= turning)
+                    && others.iter().all(|&(o, facing)| match facing {
+                        Some(u) => self.clear_of_facing(o, u, p, (corner, end), turns),
+                        None => {
+                            o.dist(p) >= turning
+                                && o.dist_to_segment(p, corner) >= standing
+                                && o.dist_to_segment(corner, end) >= standing
+                                && (!turns || o.dist(corner) >= turning)
+                        }
                     });
                 let legs = p.dist(corner) + corner.dist(end);
                 if clear && best.is_none_or(|(l, _)| legs < l - 1e-9) {
