@@ -15,8 +15,8 @@ const SHORT_OF_END_M: f64 = LINE_M;
 
 /// How far from its leg's axis, rad, a robot driving along it is taken
 /// to turn at most: the axis controller's heading error on a leg is a few
-/// hundredths of a radian (0.004 to 0.05 rad for the five crashed robots
-/// boxing a robot in of 200 runs of three crashes).
+/// hundredths of a radian (0.004 to 0.052 rad for the six crashed robots
+/// that boxed a robot in, in 3 of 200 runs of three crashes).
 const HEADING_SLACK_RAD: f64 = 0.1;
 
 /// An axis-aligned box, m.

@@ -14,7 +14,8 @@ impl Replanner {
     /// that near it stands on that line on the other side (within
     /// [`LINE_M`]), and the way back a cell keeps
     /// [`Self::standing_reach`] from every other and from every other
-    /// robot of the request. Backing out along y, it
+    /// robot of the request but those behind it on its line, which it
+    /// backs away from. Backing out along y, it
     /// must stand on a lattice line in x (its x leg, which comes first,
     /// would turn it where it stands).
     pub(super) fn back_out(
