@@ -91,37 +91,6 @@ fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
     );
 }
 
-#[test]
-fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
-    let targets = [(2, 0), (3, 0)];
-    let planner = setup(&targets, 4);
-    // Crashed robots 0.22 m above and below it: both cells it could move
-    // onto are too near one of them, and it is too near them to turn
-    // toward a column beside it.
-    let request = ReplanRequest {
-        robots: vec![
-            off(0, 0, -125, &planner),
-            ReplanRobot {
-                robot: 1,
-                cell: (1, 0),
-                pose: None,
-            },
-        ],
-        others: vec![(0, -345), (0, 95)],
-        driving: Vec::new(),
-    };
-    let plans = planner.replan(&request).unwrap();
-    let here = Vec2::new(0.0, -0.125);
-    assert!(
-        plans[0].path.iter().all(|&p| p == here),
-        "{:?}",
-        plans[0].path
-    );
-    assert!(targets
-        .iter()
-        .any(|&c| plans[1].path.last() == Some(&planner.centre(c))));
-}
-
 /// Robot 0 off the lattice between two crashed robots 0.22 m above and
 /// below it on its column, robot 1 on a cell beside it; the crashed
 /// robots heard driving along `driving`.
@@ -170,6 +139,23 @@ fn a_robot_boxed_in_stays_where_a_robot_near_it_may_be_turning() {
         "{:?}",
         plans[0].path
     );
+}
+
+#[test]
+fn a_robot_off_the_lattice_with_no_clear_cell_stays() {
+    // Crashed robots 0.22 m above and below it, their headings unknown:
+    // both cells it could move onto are too near one of them, and it is
+    // too near them to turn toward a column beside it.
+    let (planner, targets, plans) = boxed_in(Vec::new());
+    let here = Vec2::new(0.0, -0.125);
+    assert!(
+        plans[0].path.iter().all(|&p| p == here),
+        "{:?}",
+        plans[0].path
+    );
+    assert!(targets
+        .iter()
+        .any(|&c| plans[1].path.last() == Some(&planner.centre(c))));
 }
 
 fn on(robot: u32, cell: LatticeCell) -> ReplanRobot {
