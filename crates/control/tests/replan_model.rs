@@ -269,15 +269,9 @@ impl Swarm {
             {
                 let mut s = m.clone();
                 let report = Report {
-                    failed: Vec::new(),
                     cell: Self::cell(i, r.pos),
-                    seen: Vec::new(),
                     stays,
-                    ahead: Vec::new(),
-                    pose: None,
-                    left: None,
-                    heard: Vec::new(),
-                    turned: Vec::new(),
+                    ..Report::default()
                 };
                 s.robots[i].stays = stays;
                 if let Some(msg) = s.robots[i].agree.report(report) {

@@ -18,7 +18,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use swarmform_core::{Halted, LatticeCell, RobotId};
 
 /// One robot's HALTED report: where it stopped, for which set.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
 pub struct Report {
     /// The robots it takes for crashed, sorted.
     pub failed: Vec<RobotId>,

@@ -461,29 +461,18 @@ fn a_robot_that_stays_where_another_made_room_from_is_an_obstacle_to_the_new_pla
         a.take_for_crashed(&[3]);
         Message::Halted(Arc::new(a.report(report).expect("a round")))
     };
-    let blank = agree::Report {
-        failed: Vec::new(),
-        cell: (0, 0),
-        seen: Vec::new(),
-        stays: false,
-        ahead: Vec::new(),
-        pose: None,
-        left: None,
-        heard: Vec::new(),
-        turned: Vec::new(),
-    };
     let made_room = agree::Report {
         cell: (2, 0),
         seen: vec![(252, 1)],
         left: Some((250, 0)),
-        ..blank.clone()
+        ..Default::default()
     };
     let stays = agree::Report {
         cell: (1, 0),
         seen: vec![(252, 1)],
         stays: true,
         pose: Some([252, 1, 0]),
-        ..blank
+        ..Default::default()
     };
     let inbox = [report(1, made_room), report(2, stays)];
     hear(&mut r, 0.02, &inbox);
