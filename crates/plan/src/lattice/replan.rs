@@ -233,13 +233,7 @@ impl Replanner {
                 break;
             }
             let rest: Vec<usize> = fixed.iter().copied().filter(|&j| j != k).collect();
-            let taken: BTreeSet<LatticeCell> = moving
-                .iter()
-                .filter(|&&j| robots[j].pose.is_none())
-                .map(|&j| cell_of(j))
-                .chain(self.blocked_cells(request, &rest, &moving))
-                .chain(sides.iter().map(|s| s.1 .1))
-                .collect();
+            let (_, taken) = self.taken(request, &rest, &moving, &sides);
             let obstacles = self.obstacles(request, &rest);
             if let Some(side) = self.side_step(request, k, &taken, &obstacles) {
                 sides.push((k, side));
@@ -257,14 +251,7 @@ impl Replanner {
             .filter(|&k| robots[k].pose.is_some() && !sides.iter().any(|s| s.0 == k))
             .collect();
         let (blocked, onto) = loop {
-            let blocked = self.blocked_cells(request, &fixed, &moving);
-            let mut taken: BTreeSet<LatticeCell> = moving
-                .iter()
-                .filter(|&&k| robots[k].pose.is_none())
-                .map(|&k| cell_of(k))
-                .chain(blocked.iter().copied())
-                .chain(sides.iter().map(|s| s.1 .1))
-                .collect();
+            let (blocked, mut taken) = self.taken(request, &fixed, &moving, &sides);
             let obstacles = self.obstacles(request, &fixed);
             let positions: Vec<Vec2> = off.iter().map(|&k| from(&backs, k)).collect();
             if let Some(onto) = self.onto_cells(&positions, &taken, &obstacles) {
@@ -460,6 +447,30 @@ impl Replanner {
                 .any(|&j| j != k && robots[j].cell == exit && robots[j].pose.is_none())
             && rest.iter().all(|o| o.dist_to_segment(p, end) >= reach);
         clear.then_some(exit)
+    }
+
+    /// For robots of `moving` stopped off the lattice, choosing cells onto
+    /// it round `fixed`: the cells no robot of `moving` may enter
+    /// ([`Self::blocked_cells`]), and those with the cells they may not
+    /// end on either, the cells of `moving`'s robots on the lattice and
+    /// those chosen for robots stepping aside (`sides`).
+    fn taken(
+        &self,
+        request: &ReplanRequest,
+        fixed: &[usize],
+        moving: &[usize],
+        sides: &[(usize, (Vec2, LatticeCell))],
+    ) -> (BTreeSet<LatticeCell>, BTreeSet<LatticeCell>) {
+        let robots = &request.robots;
+        let blocked = self.blocked_cells(request, fixed, moving);
+        let taken = moving
+            .iter()
+            .filter(|&&k| robots[k].pose.is_none())
+            .map(|&k| robots[k].cell)
+            .chain(blocked.iter().copied())
+            .chain(sides.iter().map(|s| s.1 .1))
+            .collect();
+        (blocked, taken)
     }
 
     /// Where robots that will not move again stand, mm: those seen, and
