@@ -77,6 +77,7 @@ impl Instance {
             margin: 0,
             obstacles: &[],
             exits: &[],
+            ends: &[],
             cells: None,
             arc_budget: ARC_BUDGET,
             moves,

@@ -62,6 +62,7 @@ fn plan(bencher: divan::Bencher, n: usize) {
         margin: 4,
         obstacles: &[],
         exits: &[],
+        ends: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves: Moves::Alternating,

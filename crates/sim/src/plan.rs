@@ -239,6 +239,7 @@ pub fn lattice_plan(s: &Scenario, moves: Moves, paths: Paths) -> Result<LatticeP
         margin: s.planner.margin,
         obstacles: &[],
         exits: &[],
+        ends: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves,

@@ -6,8 +6,8 @@ use std::collections::VecDeque;
 /// A cell's index in a [`Grid`].
 pub type Cell = u32;
 
-/// A cell one way out and the cell it may be left for, lattice
-/// coordinates.
+/// A cell one way out and a cell it may be left for, lattice
+/// coordinates (a cell may have several).
 pub type OneWay = ((i32, i32), (i32, i32));
 
 /// Marks an unreached cell in a distance field.
@@ -19,7 +19,10 @@ pub const FAR: u32 = u32::MAX;
 /// A blocked cell may be one way out: a robot starting on it may leave it
 /// for the one cell named, and no robot enters it (re-planning, for a
 /// robot standing too near a crashed one to turn: it backs straight out
-/// along its line).
+/// along its line). A free cell may be a dead end: a robot may enter it
+/// and stay, but never leave it (re-planning, for a target near enough a
+/// crashed robot to stand on but not to turn on: a robot passing through
+/// would turn there, or might).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     /// Columns.
@@ -31,9 +34,11 @@ pub struct Grid {
     /// Lattice row of the grid's first row.
     pub r0: i32,
     blocked: Vec<bool>,
-    /// Blocked cells a robot may start on, and the one cell it leaves
-    /// them for.
+    /// Blocked cells a robot may start on, and the cells it may leave
+    /// them for, in order.
     exits: Vec<(Cell, Cell)>,
+    /// Per cell, whether it is a dead end (empty: none is).
+    ends: Vec<bool>,
 }
 
 impl Grid {
@@ -58,6 +63,7 @@ impl Grid {
             r0: rmin - m,
             blocked: Vec::new(),
             exits: Vec::new(),
+            ends: Vec::new(),
         };
         g.blocked = vec![false; g.len()];
         for &o in obstacles {
@@ -69,8 +75,9 @@ impl Grid {
     }
 
     /// `self` with each `(cell, exit)` of `exits` blocked but for a robot
-    /// starting on `cell`, which may leave it for `exit` alone (a pair
-    /// with either outside the grid, or not side by side, is ignored).
+    /// starting on `cell`, which may leave it for the exits named for it
+    /// alone (a pair with either outside the grid, or not side by side,
+    /// is ignored).
     pub fn with_exits(mut self, exits: &[OneWay]) -> Grid {
         for &(from, to) in exits {
             let (Some(a), Some(b)) = (self.index(from), self.index(to)) else {
@@ -82,24 +89,45 @@ impl Grid {
             }
         }
         self.exits.sort_unstable();
-        self.exits.dedup_by_key(|e| e.0);
+        self.exits.dedup();
         self
     }
 
-    /// The one cell a robot starting on blocked cell `i` may leave it for.
-    pub fn exit_of(&self, i: Cell) -> Option<Cell> {
-        if self.exits.is_empty() {
-            return None;
+    /// `self` with the free cells of `ends` dead ends: entered, never left
+    /// (those outside the grid are ignored).
+    pub fn with_ends(mut self, ends: &[(i32, i32)]) -> Grid {
+        for &e in ends {
+            if let Some(i) = self.index(e).filter(|&i| !self.blocked(i)) {
+                if self.ends.is_empty() {
+                    self.ends = vec![false; self.len()];
+                }
+                self.ends[i as usize] = true;
+            }
         }
-        self.exits
-            .binary_search_by_key(&i, |e| e.0)
-            .ok()
-            .map(|k| self.exits[k].1)
+        self
+    }
+
+    /// Whether free cell `i` is a dead end: a robot on it stays.
+    pub fn dead_end(&self, i: Cell) -> bool {
+        self.ends.get(i as usize).copied().unwrap_or(false)
+    }
+
+    /// The cells a robot starting on blocked cell `i` may leave it for
+    /// (none where it is not one way out), in order.
+    fn exits_of(&self, i: Cell) -> &[(Cell, Cell)] {
+        let from = self.exits.partition_point(|e| e.0 < i);
+        let to = self.exits.partition_point(|e| e.0 <= i);
+        &self.exits[from..to]
+    }
+
+    /// Whether blocked cell `i` is one way out: a robot may start on it.
+    pub fn one_way_out(&self, i: Cell) -> bool {
+        !self.exits_of(i).is_empty()
     }
 
     /// Whether a robot may start on cell `i`: free, or one way out.
     pub fn may_start(&self, i: Cell) -> bool {
-        !self.blocked(i) || self.exit_of(i).is_some()
+        !self.blocked(i) || self.one_way_out(i)
     }
 
     /// Number of cells, blocked ones included.
@@ -130,23 +158,33 @@ impl Grid {
     }
 
     /// The cells a robot on `i` may move to, in a fixed order (+x, +y,
-    /// -x, -y): its free 4-neighbours, or, on a cell one way out, its exit.
+    /// -x, -y): its free 4-neighbours, or, on a cell one way out, its exit;
+    /// none from a dead end.
     pub fn neighbours(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
-        let exit = self.exit_of(i);
+        let exits = self.exits_of(i);
+        let end = self.dead_end(i);
         self.side_by_side(i)
-            .filter(move |&n| match exit {
-                Some(e) => n == e,
-                None => true,
+            .filter(move |&n| {
+                if exits.is_empty() {
+                    !end
+                } else {
+                    exits.iter().any(|e| e.1 == n)
+                }
             })
             .filter(move |&n| !self.blocked[n as usize])
     }
 
     /// The cells from which a robot may move to `i`: its free
-    /// 4-neighbours, and the cells one way out onto it.
+    /// 4-neighbours but dead ends, and the cells one way out onto it.
     pub fn predecessors(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
         let into = !self.blocked[i as usize];
-        self.side_by_side(i)
-            .filter(move |&n| into && (!self.blocked[n as usize] || self.exit_of(n) == Some(i)))
+        self.side_by_side(i).filter(move |&n| {
+            into && if self.blocked[n as usize] {
+                self.exits_of(n).iter().any(|e| e.1 == i)
+            } else {
+                !self.dead_end(n)
+            }
+        })
     }
 
     /// The cells beside `i` a robot may stand on (free, or one way out),
@@ -218,7 +256,7 @@ impl Grid {
     /// Whether the grid has no blocked cell (then lattice distances are
     /// Manhattan distances).
     pub fn open(&self) -> bool {
-        !self.blocked.iter().any(|&b| b)
+        !self.blocked.iter().any(|&b| b) && !self.ends.iter().any(|&e| e)
     }
 
     /// Manhattan distance between two cells, in moves.
@@ -250,6 +288,22 @@ mod tests {
         // To a target, the way round from it is counted the same.
         let to = g.distances_to(&[g.index((1, 2)).unwrap()]);
         assert_eq!(to[c as usize], 5);
+        assert!(!g.open());
+    }
+
+    #[test]
+    fn a_dead_end_is_entered_and_never_left() {
+        let g = Grid::around(&[(0, 0), (2, 0)], 0, &[]).with_ends(&[(1, 0)]);
+        let [a, end, b] = [(0, 0), (1, 0), (2, 0)].map(|c| g.index(c).unwrap());
+        assert!(g.dead_end(end) && !g.blocked(end) && g.may_start(end));
+        assert_eq!(g.neighbours(end).count(), 0);
+        assert!(g.neighbours(a).any(|n| n == end));
+        assert!(!g.predecessors(b).any(|n| n == end));
+        // A row cut in two by it: each side reaches it, not the other side.
+        assert_eq!(g.distances(&[a])[end as usize], 1);
+        assert_eq!(g.distances(&[a])[b as usize], FAR);
+        assert_eq!(g.distances_to(&[b])[a as usize], FAR);
+        assert_eq!(g.distances_to(&[end])[b as usize], 1);
         assert!(!g.open());
     }
 }

@@ -92,8 +92,13 @@ pub struct LatticeInput<'a> {
     pub obstacles: &'a [(i32, i32)],
     /// Cells one way out, and the cell each may be left for (re-planning:
     /// a robot too near a crashed robot to turn backs out along its line):
-    /// blocked, but a robot starting on one leaves it for its exit.
+    /// blocked, but a robot starting on one leaves it for one of its
+    /// exits (a robot on a cell it may not turn on, for any free cell
+    /// beside it).
     pub exits: &'a [grid::OneWay],
+    /// Cells a robot may enter and stay on but never leave (re-planning:
+    /// targets near enough a crashed robot to stand on, not to turn on).
+    pub ends: &'a [(i32, i32)],
     /// Each robot's first lattice cell, where the caller chose them (when
     /// re-planning, robots stopped on their way onto the lattice take
     /// cells clear of the robots that will not move); `None`: the cells of
@@ -221,7 +226,9 @@ pub fn plan_lattice(input: &LatticeInput<'_>) -> Result<LatticePlan, LatticeErro
     };
     let mut all = start_cells.clone();
     all.extend_from_slice(input.targets);
-    let grid = Grid::around(&all, input.margin, input.obstacles).with_exits(input.exits);
+    let grid = Grid::around(&all, input.margin, input.obstacles)
+        .with_exits(input.exits)
+        .with_ends(input.ends);
     let index = |c: (i32, i32)| grid.index(c).unwrap_or(0);
     let starts: Vec<Cell> = start_cells.iter().map(|&c| index(c)).collect();
     let targets: Vec<Cell> = input.targets.iter().map(|&c| index(c)).collect();

@@ -98,7 +98,7 @@ pub fn check(steps: &Steps, grid: &Grid) -> Result<(), String> {
         for (i, &v) in row.iter().enumerate() {
             // A cell one way out holds only the robot that started there
             // (no robot may move into it).
-            if grid.blocked(v) && !(grid.exit_of(v).is_some() && steps[0][i] == v) {
+            if grid.blocked(v) && !(grid.one_way_out(v) && steps[0][i] == v) {
                 return Err(format!("robot {i} in a blocked cell at step {t}"));
             }
             if at[v as usize] != FAR {
@@ -263,15 +263,15 @@ pub fn straighten(steps: &mut Steps, grid: &Grid) -> usize {
                 if d1 == d2 || d1 == (-d2.0, -d2.1) {
                     continue;
                 }
-                if grid.exit_of(a).is_some() {
-                    // Its way out of a cell one way out is the only one.
+                if grid.one_way_out(a) {
+                    // Its ways out of a cell one way out are the only ones.
                     continue;
                 }
                 let (ax, ay) = grid.coords(a);
                 let Some(other) = grid.index((ax + d2.0, ay + d2.1)) else {
                     continue;
                 };
-                if grid.blocked(other) {
+                if grid.blocked(other) || grid.dead_end(other) {
                     continue;
                 }
                 let before = (m >= 2).then(|| step(moves[m - 2].1, moves[m - 2].2));
@@ -338,7 +338,7 @@ pub fn undetour(steps: &mut Steps, grid: &Grid) -> usize {
                             .map(|t| {
                                 let (x, y) = grid.coords(steps[t][i]);
                                 grid.index((x - side.0, y - side.1))
-                                    .filter(|&c| !grid.blocked(c))
+                                    .filter(|&c| !grid.blocked(c) && !grid.dead_end(c))
                             })
                             .collect();
                         let Some(shifted) = shifted else { break };

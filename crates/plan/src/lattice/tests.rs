@@ -28,6 +28,7 @@ pub(super) fn input<'a>(starts: &'a [Vec2], targets: &'a [(i32, i32)]) -> Lattic
         margin: 2,
         obstacles: &[],
         exits: &[],
+        ends: &[],
         cells: None,
         arc_budget: ARC_BUDGET,
         moves: flow::Moves::Following,
@@ -323,6 +324,7 @@ fn target_swapping_fills_every_target_and_executes_in_any_order() {
                 paths: Paths::Swap,
                 obstacles: &obstacles,
                 exits: &[],
+                ends: &[],
                 cells: None,
                 moves,
                 ..input(&starts, &targets)

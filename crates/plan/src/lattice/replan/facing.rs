@@ -86,6 +86,27 @@ impl Replanner {
         Bounds::around((c + to) * 0.5, half)
     }
 
+    /// Whether a robot may turn at `p` clear of every robot at `others`
+    /// (mm) that will not move again: of one that faces along an axis
+    /// ([`Self::facing`]), the box of its headings along it; of any other,
+    /// the disk of every heading.
+    pub(super) fn may_turn_at(
+        &self,
+        request: &ReplanRequest,
+        others: &[(i32, i32)],
+        p: Vec2,
+    ) -> bool {
+        let s = &self.setup;
+        let turn = s.footprint.circumradius() + s.clearance;
+        others.iter().all(|&q| {
+            let o = metres(q);
+            match self.facing(request, o) {
+                Some(u) => self.facing_box(o, o, u).dist(p) >= turn,
+                None => o.dist(p) >= self.turning_reach(),
+            }
+        })
+    }
+
     /// Whether a robot turning at `p`, then driving its legs `p` to
     /// `corner` (turning there where `turns`) and `corner` to `end`, keeps
     /// the clearance from the robot seen at `o` that faces along `u`.
