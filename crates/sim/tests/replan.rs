@@ -436,3 +436,24 @@ fn replanning_is_deterministic() {
     let _ = std::fs::remove_dir_all(a);
     let _ = std::fs::remove_dir_all(b);
 }
+
+#[test]
+fn no_robot_turns_on_a_cell_too_near_a_crashed_robot_once_the_robot_standing_there_has_left() {
+    // paper-33.toml with the lattice planner, seed 128 of one random
+    // crash: robot 15 crashed at 0.54 s mid-turn, diagonal. A robot stood
+    // on a cell 0.229 m from it, where two turning Burgers need 0.235 m;
+    // the new plan moved it off, and another robot came onto that cell and
+    // turned there, and touched the crashed robot (one contact). Now that
+    // cell is one way out for the robot on it (docs/lattice.md, R4).
+    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
+    let set = [
+        "seed=128",
+        "planner.kind=lattice",
+        "sensors.estimator=ekf",
+        "output.trajectory_dt=10000",
+        faults,
+    ];
+    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}
