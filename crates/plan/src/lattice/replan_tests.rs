@@ -385,23 +385,30 @@ fn passes(plan: &swarmform_core::LatticeAssignment, p: Vec2) -> bool {
     (0..path.len()).any(|k| path[k] == p && path[k + 1..].iter().any(|&q| q != p))
 }
 
-#[test]
-fn no_robot_passes_through_a_cell_near_enough_a_crashed_robot_to_stand_on_but_not_to_turn_on() {
-    // A crashed robot 0.228 m below cell (1, 0), where two Burgers turning
-    // need 0.235 m: robot 0 stands there and leaves it, and robot 1, behind
-    // it on the row, goes round it to the targets beyond rather than
-    // through it (paper-33.toml with the lattice planner, seed 128 of one
-    // random crash: a robot turned on such a cell, 0.229 m from the
-    // crashed robot, as the robot standing there left it, and touched it).
-    let targets = [(2, 0), (3, 0)];
-    let planner = setup(&targets, 3);
+/// Robots 0 and 1 on cells `on_cells` with a robot crashed 0.228 m below
+/// cell (1, 0), where two Burgers turning need 0.235 m: the planner, the
+/// plan, and the centre of that cell.
+fn beside_a_crash(targets: &[LatticeCell], on_cells: [LatticeCell; 2]) -> (Replanner, Plans, Vec2) {
+    let planner = setup(targets, 3);
     let request = ReplanRequest {
-        robots: vec![on(0, (1, 0)), on(1, (0, 0))],
+        robots: vec![on(0, on_cells[0]), on(1, on_cells[1])],
         others: vec![(250, -228)],
         driving: Vec::new(),
     };
     let plans = planner.replan(&request).unwrap();
     let near = planner.centre((1, 0));
+    (planner, plans, near)
+}
+
+#[test]
+fn no_robot_passes_through_a_cell_near_enough_a_crashed_robot_to_stand_on_but_not_to_turn_on() {
+    // Robot 0 stands on that cell and leaves it, and robot 1, behind it on
+    // the row, goes round it to the targets beyond rather than through it
+    // (paper-33.toml with the lattice planner, seed 128 of one random
+    // crash: a robot turned on such a cell, 0.229 m from the crashed
+    // robot, as the robot standing there left it, and touched it).
+    let targets = [(2, 0), (3, 0)];
+    let (planner, plans, near) = beside_a_crash(&targets, [(1, 0), (0, 0)]);
     assert_eq!(plans[0].path[0], near);
     assert!(!plans[1].path.contains(&near), "{:?}", plans[1].path);
     assert_each_ends_on_a_target(&plans, &targets, &planner);
@@ -409,17 +416,10 @@ fn no_robot_passes_through_a_cell_near_enough_a_crashed_robot_to_stand_on_but_no
 
 #[test]
 fn a_target_near_enough_a_crashed_robot_to_stand_on_but_not_to_turn_on_is_a_dead_end() {
-    // The crashed robot 0.228 m below target (1, 0): a robot may end there
-    // but not pass through on its way to (2, 0).
+    // A robot may end on target (1, 0) but not pass through it on its way
+    // to (2, 0).
     let targets = [(1, 0), (2, 0)];
-    let planner = setup(&targets, 3);
-    let request = ReplanRequest {
-        robots: vec![on(0, (0, 0)), on(1, (-1, 0))],
-        others: vec![(250, -228)],
-        driving: Vec::new(),
-    };
-    let plans = planner.replan(&request).unwrap();
-    let near = planner.centre((1, 0));
+    let (planner, plans, near) = beside_a_crash(&targets, [(0, 0), (-1, 0)]);
     assert!(plans.iter().all(|a| !passes(a, near)), "{plans:?}");
     assert_each_ends_on_a_target(&plans, &targets, &planner);
 }
