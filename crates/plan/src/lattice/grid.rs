@@ -17,9 +17,10 @@ pub const FAR: u32 = u32::MAX;
 /// coordinates `(c0, r0)`; some cells may be blocked.
 ///
 /// A blocked cell may be one way out: a robot starting on it may leave it
-/// for the one cell named, and no robot enters it (re-planning, for a
-/// robot standing too near a crashed one to turn: it backs straight out
-/// along its line). A free cell may be a dead end: a robot may enter it
+/// for the cells named, and no robot enters it (re-planning, for a robot
+/// standing too near a crashed one to turn: it backs straight out along
+/// its line; or for one on a cell it may not turn on, which it leaves for
+/// any free cell beside it). A free cell may be a dead end: a robot may enter it
 /// and stay, but never leave it (re-planning, for a target near enough a
 /// crashed robot to stand on but not to turn on: a robot passing through
 /// would turn there, or might).
@@ -158,8 +159,8 @@ impl Grid {
     }
 
     /// The cells a robot on `i` may move to, in a fixed order (+x, +y,
-    /// -x, -y): its free 4-neighbours, or, on a cell one way out, its exit;
-    /// none from a dead end.
+    /// -x, -y): its free 4-neighbours, or, on a cell one way out, its
+    /// exits; none from a dead end.
     pub fn neighbours(&self, i: Cell) -> impl Iterator<Item = Cell> + '_ {
         let exits = self.exits_of(i);
         let end = self.dead_end(i);

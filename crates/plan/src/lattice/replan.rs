@@ -23,6 +23,7 @@ use swarmform_core::{
 mod facing;
 mod late;
 mod onto_after;
+mod stand_only;
 
 type Answer = Result<Arc<Vec<LatticeAssignment>>, String>;
 
@@ -106,24 +107,6 @@ impl Replanner {
                         out.insert(cell);
                     }
                 }
-            }
-        }
-        out
-    }
-
-    /// The targets near enough a robot standing at one of `others` (mm)
-    /// for a robot to stand on (facing any way) but not to turn on (by the
-    /// box of its headings where it is known to face along an axis,
-    /// facing.rs): a robot may end its path on one, but not pass through
-    /// it (it would turn there, or might).
-    fn dead_ends(&self, request: &ReplanRequest, others: &[(i32, i32)]) -> BTreeSet<LatticeCell> {
-        let standing = self.standing_reach();
-        let mut out = BTreeSet::new();
-        for &c in &self.setup.targets {
-            let centre = self.centre(c);
-            let stands = others.iter().all(|&q| metres(q).dist(centre) >= standing);
-            if stands && !self.may_turn_at(request, others, centre) {
-                out.insert(c);
             }
         }
         out
@@ -375,36 +358,8 @@ impl Replanner {
         let obstacle_cells: Vec<LatticeCell> = blocked.iter().copied().collect();
         let mut ways_out: Vec<(LatticeCell, LatticeCell)> =
             exits.iter().map(|&(k, e)| (cell_of(k), e)).collect();
-        // Near enough a robot that will not move again to stand on, not
-        // to turn on (by the box of its headings where known): no robot
-        // passes through such a cell, where it would turn, or might. A
-        // target there is a dead end (a robot standing on it stays); a
-        // robot standing on any other such cell leaves it for a free cell
-        // beside it, and no robot enters it.
-        let staying = self.obstacles(request, &fixed);
-        let mut ends: Vec<LatticeCell> = self
-            .dead_ends(request, &staying)
-            .into_iter()
-            .filter(|c| !blocked.contains(c) && !ways_out.iter().any(|w| w.0 == *c))
-            .collect();
-        let near = self.blocked(&staying);
-        for &k in &moving {
-            let c = cell_of(k);
-            let on_cell = robots[k].pose.is_none();
-            let turns = || self.may_turn_at(request, &staying, self.centre(c));
-            if !on_cell || !near.contains(&c) || exits.iter().any(|e| e.0 == k) || turns() {
-                continue;
-            }
-            let free: Vec<LatticeCell> = [(1, 0), (0, 1), (-1, 0), (0, -1)]
-                .iter()
-                .map(|&(dc, dr)| (c.0 + dc, c.1 + dr))
-                .filter(|n| !blocked.contains(n))
-                .collect();
-            if free.is_empty() {
-                ends.push(c);
-            }
-            ways_out.extend(free.into_iter().map(|n| (c, n)));
-        }
+        let (ends, stand_only) = self.stand_only(request, &fixed, &moving, &exits, &blocked);
+        ways_out.extend(stand_only);
         let targets: Vec<LatticeCell> = s
             .targets
             .iter()
