@@ -161,6 +161,8 @@ pub struct ReplanRobot {
     /// Off the lattice, still on its way onto it: where it stands, mm,
     /// and its heading, mrad (HALTED's `pose`).
     pub pose: Option<[i32; 3]>,
+    /// On its cell: its heading, mrad (HALTED's `facing`), where known.
+    pub facing: Option<i32>,
 }
 
 impl ReplanRobot {

@@ -9,7 +9,7 @@ use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format written by [`Envelope::encode`].
-pub const PROTOCOL_VERSION: u32 = 14;
+pub const PROTOCOL_VERSION: u32 = 15;
 
 /// A robot's id: its index in reading order of the start grid.
 pub type RobotId = u32;
@@ -286,6 +286,11 @@ pub struct Halted {
     /// version 14): they face along it.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub turned: Vec<RobotId>,
+    /// Stopped on its cell's centre, taking part: its heading, mrad (since
+    /// version 15). Beside a robot that will not move again, too near it
+    /// to turn there, it may leave only straight along that heading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facing: Option<i32>,
     /// It stands still, and so does every robot it sees: `cell` and
     /// `seen` are final. Before, it only spreads `failed`.
     pub stopped: bool,
@@ -460,6 +465,7 @@ mod tests {
                 left: None,
                 heard: vec![(2, 1, true), (9, 4, false)],
                 turned: vec![9],
+                facing: Some(3139),
                 stopped: true,
                 room: false,
                 repeat: true,
@@ -475,6 +481,7 @@ mod tests {
                 left: Some((-570, -1625)),
                 heard: Vec::new(),
                 turned: Vec::new(),
+                facing: None,
                 stopped: true,
                 room: false,
                 repeat: false,

@@ -457,3 +457,26 @@ fn no_robot_turns_on_a_cell_too_near_a_crashed_robot_once_the_robot_standing_the
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
 }
+
+#[test]
+fn a_robot_too_near_a_crashed_robot_to_turn_where_it_stands_leaves_straight_along_its_heading() {
+    // paper-left.toml with the lattice planner, two random crashes at
+    // 30 % loss, seed 169: robot 35 crashed at 9.8 s at a diagonal heading,
+    // and robot 26 stood on its cell 0.217 m from it, facing it. The new
+    // plan moved robot 26 up, so it turned where it stood, and touched
+    // robot 35 (one contact). Now its HALTED says which way it faces
+    // (`facing`, protocol version 15), and it backs away along that line
+    // first (docs/lattice.md, R4).
+    let faults = "faults=[{kind=\"crash\",count=2,between=[0.0,20.0]}]";
+    let set = [
+        "seed=169",
+        "planner.kind=lattice",
+        "sensors.estimator=ekf",
+        "radio.loss=0.3",
+        "output.trajectory_dt=10000",
+        faults,
+    ];
+    let (m, _) = run_in_memory(common::load("paper-left", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 2, "{:?}", m.reason);
+}

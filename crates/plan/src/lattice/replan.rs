@@ -324,6 +324,20 @@ impl Replanner {
             fixed.extend_from_slice(&shut);
             fixed.sort_unstable();
         }
+        // So does one on its cell too near a robot that stays to turn
+        // there, with no cell it may leave it for (stand_only.rs), until
+        // none is left: the cell of one that stays is blocked, and may
+        // have been another's way out.
+        loop {
+            let stuck = self.stuck(request, (&fixed, &moving), &exits, &blocked);
+            if stuck.is_empty() {
+                break;
+            }
+            moving.retain(|k| !stuck.contains(k));
+            blocked.extend(stuck.iter().map(|&k| cell_of(k)));
+            fixed.extend_from_slice(&stuck);
+            fixed.sort_unstable();
+        }
         let (mut starts, mut headings, mut cells) = (Vec::new(), Vec::new(), Vec::new());
         for &k in &moving {
             let side = sides.iter().find(|s| s.0 == k).map(|s| s.1);
@@ -358,7 +372,7 @@ impl Replanner {
         let obstacle_cells: Vec<LatticeCell> = blocked.iter().copied().collect();
         let mut ways_out: Vec<(LatticeCell, LatticeCell)> =
             exits.iter().map(|&(k, e)| (cell_of(k), e)).collect();
-        let (ends, stand_only) = self.stand_only(request, &fixed, &moving, &exits, &blocked);
+        let (ends, stand_only) = self.stand_only(request, (&fixed, &moving), &exits, &blocked);
         ways_out.extend(stand_only);
         let targets: Vec<LatticeCell> = s
             .targets

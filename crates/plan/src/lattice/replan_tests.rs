@@ -48,6 +48,7 @@ fn off(robot: u32, x: i32, y: i32, planner: &Replanner) -> ReplanRobot {
         robot,
         cell: planner.cell_of(Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
         pose: Some([x, y, 1571]),
+        facing: None,
     }
 }
 
@@ -67,6 +68,7 @@ fn robots_stopped_off_the_lattice_move_onto_it_away_from_a_crashed_robot() {
                 robot: 2,
                 cell: (1, 0),
                 pose: None,
+                facing: None,
             },
         ],
         others: vec![(0, -125)],
@@ -104,6 +106,7 @@ fn boxed_in(driving: Vec<((i32, i32), (i32, i32))>) -> (Replanner, [LatticeCell;
                 robot: 1,
                 cell: (1, 0),
                 pose: None,
+                facing: None,
             },
         ],
         others: vec![(0, -345), (0, 95)],
@@ -163,6 +166,7 @@ fn on(robot: u32, cell: LatticeCell) -> ReplanRobot {
         robot,
         cell,
         pose: None,
+        facing: None,
     }
 }
 
@@ -262,6 +266,7 @@ fn beside_a_crash_on_the_x_legs(behind: (i32, i32)) -> (Replanner, Result<Plans,
         robot,
         cell: planner.cell_of(Vec2::new(f64::from(x), f64::from(y)) * 1e-3),
         pose: Some([x, y, 0]),
+        facing: None,
     };
     let request = ReplanRequest {
         robots: vec![robot(0, (500, 125)), robot(1, behind)],
@@ -422,4 +427,35 @@ fn a_target_near_enough_a_crashed_robot_to_stand_on_but_not_to_turn_on_is_a_dead
     let (planner, plans, near) = beside_a_crash(&targets, [(0, 0), (-1, 0)]);
     assert!(plans.iter().all(|a| !passes(a, near)), "{plans:?}");
     assert_each_ends_on_a_target(&plans, &targets, &planner);
+}
+
+#[test]
+fn a_robot_on_a_cell_too_near_a_crashed_robot_to_turn_on_leaves_it_straight_along_its_heading() {
+    // Robot 0 stands on (1, 0), 0.228 m above a crashed robot, and faces
+    // up (along the line to it) or right (across it): it leaves without
+    // turning, backing away up the line, or on along its row. Before
+    // protocol version 15 HALTED did not say which way it faced, and it
+    // could leave for any free cell beside it, turning first (paper-left
+    // with the lattice planner, two random crashes at 30 % loss, seed 169:
+    // a robot 0.217 m from a crashed one turned where it stood and touched
+    // it).
+    let targets = [(2, 0), (3, 0)];
+    let planner = setup(&targets, 3);
+    for (facing, axis) in [(1571, Vec2::new(0.0, 1.0)), (-3, Vec2::new(1.0, 0.0))] {
+        let mut robot = on(0, (1, 0));
+        robot.facing = Some(facing);
+        let request = ReplanRequest {
+            robots: vec![robot, on(1, (0, 0))],
+            others: vec![(250, -228)],
+            driving: Vec::new(),
+        };
+        let plans = planner.replan(&request).unwrap();
+        let path = &plans[0].path;
+        assert_eq!(path[0], planner.centre((1, 0)));
+        // Its first move (the points before it: waits where it stands).
+        let next = path.iter().find(|&&q| q != path[0]).expect("it moves");
+        let first = *next - path[0];
+        assert!(first.cross(axis).abs() < 1e-9, "facing {facing}: {path:?}");
+        assert_each_ends_on_a_target(&plans, &targets, &planner);
+    }
 }

@@ -40,6 +40,8 @@ pub struct Report {
     /// Of those not heard to have left that point, the robots heard to
     /// have turned there.
     pub turned: Vec<RobotId>,
+    /// On its cell, taking part: its heading, mrad.
+    pub facing: Option<i32>,
 }
 
 impl Report {
@@ -54,6 +56,7 @@ impl Report {
             left: msg.left,
             heard: msg.heard.clone(),
             turned: msg.turned.clone(),
+            facing: msg.facing,
         }
     }
 }
@@ -186,6 +189,7 @@ impl Agreement {
             left: None,
             heard: Vec::new(),
             turned: Vec::new(),
+            facing: None,
             stopped: false,
             room: room.is_some(),
             repeat: false,
@@ -208,6 +212,7 @@ impl Agreement {
             left: report.left,
             heard: report.heard.clone(),
             turned: report.turned.clone(),
+            facing: report.facing,
             stopped: true,
             room: false,
             repeat: false,

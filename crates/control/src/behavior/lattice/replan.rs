@@ -367,6 +367,7 @@ impl LatticeRobot {
             let (x, y) = millimetres(here);
             [x, y, (self.estimate.theta * 1e3).round() as i32]
         });
+        let facing = (pose.is_none()).then(|| (self.estimate.theta * 1e3).round() as i32);
         let mut seen: Vec<(i32, i32)> = neighbours
             .iter()
             .map(|n| millimetres(here + n.rel_pos))
@@ -400,6 +401,7 @@ impl LatticeRobot {
             left,
             heard,
             turned,
+            facing,
         };
         if let Some(msg) = self.rp.agree.report(report) {
             self.rp.last = Some(Message::Halted(Arc::new(msg)));
@@ -460,6 +462,7 @@ impl LatticeRobot {
                     robot: r,
                     cell: rep.cell,
                     pose: rep.pose,
+                    facing: rep.facing,
                 };
                 let seen = rep.seen.iter().map(|&q| metres(q)).collect();
                 lookouts.push((robot.at(|c| planner.centre(c)), seen));

@@ -6,7 +6,13 @@
 
 use super::Replanner;
 use std::collections::BTreeSet;
-use swarmform_core::{metres, LatticeCell, Replan, ReplanRequest};
+use swarmform_core::{metres, wrap_angle, LatticeCell, Replan, ReplanRequest, Vec2};
+
+/// How far off an axis, rad, the heading of a robot standing on its cell
+/// may be for it to leave straight along that axis: one that stopped on
+/// its cell squared up to an axis to within a few degrees; one further off
+/// stopped mid-turn, and leaves no way without turning.
+const ALONG_AXIS_RAD: f64 = 0.3;
 
 impl Replanner {
     /// The targets near enough a robot standing at one of `others` (mm)
@@ -27,17 +33,77 @@ impl Replanner {
         out
     }
 
+    /// For robot `k` of `moving`, on the lattice, round the robots of
+    /// `fixed` that will not move again (`exits`: those backing out, and
+    /// where to; `blocked`: the cells no robot may enter): where it stands
+    /// on a cell near enough one of them to stand on but not to turn on,
+    /// each free cell beside it it may leave that cell for. Where its
+    /// heading is known (HALTED's `facing`), those are only the cells
+    /// straight ahead and behind it whose way there keeps
+    /// [`Self::standing_reach`] from every robot that will not move again,
+    /// or, from one nearer, the distance it stands at: it leaves without
+    /// turning. `None` where it may turn where it stands.
+    fn leaves_for(
+        &self,
+        request: &ReplanRequest,
+        (fixed, k): (&[usize], usize),
+        exits: &[(usize, LatticeCell)],
+        blocked: &BTreeSet<LatticeCell>,
+    ) -> Option<Vec<LatticeCell>> {
+        let robot = &request.robots[k];
+        let staying = self.obstacles(request, fixed);
+        let c = robot.cell;
+        let p = self.centre(c);
+        let near = self.blocked(&staying).contains(&c);
+        let backs_out = exits.iter().any(|e| e.0 == k);
+        if robot.pose.is_some() || !near || backs_out || self.may_turn_at(request, &staying, p) {
+            return None;
+        }
+        let reach = self.standing_reach();
+        let straight = |n: LatticeCell| {
+            let end = self.centre(n);
+            robot.facing.is_none_or(|th| {
+                let off = wrap_angle((end - p).angle() - f64::from(th) * 1e-3).abs();
+                let along = off.min(std::f64::consts::PI - off) <= ALONG_AXIS_RAD;
+                // No nearer any of them on the way than it stands now, if
+                // nearer than that reach: straight away from one is fine.
+                let keeps = |q: Vec2| q.dist_to_segment(p, end) >= reach.min(q.dist(p)) - 1e-9;
+                along && staying.iter().all(|&q| keeps(metres(q)))
+            })
+        };
+        let free = [(1, 0), (0, 1), (-1, 0), (0, -1)]
+            .iter()
+            .map(|&(dc, dr)| (c.0 + dc, c.1 + dr))
+            .filter(|&n| !blocked.contains(&n) && straight(n))
+            .collect();
+        Some(free)
+    }
+
+    /// The robots of `moving` on a cell they may not turn on with no cell
+    /// to leave it for ([`Self::leaves_for`]), as `stand_only` would be
+    /// given them: they stay where they are.
+    pub(super) fn stuck(
+        &self,
+        request: &ReplanRequest,
+        (fixed, moving): (&[usize], &[usize]),
+        exits: &[(usize, LatticeCell)],
+        blocked: &BTreeSet<LatticeCell>,
+    ) -> Vec<usize> {
+        let leaves = |k: usize| self.leaves_for(request, (fixed, k), exits, blocked);
+        let none = |k: &usize| leaves(*k).is_some_and(|free| free.is_empty());
+        moving.iter().copied().filter(none).collect()
+    }
+
     /// For the robots of `moving` round the robots of `fixed` that will
     /// not move again (`exits`: those backing out, and where to; `blocked`:
     /// the cells no robot may enter): the dead ends, and for each robot on
     /// the lattice standing on a cell it may not turn on, that cell and
-    /// each free cell beside it it may leave it for (one way out; a dead
-    /// end where none is free).
+    /// each cell it may leave it for ([`Self::leaves_for`]; one way out,
+    /// a dead end where there is none).
     pub(super) fn stand_only(
         &self,
         request: &ReplanRequest,
-        fixed: &[usize],
-        moving: &[usize],
+        (fixed, moving): (&[usize], &[usize]),
         exits: &[(usize, LatticeCell)],
         blocked: &BTreeSet<LatticeCell>,
     ) -> (Vec<LatticeCell>, Vec<(LatticeCell, LatticeCell)>) {
@@ -49,20 +115,12 @@ impl Replanner {
             .into_iter()
             .filter(|c| !blocked.contains(c) && !backing(c))
             .collect();
-        let near = self.blocked(&staying);
         let mut ways_out = Vec::new();
         for &k in moving {
-            let c = robots[k].cell;
-            let on_cell = robots[k].pose.is_none();
-            let turns = || self.may_turn_at(request, &staying, self.centre(c));
-            if !on_cell || !near.contains(&c) || exits.iter().any(|e| e.0 == k) || turns() {
+            let Some(free) = self.leaves_for(request, (fixed, k), exits, blocked) else {
                 continue;
-            }
-            let free: Vec<LatticeCell> = [(1, 0), (0, 1), (-1, 0), (0, -1)]
-                .iter()
-                .map(|&(dc, dr)| (c.0 + dc, c.1 + dr))
-                .filter(|n| !blocked.contains(n))
-                .collect();
+            };
+            let c = robots[k].cell;
             if free.is_empty() {
                 ends.push(c);
             }
