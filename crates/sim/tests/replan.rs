@@ -480,3 +480,24 @@ fn a_robot_too_near_a_crashed_robot_to_turn_where_it_stands_leaves_straight_alon
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 2, "{:?}", m.reason);
 }
+
+#[test]
+fn a_robot_off_the_lattice_too_near_a_crashed_robot_to_turn_backs_out_once_its_way_back_is_clear() {
+    // paper-33.toml with the lattice planner, seed 104 of one random
+    // crash: robot 4 crashed at its start, and robot 5, on its column's
+    // line after its x leg, stood 0.215 m from it, near enough to stand
+    // but not to turn onto its y leg; a robot stood on its way back. It
+    // stayed, off every target (two unfilled). Now it backs out a cell
+    // once the rest have arrived, and turns there (docs/lattice.md, R4).
+    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
+    let set = [
+        "seed=104",
+        "planner.kind=lattice",
+        "sensors.estimator=ekf",
+        "output.trajectory_dt=10000",
+        faults,
+    ];
+    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}

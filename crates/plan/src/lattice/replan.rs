@@ -218,6 +218,14 @@ impl Replanner {
             let back = backs.iter().find(|b| b.0 == k).map_or(Vec2::ZERO, |b| b.1);
             at(k) + back * s.cell
         };
+        // And which way it faces there (as where it stands: one backing
+        // out faces along its way back).
+        let posed = |backs: &[(usize, Vec2)], k: usize| {
+            let heading = robots[k]
+                .pose
+                .map_or(0.0, |[_, _, th]| f64::from(th) * 1e-3);
+            (from(backs, k), heading)
+        };
         // Those stepping aside to the column beside theirs, and where to.
         let mut sides: Vec<(usize, (Vec2, LatticeCell))> = Vec::new();
         // So does one stopped off the lattice too near a robot that will
@@ -254,8 +262,8 @@ impl Replanner {
         let (blocked, onto) = loop {
             let (blocked, mut taken) = self.taken(request, &fixed, &moving, &sides);
             let obstacles = self.obstacles(request, &fixed);
-            let positions: Vec<Vec2> = off.iter().map(|&k| from(&backs, k)).collect();
-            if let Some(onto) = self.onto_cells(&positions, &taken, &obstacles) {
+            let positions: Vec<(Vec2, f64)> = off.iter().map(|&k| posed(&backs, k)).collect();
+            if let Some(onto) = self.onto_cells(request, &positions, &taken, &obstacles) {
                 break (blocked, onto);
             }
             // Where no choice suits them all, those with no cell of their
@@ -266,15 +274,14 @@ impl Replanner {
                 .iter()
                 .copied()
                 .filter(|&k| {
-                    self.onto_cells(&[from(&backs, k)], &taken, &obstacles)
-                        .is_none()
+                    (self.onto_cells(request, &[posed(&backs, k)], &taken, &obstacles)).is_none()
                 })
                 .collect();
             if stay.is_empty() {
-                let mut kept: Vec<Vec2> = Vec::new();
+                let mut kept: Vec<(Vec2, f64)> = Vec::new();
                 for &k in &off {
-                    kept.push(from(&backs, k));
-                    if self.onto_cells(&kept, &taken, &obstacles).is_none() {
+                    kept.push(posed(&backs, k));
+                    if (self.onto_cells(request, &kept, &taken, &obstacles)).is_none() {
                         kept.pop();
                         stay.push(k);
                     }

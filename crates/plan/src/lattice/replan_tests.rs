@@ -291,6 +291,76 @@ fn a_robot_off_the_lattice_too_near_a_crashed_one_on_its_line_backs_out() {
 }
 
 #[test]
+fn a_robot_off_the_lattice_near_enough_a_crashed_one_on_its_line_to_stand_but_not_to_turn_backs_out(
+) {
+    // The crashed robot 0.22 m ahead of it: it may stand there, but not
+    // turn (two Burgers turning need 0.235 m), so its y leg onto the
+    // lattice may not start there. It backs straight out a cell first.
+    // Before 2026-12-25 it turned where it stood, and where the cells
+    // onto the lattice were taken, it stayed, off every target, for only
+    // a robot nearer than 0.212 m backed out (paper-33.toml with the
+    // lattice planner, seed 104 of one random crash).
+    let targets = [(2, 3), (3, 3)];
+    let planner = setup(&targets, 3);
+    let robot = ReplanRobot {
+        robot: 0,
+        cell: planner.cell_of(Vec2::new(0.5, 0.125)),
+        pose: Some([500, 125, 0]),
+        facing: None,
+    };
+    let request = ReplanRequest {
+        robots: vec![robot],
+        others: vec![(720, 125)],
+        driving: Vec::new(),
+    };
+    let plans = planner.replan(&request).unwrap();
+    let path = &plans[0].path;
+    assert_eq!(path[0], Vec2::new(0.5, 0.125));
+    assert_eq!(path[1], Vec2::new(0.25, 0.125), "{path:?}");
+    assert_eq!(path[2].x, 0.25);
+    assert!(path
+        .iter()
+        .any(|&q| targets.iter().any(|&c| planner.centre(c) == q)));
+}
+
+#[test]
+fn a_robot_off_the_lattice_turns_where_it_stands_beside_a_robot_that_stays_and_said_its_heading() {
+    // Robot 1 stays, 0.206 m from a crashed robot beside it, facing up
+    // (across their line: it cannot back out). Robot 0 stands 0.234 m
+    // from it, too near to turn by the disk of every heading, but robot 1
+    // said which way it faces (HALTED's `pose`): a box across their line
+    // whose near side is farther than robot 0's turning radius, so robot
+    // 0 turns where it stands onto its y leg. Before 2026-12-25 only
+    // crashed robots heard to drive a leg were boxes: robot 0 would back
+    // out a cell first, and where its way back was taken, stay, off every
+    // target (scenarios/lattice.toml, three random crashes with the
+    // complementary filter, seed 142).
+    let targets = [(2, 3), (3, 3)];
+    let planner = setup(&targets, 3);
+    let robot = |robot, x: i32, th: i32| ReplanRobot {
+        robot,
+        cell: planner.cell_of(Vec2::new(f64::from(x) * 1e-3, 0.125)),
+        pose: Some([x, 125, th]),
+        facing: None,
+    };
+    let request = ReplanRequest {
+        robots: vec![robot(0, 500, 0), robot(1, 734, 1571)],
+        others: vec![(940, 125)],
+        driving: Vec::new(),
+    };
+    let plans = planner.replan(&request).unwrap();
+    let path = &plans[0].path;
+    assert_eq!(path[0], Vec2::new(0.5, 0.125));
+    let next = path.iter().find(|&&q| q != path[0]).expect("it moves");
+    assert_eq!(next.x, 0.5, "{path:?}");
+    assert!(
+        plans[1].path.windows(2).all(|w| w[0] == w[1]),
+        "{:?}",
+        plans[1].path
+    );
+}
+
+#[test]
 fn a_robot_off_the_lattice_with_a_robot_behind_it_on_its_line_backs_out_once_that_one_has_arrived()
 {
     // The way back runs into robot 1: robot 0 stays where it is until

@@ -5,7 +5,8 @@
 //! by two of them, 0.2 m away each side, can turn where it stands.
 
 use super::{Replanner, LINE_M};
-use swarmform_core::{metres, ReplanRequest, Vec2};
+use std::f64::consts::FRAC_PI_2;
+use swarmform_core::{metres, Replan, ReplanRequest, Vec2};
 
 /// How far short of the end of its leg, m, a robot seen on it is taken
 /// to drive along it still: a robot turns at the points of its path, to
@@ -18,6 +19,11 @@ const SHORT_OF_END_M: f64 = LINE_M;
 /// hundredths of a radian (0.004 to 0.052 rad for the six crashed robots
 /// that boxed a robot in, in 3 of 200 runs of three crashes).
 const HEADING_SLACK_RAD: f64 = 0.1;
+
+/// How far from an axis, rad, the heading a robot reported may be for it
+/// to be taken to face along that axis, within [`HEADING_SLACK_RAD`]: its
+/// estimate's heading error is a few hundredths of a radian.
+const REPORTED_SLACK_RAD: f64 = 0.05;
 
 /// An axis-aligned box, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,8 +59,22 @@ impl Bounds {
 impl Replanner {
     /// The axis, a unit vector, along which the robot seen at `o` faces
     /// (either way), where it stands on a leg of the request's `driving`
-    /// short of that leg's end.
+    /// short of that leg's end, or where it is a robot of the request
+    /// that said which way it faces (HALTED's `pose` or `facing`), within
+    /// [`REPORTED_SLACK_RAD`] of an axis.
     pub(super) fn facing(&self, request: &ReplanRequest, o: Vec2) -> Option<Vec2> {
+        let reported = request.robots.iter().find_map(|r| {
+            let heading = match r.pose {
+                Some([x, y, th]) => (metres((x, y)).dist(o) < 2e-3).then_some(th)?,
+                None => (self.centre(r.cell).dist(o) < 2e-3).then_some(r.facing?)?,
+            };
+            let th = f64::from(heading) * 1e-3;
+            let axis = (th / FRAC_PI_2).round() * FRAC_PI_2;
+            ((th - axis).abs() <= REPORTED_SLACK_RAD).then(|| Vec2::from_angle(axis))
+        });
+        if reported.is_some() {
+            return reported;
+        }
         request.driving.iter().find_map(|&(a, b)| {
             let (a, b) = (metres(a), metres(b));
             let len = a.dist(b);

@@ -6,6 +6,10 @@ use super::{Replanner, LINE_M};
 use std::collections::BTreeSet;
 use swarmform_core::{metres, LatticeCell, Replan, ReplanRequest, Vec2};
 
+/// How near its heading a leg must run for a robot to drive it without
+/// turning first (the cosine: within 0.3 rad).
+const ALONG_AXIS_COS: f64 = 0.955;
+
 impl Replanner {
     /// For robot `k` of the request, stopped on its way onto the lattice
     /// too near a robot that will not move again to turn there: the way
@@ -24,7 +28,6 @@ impl Replanner {
         k: usize,
         obstacles: &[(i32, i32)],
     ) -> Option<Vec2> {
-        const ALONG_AXIS_COS: f64 = 0.955;
         const ON_LINE: f64 = 0.1;
         let robot = &request.robots[k];
         let [x, y, th] = robot.pose?;
@@ -33,10 +36,17 @@ impl Replanner {
         let reach = self.standing_reach();
         let all: Vec<Vec2> = obstacles.iter().map(|&q| metres(q)).collect();
         // (Itself among them: it stays until it backs out.)
-        let (near, rest): (Vec<Vec2>, Vec<Vec2>) = all
-            .iter()
-            .filter(|q| q.dist(p) > 2e-3)
-            .partition(|q| q.dist(p) < reach);
+        let split = |within: f64| -> (Vec<Vec2>, Vec<Vec2>) {
+            (all.iter())
+                .filter(|q| q.dist(p) > 2e-3)
+                .partition(|q| q.dist(p) < within)
+        };
+        // None nearer than a robot may stand beside one at any heading, but
+        // some nearer than it may turn: those say the way out.
+        let (near, rest) = match split(reach) {
+            (near, _) if near.is_empty() => split(self.turning_reach()),
+            both => both,
+        };
         let dirs = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
         let back = dirs.iter().map(|&(dx, dy)| Vec2::new(dx, dy)).find(|&d| {
             facing.dot(d).abs() >= ALONG_AXIS_COS
@@ -85,18 +95,18 @@ impl Replanner {
     /// robots of a column on either side of something that stays on it.
     pub(super) fn onto_cells(
         &self,
-        positions: &[Vec2],
+        request: &ReplanRequest,
+        positions: &[(Vec2, f64)],
         taken: &BTreeSet<LatticeCell>,
-        obstacles: &[(i32, i32)],
+        obstacles_mm: &[(i32, i32)],
     ) -> Option<Vec<(Vec2, LatticeCell)>> {
-        let obstacles: Vec<Vec2> = obstacles.iter().map(|&q| metres(q)).collect();
+        let obstacles: Vec<Vec2> = obstacles_mm.iter().map(|&q| metres(q)).collect();
+        let may_turn = |p: Vec2| self.may_turn_at(request, obstacles_mm, p);
+        let onto_one = |p, wx, wy| self.onto_one(p, (wx, wy), taken, (&obstacles, &may_turn));
         let ways = [(-1, -1), (-1, 1), (1, -1), (1, 1)];
         let mut best: Option<(f64, Vec<(Vec2, LatticeCell)>)> = None;
         for (wx, wy) in ways {
-            let legs: Option<Vec<Onto>> = positions
-                .iter()
-                .map(|&p| self.onto_one(p, wx, wy, taken, &obstacles))
-                .collect();
+            let legs: Option<Vec<Onto>> = positions.iter().map(|&p| onto_one(p, wx, wy)).collect();
             let Some(legs) = legs else {
                 continue;
             };
@@ -114,7 +124,7 @@ impl Replanner {
         for wx in [-1, 1] {
             let both: Vec<[Option<Onto>; 2]> = positions
                 .iter()
-                .map(|&p| [-1, 1].map(|wy| self.onto_one(p, wx, wy, taken, &obstacles)))
+                .map(|&p| [-1, 1].map(|wy| onto_one(p, wx, wy)))
                 .collect();
             // A robot's column does not depend on its way round in y. Robots
             // of a column with something that stays between them on it
@@ -124,7 +134,7 @@ impl Replanner {
                 let x = self.centre((c, 0)).x;
                 let below = obstacles
                     .iter()
-                    .filter(|o| (o.x - x).abs() < 0.5 * self.setup.cell && o.y < positions[k].y)
+                    .filter(|o| (o.x - x).abs() < 0.5 * self.setup.cell && o.y < positions[k].0.y)
                     .count();
                 Some((c, below))
             };
@@ -246,17 +256,18 @@ impl Replanner {
         best.map(|(_, cell)| (p, cell))
     }
 
-    /// One robot at `p`, m, rounding `wx` and `wy` (-1 down, 1 up) onto
-    /// the lattice: where its legs start, the cell they end on and their
-    /// length, if that cell is not `taken` and its legs keep clear of
-    /// `obstacles` (turning at the corner, if it does, by more).
+    /// One robot at `p`, m, facing `heading`, rad, rounding `wx` and `wy`
+    /// (-1 down, 1 up) onto the lattice: where its legs start, the cell
+    /// they end on and their length, if that cell is not `taken` and its
+    /// legs keep clear of `obstacles` (turning at the corner, if it does,
+    /// by more; turning where it starts, if its first leg runs across its
+    /// heading, only where `may_turn` says it may: since 2026-12-25).
     fn onto_one(
         &self,
-        p: Vec2,
-        wx: i32,
-        wy: i32,
+        (p, heading): (Vec2, f64),
+        (wx, wy): (i32, i32),
         taken: &BTreeSet<LatticeCell>,
-        obstacles: &[Vec2],
+        (obstacles, may_turn): (&[Vec2], &dyn Fn(Vec2) -> bool),
     ) -> Option<Onto> {
         const ON_LINE: f64 = 0.1;
         let s = &self.setup;
@@ -283,7 +294,15 @@ impl Replanner {
         );
         let corner = Vec2::new(end.x, start.y);
         let turns = start.dist(corner) > 1e-9 && corner.dist(end) > 1e-9;
+        let first = if start.dist(corner) > 1e-9 {
+            corner - start
+        } else {
+            end - corner
+        };
+        let across = first.norm() > 1e-9
+            && first.normalized().dot(Vec2::from_angle(heading)).abs() < ALONG_AXIS_COS;
         let clear = !taken.contains(&cell)
+            && (!across || may_turn(start))
             && obstacles.iter().all(|o| {
                 o.dist_to_segment(start, corner) >= standing
                     && o.dist_to_segment(corner, end) >= standing
