@@ -501,3 +501,46 @@ fn a_robot_off_the_lattice_too_near_a_crashed_robot_to_turn_backs_out_once_its_w
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
 }
+
+#[test]
+fn a_robot_off_its_cell_does_not_turn_where_it_stands_beside_a_robot_stopped_mid_turn() {
+    // paper-ring.toml with the lattice planner, seed 252 of one random
+    // crash: robot 14 took part from 4 cm off its cell, and robot 20
+    // stood on the cell beside it, 0.208 m away, stopped mid-turn. The
+    // new plan turned robot 14 where it stood onto its x leg, and it
+    // touched robot 20 (one contact). Now the robots of the request on
+    // their cells are obstacles to that turn, as they said they face
+    // (docs/lattice.md, R4).
+    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
+    let set = [
+        "seed=252",
+        "planner.kind=lattice",
+        "sensors.estimator=ekf",
+        "output.trajectory_dt=10000",
+        faults,
+    ];
+    let (m, _) = run_in_memory(common::load("paper-ring", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+}
+
+#[test]
+fn re_planning_ends_where_a_robot_that_backed_out_still_has_no_cell_onto_the_lattice() {
+    // paper-33.toml with the lattice planner, seed 178 of three random
+    // crashes: a robot that had backed out a cell and still found no cell
+    // onto the lattice was kept from staying and from moving alike, and
+    // the planner's loop never ended (found on 2026-12-25, once a robot
+    // off the lattice no longer turned where it stood beside a robot on
+    // its cell, which left such a robot without a cell).
+    let faults = "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]";
+    let set = [
+        "seed=178",
+        "planner.kind=lattice",
+        "sensors.estimator=ekf",
+        "output.trajectory_dt=10000",
+        faults,
+    ];
+    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
+    assert_eq!(m.collisions, 0, "{:?}", m.reason);
+    assert!(m.targets_filled >= m.targets - 3, "{:?}", m.reason);
+}

@@ -294,9 +294,17 @@ impl Replanner {
             // steps aside to a column beside it instead, where it can; or,
             // too near a robot that stays to move off where it stands,
             // backs out along its line away from it first (once).
+            // One that backed out already and still has no cell is kept
+            // off the lattice while others stay, who may leave it a cell;
+            // with no other left to stay, it stays (until 2026-12-25 it was
+            // kept then too, and the loop never ended).
+            let others_stay = stay.iter().any(|k| !backs.iter().any(|b| b.0 == *k));
             let mut stepped = Vec::new();
             for &k in &stay {
                 if backs.iter().any(|b| b.0 == k) {
+                    if others_stay {
+                        stepped.push(k);
+                    }
                     continue;
                 }
                 if let Some(side) = self.side_step(request, k, &taken, &obstacles) {
@@ -305,10 +313,11 @@ impl Replanner {
                     stepped.push(k);
                 } else if let Some(back) = self.back_out(request, k, &obstacles) {
                     backs.push((k, back));
+                    stepped.push(k);
                 }
             }
-            stay.retain(|k| !stepped.contains(k) && !backs.iter().any(|b| b.0 == *k));
-            off.retain(|k| !stepped.contains(k));
+            stay.retain(|k| !stepped.contains(k));
+            off.retain(|k| !stepped.contains(k) || backs.iter().any(|b| b.0 == *k));
             backs.retain(|b| !stay.contains(&b.0));
             fixed.extend_from_slice(&stay);
             fixed.sort_unstable();

@@ -529,3 +529,35 @@ fn a_robot_on_a_cell_too_near_a_crashed_robot_to_turn_on_leaves_it_straight_alon
         assert_each_ends_on_a_target(&plans, &targets, &planner);
     }
 }
+
+#[test]
+fn a_robot_off_the_lattice_turns_where_it_stands_only_clear_of_a_robot_on_its_cell_beside_it() {
+    // Robot 1 stands on its target, stopped mid-turn (HALTED's `facing`
+    // off every axis); robot 0 stands 4 cm off the cell beside it, toward
+    // it, facing down, 0.21 m from it. Its x leg onto its cell would turn
+    // it where it stands, within robot 1's disk: it may not (paper-ring
+    // with the lattice planner, seed 252 of one random crash, and paper-l
+    // seed 244 of two at 30 % loss: such a robot turned and touched the
+    // robot beside it, which the move onto the lattice knew only as on
+    // the lattice).
+    let targets = [(1, 0), (2, 3)];
+    let planner = setup(&targets, 3);
+    let mut beside = on(1, (1, 0));
+    beside.facing = Some(1885);
+    let robot = ReplanRobot {
+        robot: 0,
+        cell: (2, 0),
+        pose: Some([460, 0, -1571]),
+        facing: None,
+    };
+    let request = ReplanRequest {
+        robots: vec![robot, beside],
+        others: vec![(250, -2000)],
+        driving: Vec::new(),
+    };
+    let plans = planner.replan(&request).unwrap();
+    let path = &plans[0].path;
+    if let Some(next) = path.iter().find(|&&q| q != path[0]) {
+        assert_eq!(next.x, path[0].x, "it turned where it stands: {path:?}");
+    }
+}

@@ -4,7 +4,7 @@
 
 use super::{Replanner, LINE_M};
 use std::collections::BTreeSet;
-use swarmform_core::{metres, LatticeCell, Replan, ReplanRequest, Vec2};
+use swarmform_core::{metres, millimetres, LatticeCell, Replan, ReplanRequest, Vec2};
 
 /// How near its heading a leg must run for a robot to drive it without
 /// turning first (the cosine: within 0.3 rad).
@@ -101,7 +101,16 @@ impl Replanner {
         obstacles_mm: &[(i32, i32)],
     ) -> Option<Vec<(Vec2, LatticeCell)>> {
         let obstacles: Vec<Vec2> = obstacles_mm.iter().map(|&q| metres(q)).collect();
-        let may_turn = |p: Vec2| self.may_turn_at(request, obstacles_mm, p);
+        // Where it turns where it stands, the robots of the request on
+        // their cells stand still too, the way they said they face (onto.rs
+        // knows them only as on the lattice, facing along an axis).
+        let mut standing = obstacles_mm.to_vec();
+        standing.extend(
+            (request.robots.iter())
+                .filter(|r| r.pose.is_none())
+                .map(|r| millimetres(self.centre(r.cell))),
+        );
+        let may_turn = |p: Vec2| self.may_turn_at(request, &standing, p);
         let onto_one = |p, wx, wy| self.onto_one(p, (wx, wy), taken, (&obstacles, &may_turn));
         let ways = [(-1, -1), (-1, 1), (1, -1), (1, 1)];
         let mut best: Option<(f64, Vec<(Vec2, LatticeCell)>)> = None;
