@@ -27,12 +27,20 @@ fn crashed(seed: u64, more: &[&str]) -> swarmform_sim::Scenario {
 /// each at a time drawn in [0, 20] s (the robustness table's random rows),
 /// and `more` overrides.
 fn drawn(seed: u64, count: u32, more: &[&str]) -> swarmform_sim::Scenario {
+    drawn_on("lattice", seed, count, more)
+}
+
+/// The same on the shipped scenario `name`.
+fn drawn_on(name: &str, seed: u64, count: u32, more: &[&str]) -> swarmform_sim::Scenario {
     let seed = format!("seed={seed}");
     let faults = format!("faults=[{{kind=\"crash\",count={count},between=[0.0,20.0]}}]");
     let mut set = vec![seed.as_str(), "output.trajectory_dt=10000", faults.as_str()];
     set.extend_from_slice(more);
-    common::load("lattice", &set)
+    common::load(name, &set)
 }
+
+/// The lattice planner with the EKF, on a scenario that ships another.
+const LATTICE_EKF: [&str; 2] = ["planner.kind=lattice", "sensors.estimator=ekf"];
 
 /// No contact, and every target filled but the crashed robot's.
 fn only_the_crashed_target_unfilled(m: &swarmform_sim::metrics::Metrics) {
@@ -445,17 +453,8 @@ fn no_robot_turns_on_a_cell_too_near_a_crashed_robot_once_the_robot_standing_the
     // the new plan moved it off, and another robot came onto that cell and
     // turned there, and touched the crashed robot (one contact). Now that
     // cell is one way out for the robot on it (docs/lattice.md, R4).
-    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
-    let set = [
-        "seed=128",
-        "planner.kind=lattice",
-        "sensors.estimator=ekf",
-        "output.trajectory_dt=10000",
-        faults,
-    ];
-    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    let (m, _) = run_in_memory(drawn_on("paper-33", 128, 1, &LATTICE_EKF)).unwrap();
+    only_the_crashed_target_unfilled(&m);
 }
 
 #[test]
@@ -467,16 +466,13 @@ fn a_robot_too_near_a_crashed_robot_to_turn_where_it_stands_leaves_straight_alon
     // robot 35 (one contact). Now its HALTED says which way it faces
     // (`facing`, protocol version 15), and it backs away along that line
     // first (docs/lattice.md, R4).
-    let faults = "faults=[{kind=\"crash\",count=2,between=[0.0,20.0]}]";
-    let set = [
-        "seed=169",
-        "planner.kind=lattice",
-        "sensors.estimator=ekf",
-        "radio.loss=0.3",
-        "output.trajectory_dt=10000",
-        faults,
-    ];
-    let (m, _) = run_in_memory(common::load("paper-left", &set)).unwrap();
+    let (m, _) = run_in_memory(drawn_on(
+        "paper-left",
+        169,
+        2,
+        &[LATTICE_EKF[0], LATTICE_EKF[1], "radio.loss=0.3"],
+    ))
+    .unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert_eq!(m.targets_filled, m.targets - 2, "{:?}", m.reason);
 }
@@ -489,17 +485,8 @@ fn a_robot_off_the_lattice_too_near_a_crashed_robot_to_turn_backs_out_once_its_w
     // but not to turn onto its y leg; a robot stood on its way back. It
     // stayed, off every target (two unfilled). Now it backs out a cell
     // once the rest have arrived, and turns there (docs/lattice.md, R4).
-    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
-    let set = [
-        "seed=104",
-        "planner.kind=lattice",
-        "sensors.estimator=ekf",
-        "output.trajectory_dt=10000",
-        faults,
-    ];
-    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    let (m, _) = run_in_memory(drawn_on("paper-33", 104, 1, &LATTICE_EKF)).unwrap();
+    only_the_crashed_target_unfilled(&m);
 }
 
 #[test]
@@ -511,17 +498,8 @@ fn a_robot_off_its_cell_does_not_turn_where_it_stands_beside_a_robot_stopped_mid
     // touched robot 20 (one contact). Now the robots of the request on
     // their cells are obstacles to that turn, as they said they face
     // (docs/lattice.md, R4).
-    let faults = "faults=[{kind=\"crash\",count=1,between=[0.0,20.0]}]";
-    let set = [
-        "seed=252",
-        "planner.kind=lattice",
-        "sensors.estimator=ekf",
-        "output.trajectory_dt=10000",
-        faults,
-    ];
-    let (m, _) = run_in_memory(common::load("paper-ring", &set)).unwrap();
-    assert_eq!(m.collisions, 0, "{:?}", m.reason);
-    assert_eq!(m.targets_filled, m.targets - 1, "{:?}", m.reason);
+    let (m, _) = run_in_memory(drawn_on("paper-ring", 252, 1, &LATTICE_EKF)).unwrap();
+    only_the_crashed_target_unfilled(&m);
 }
 
 #[test]
@@ -532,15 +510,7 @@ fn re_planning_ends_where_a_robot_that_backed_out_still_has_no_cell_onto_the_lat
     // the planner's loop never ended (found on 2026-12-25, once a robot
     // off the lattice no longer turned where it stood beside a robot on
     // its cell, which left such a robot without a cell).
-    let faults = "faults=[{kind=\"crash\",count=3,between=[0.0,20.0]}]";
-    let set = [
-        "seed=178",
-        "planner.kind=lattice",
-        "sensors.estimator=ekf",
-        "output.trajectory_dt=10000",
-        faults,
-    ];
-    let (m, _) = run_in_memory(common::load("paper-33", &set)).unwrap();
+    let (m, _) = run_in_memory(drawn_on("paper-33", 178, 3, &LATTICE_EKF)).unwrap();
     assert_eq!(m.collisions, 0, "{:?}", m.reason);
     assert!(m.targets_filled >= m.targets - 3, "{:?}", m.reason);
 }
