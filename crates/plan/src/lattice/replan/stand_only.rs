@@ -14,6 +14,18 @@ use swarmform_core::{metres, wrap_angle, LatticeCell, Replan, ReplanRequest, Vec
 /// stopped mid-turn, and leaves no way without turning.
 const ALONG_AXIS_RAD: f64 = 0.3;
 
+/// What deciding where robots on cells they may not turn on may go
+/// needs, found once per plan: where the robots that will not move again
+/// stand (mm), the cells near enough them to stand on but not to turn
+/// on, those backing out (and where to), and the cells no robot may
+/// enter.
+struct Round<'a> {
+    staying: Vec<(i32, i32)>,
+    near: BTreeSet<LatticeCell>,
+    exits: &'a [(usize, LatticeCell)],
+    blocked: &'a BTreeSet<LatticeCell>,
+}
+
 impl Replanner {
     /// The targets near enough a robot standing at one of `others` (mm)
     /// for a robot to stand on (facing any way) but not to turn on (by the
@@ -33,30 +45,47 @@ impl Replanner {
         out
     }
 
-    /// For robot `k` of `moving`, on the lattice, round the robots of
-    /// `fixed` that will not move again (`exits`: those backing out, and
-    /// where to; `blocked`: the cells no robot may enter): where it stands
-    /// on a cell near enough one of them to stand on but not to turn on,
-    /// each free cell beside it it may leave that cell for. Where its
-    /// heading is known (HALTED's `facing`), those are only the cells
-    /// straight ahead and behind it whose way there keeps
+    /// The round of robots of `moving` round the robots of `fixed` that
+    /// will not move again (`exits`: those backing out, and where to;
+    /// `blocked`: the cells no robot may enter).
+    fn round<'a>(
+        &self,
+        request: &ReplanRequest,
+        fixed: &[usize],
+        exits: &'a [(usize, LatticeCell)],
+        blocked: &'a BTreeSet<LatticeCell>,
+    ) -> Round<'a> {
+        let staying = self.obstacles(request, fixed);
+        let near = self.blocked(&staying);
+        Round {
+            staying,
+            near,
+            exits,
+            blocked,
+        }
+    }
+
+    /// For robot `k` of the request, on the lattice: where it stands on a
+    /// cell near enough a robot that will not move again to stand on but
+    /// not to turn on, each free cell beside it it may leave that cell
+    /// for. Where its heading is known (HALTED's `facing`), those are only
+    /// the cells straight ahead and behind it whose way there keeps
     /// [`Self::standing_reach`] from every robot that will not move again,
     /// or, from one nearer, the distance it stands at: it leaves without
     /// turning. `None` where it may turn where it stands.
     fn leaves_for(
         &self,
         request: &ReplanRequest,
-        (fixed, k): (&[usize], usize),
-        exits: &[(usize, LatticeCell)],
-        blocked: &BTreeSet<LatticeCell>,
+        round: &Round,
+        k: usize,
     ) -> Option<Vec<LatticeCell>> {
         let robot = &request.robots[k];
-        let staying = self.obstacles(request, fixed);
+        let staying = &round.staying;
         let c = robot.cell;
         let p = self.centre(c);
-        let near = self.blocked(&staying).contains(&c);
-        let backs_out = exits.iter().any(|e| e.0 == k);
-        if robot.pose.is_some() || !near || backs_out || self.may_turn_at(request, &staying, p) {
+        let near = round.near.contains(&c);
+        let backs_out = round.exits.iter().any(|e| e.0 == k);
+        if robot.pose.is_some() || !near || backs_out || self.may_turn_at(request, staying, p) {
             return None;
         }
         let reach = self.standing_reach();
@@ -74,14 +103,15 @@ impl Replanner {
         let free = [(1, 0), (0, 1), (-1, 0), (0, -1)]
             .iter()
             .map(|&(dc, dr)| (c.0 + dc, c.1 + dr))
-            .filter(|&n| !blocked.contains(&n) && straight(n))
+            .filter(|&n| !round.blocked.contains(&n) && straight(n))
             .collect();
         Some(free)
     }
 
-    /// The robots of `moving` on a cell they may not turn on with no cell
-    /// to leave it for ([`Self::leaves_for`]), as `stand_only` would be
-    /// given them: they stay where they are.
+    /// The robots of `moving` round the robots of `fixed` (`exits` and
+    /// `blocked` as for `stand_only`) on a cell they may not turn on with
+    /// no cell to leave it for ([`Self::leaves_for`]): they stay where
+    /// they are.
     pub(super) fn stuck(
         &self,
         request: &ReplanRequest,
@@ -89,8 +119,11 @@ impl Replanner {
         exits: &[(usize, LatticeCell)],
         blocked: &BTreeSet<LatticeCell>,
     ) -> Vec<usize> {
-        let leaves = |k: usize| self.leaves_for(request, (fixed, k), exits, blocked);
-        let none = |k: &usize| leaves(*k).is_some_and(|free| free.is_empty());
+        let round = self.round(request, fixed, exits, blocked);
+        let none = |k: &usize| {
+            self.leaves_for(request, &round, *k)
+                .is_some_and(|free| free.is_empty())
+        };
         moving.iter().copied().filter(none).collect()
     }
 
@@ -108,16 +141,16 @@ impl Replanner {
         blocked: &BTreeSet<LatticeCell>,
     ) -> (Vec<LatticeCell>, Vec<(LatticeCell, LatticeCell)>) {
         let robots = &request.robots;
-        let staying = self.obstacles(request, fixed);
+        let round = self.round(request, fixed, exits, blocked);
         let backing = |c: &LatticeCell| exits.iter().any(|&(k, _)| robots[k].cell == *c);
         let mut ends: Vec<LatticeCell> = self
-            .dead_ends(request, &staying)
+            .dead_ends(request, &round.staying)
             .into_iter()
             .filter(|c| !blocked.contains(c) && !backing(c))
             .collect();
         let mut ways_out = Vec::new();
         for &k in moving {
-            let Some(free) = self.leaves_for(request, (fixed, k), exits, blocked) else {
+            let Some(free) = self.leaves_for(request, &round, k) else {
                 continue;
             };
             let c = robots[k].cell;
